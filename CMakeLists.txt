@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(nasion VERSION 0.1.0 LANGUAGES CXX)
+
+# nasion: markerless head tracking appliance. Layers (see ARCHITECTURE.md, section 2):
+#   tracking/  pure algorithms          hal/   devices and recordings
+#   comms/     DDS                       board/ facts about a box
+#   firmware/  the service and the CLI   tests/ cross-layer tests
+# Each unit is one CMake library; the link graph and toolchain/check-layers.sh enforce the
+# direction of dependencies.
+
+option(NASION_WERROR "Treat warnings as errors" OFF)
+option(NASION_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(NASION_SANITIZE "Build with ASan+UBSan" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/toolchain/cmake")
+include(Nasion)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+enable_testing()
+if(NOT NASION_FUZZ)
+  find_package(GTest REQUIRED)
+  nasion_find_opencv(core calib3d)  # test reference for the camera model
+endif()
+
+add_subdirectory(tracking)
+add_subdirectory(hal)
+add_subdirectory(comms)
+add_subdirectory(board)
+add_subdirectory(firmware)
+add_subdirectory(tests)

@@ -1,0 +1,3 @@
+# firmware/: the service and the `nasion` CLI. The only layer that wires several layers together
+# and the only one that starts threads.
+add_subdirectory(cli)

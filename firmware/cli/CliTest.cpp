@@ -1,0 +1,99 @@
+// Runs the real `nasion` binary (path in argv[1]) and checks its exit codes and output.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+std::string g_binary;
+
+struct CmdResult {
+  int exitCode;
+  std::string out;
+};
+
+CmdResult run(const std::string& args) {
+  const std::string cmd = g_binary + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return {-1, ""};
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+const std::string kFixture = std::string(NASION_TEST_DATA_DIR) + "/calibration/k4a-device-a.json";
+
+TEST(Cli, HelpAndUnknownCommands) {
+  EXPECT_EQ(run("--help").exitCode, 0);
+  EXPECT_NE(run("--help").out.find("inspect"), std::string::npos);
+  EXPECT_EQ(run("").exitCode, 2);
+  const CmdResult r = run("frobnicate");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.out.find("unknown command 'frobnicate'"), std::string::npos);
+  EXPECT_EQ(run("inspect --help").exitCode, 0);
+  EXPECT_EQ(run("bench --help").exitCode, 0);
+}
+
+TEST(Cli, InspectCalibrationJson) {
+  const CmdResult r = run("inspect " + kFixture + " --json");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["kind"], "calibration");
+  EXPECT_EQ(doc["serial"], "000123412312");
+  ASSERT_EQ(doc["depth"].size(), 5u);
+  ASSERT_EQ(doc["color"].size(), 6u);
+  const auto& nfov = doc["depth"][1];
+  EXPECT_EQ(nfov["mode"], "NFOV_UNBINNED");
+  EXPECT_EQ(nfov["width"], 640);
+  EXPECT_DOUBLE_EQ(nfov["fx"].get<double>(), 0.4925 * 1024);
+  EXPECT_DOUBLE_EQ(nfov["cx"].get<double>(), 0.5031 * 1024 - 192 - 0.5);
+  EXPECT_EQ(nfov["valid_fraction"], 1.0);
+  EXPECT_LT(nfov["roundtrip_max_px"].get<double>(), 1e-6);
+  const auto& c1080 = doc["color"][1];
+  EXPECT_EQ(c1080["mode"], "1080P");
+  EXPECT_DOUBLE_EQ(c1080["cy"].get<double>(), 0.5071 * 1440 - 180 - 0.5);
+}
+
+TEST(Cli, InspectTextAndBadFiles) {
+  const CmdResult text = run("inspect " + kFixture);
+  ASSERT_EQ(text.exitCode, 0);
+  EXPECT_NE(text.out.find("NFOV_UNBINNED"), std::string::npos);
+  const CmdResult missing = run("inspect /nonexistent/cal.json");
+  EXPECT_EQ(missing.exitCode, 1);
+  EXPECT_NE(missing.out.find("/nonexistent/cal.json: cannot open"), std::string::npos);
+  const std::string bad = ::testing::TempDir() + "/nasion-bad-cal.json";
+  FILE* f = std::fopen(bad.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("{\"CalibrationInformation\": {\"Cameras\": []}}", f);
+  std::fclose(f);
+  const CmdResult r = run("inspect " + bad);
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find(bad + ": CalibrationInformation.Cameras: no camera with Location"),
+            std::string::npos)
+      << r.out;
+  std::remove(bad.c_str());
+}
+
+TEST(Cli, BenchPrintsFigures) {
+  const CmdResult r = run("bench core --iterations 1000");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_NE(r.out.find("ns/call"), std::string::npos);
+  EXPECT_EQ(run("bench core --iterations 0").exitCode, 2);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: test_firmware.cli PATH_TO_NASION\n");
+    return 2;
+  }
+  g_binary = argv[1];
+  return RUN_ALL_TESTS();
+}

@@ -1,0 +1,45 @@
+// nasion: one binary, one subcommand per job (ARCHITECTURE.md, section 7).
+#include <cstdio>
+#include <cstring>
+#include <string_view>
+
+#include "Commands.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*main)(int, char**);
+};
+
+constexpr Command kCommands[] = {
+    {"inspect", "describe a device calibration (calibration.json): per-mode intrinsics",
+     nasion::cli::inspectMain},
+    {"bench", "micro-benchmarks of tracking/core (camera model, SE(3))", nasion::cli::benchMain},
+};
+
+void usage(std::FILE* out) {
+  std::fprintf(out, "usage: nasion <command> [options]   (nasion <command> --help)\n\ncommands:\n");
+  for (const Command& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string_view name = argv[1];
+  if (name == "--help" || name == "-h" || name == "help") {
+    usage(stdout);
+    return 0;
+  }
+  for (const Command& c : kCommands) {
+    if (name == c.name) return c.main(argc - 1, argv + 1);
+  }
+  std::fprintf(stderr, "nasion: unknown command '%s'\n", argv[1]);
+  usage(stderr);
+  return 2;
+}

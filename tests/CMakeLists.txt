@@ -1,0 +1,13 @@
+# Cross-layer tests: hil/ (recorded streams), integration/ (processes over DDS), fuzz/, bench/.
+# Unit tests live beside the code they test.
+if(NOT NASION_FUZZ)
+  add_library(nasion_fuzz_replay STATIC fuzz/Replay.cpp)
+  target_compile_options(nasion_fuzz_replay PRIVATE ${NASION_WARNINGS})
+endif()
+
+# The layering rules of ARCHITECTURE.md, section 2, checked over the source tree, and the checker
+# checked against a tree that breaks them.
+add_test(NAME unit.layering COMMAND ${PROJECT_SOURCE_DIR}/toolchain/check-layers.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME unit.layering_detects_violations
+         COMMAND ${PROJECT_SOURCE_DIR}/toolchain/test-check-layers.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(unit.layering unit.layering_detects_violations PROPERTIES LABELS unit)

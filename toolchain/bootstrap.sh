@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs the Debian bookworm packages nasion needs, and nothing else.
+#   toolchain/bootstrap.sh          packages to build and run the box
+#   toolchain/bootstrap.sh --test   the same plus what the test suite needs
+# Idempotent: when every package is already installed it changes nothing and does not touch apt.
+# Works on any Debian architecture (amd64, arm64): package names carry no architecture.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+
+lists=("$here/packages-build.txt")
+case "${1:-}" in
+  --test) lists+=("$here/packages-test.txt") ;;
+  "") ;;
+  *) echo "usage: $0 [--test]" >&2; exit 2 ;;
+esac
+
+wanted=()
+for list in "${lists[@]}"; do
+  while read -r line; do
+    pkg=${line%%#*}
+    pkg=${pkg//[[:space:]]/}
+    [ -n "$pkg" ] && wanted+=("$pkg")
+  done <"$list"
+done
+
+missing=()
+for pkg in "${wanted[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)
+  [ "$status" = "install ok installed" ] || missing+=("$pkg")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "bootstrap: all ${#wanted[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+echo "bootstrap: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,97 @@
+# Project-wide CMake helpers. Every unit uses these, so warnings, sanitizers and test naming are the
+# same everywhere.
+
+set(NASION_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+                    -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+if(NASION_WERROR)
+  list(APPEND NASION_WARNINGS -Werror)
+endif()
+
+if(NASION_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# nasion_add_library(<name> [STATIC|INTERFACE] SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...)
+# Creates nasion_<name> with alias nasion::<name>; the unit's public headers are in include/.
+function(nasion_add_library name)
+  cmake_parse_arguments(A "INTERFACE" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  set(target nasion_${name})
+  if(A_INTERFACE)
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(${target} INTERFACE ${A_PUBLIC_DEPS})
+  else()
+    add_library(${target} STATIC ${A_SOURCES})
+    target_include_directories(${target} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    target_link_libraries(${target} PUBLIC ${A_PUBLIC_DEPS} PRIVATE ${A_PRIVATE_DEPS})
+    target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
+  endif()
+  add_library(nasion::${name} ALIAS ${target})
+endfunction()
+
+# nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...])
+# Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>'.
+function(nasion_add_unit_test name)
+  if(NASION_FUZZ)
+    return()
+  endif()
+  cmake_parse_arguments(A "" "LABEL;TIMEOUT" "SOURCES;LIBS;ARGS" ${ARGN})
+  if(NOT A_LABEL)
+    set(A_LABEL unit)
+  endif()
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 300)
+  endif()
+  set(target test_${name})
+  add_executable(${target} ${A_SOURCES})
+  target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
+  target_compile_definitions(${target} PRIVATE NASION_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+  add_test(NAME ${A_LABEL}.${name} COMMAND ${target} ${A_ARGS})
+  set_tests_properties(${A_LABEL}.${name} PROPERTIES LABELS ${A_LABEL} TIMEOUT ${A_TIMEOUT})
+endfunction()
+
+# nasion_add_fuzz_target(<name> SOURCES ... LIBS ... CORPUS <dir>)
+# With NASION_FUZZ (clang): a libFuzzer binary fuzz_<name>; ctest 'fuzz.<name>' runs a short,
+# bounded fuzzing smoke from the seed corpus. Without it: the same entry point linked to a replay
+# driver; ctest 'fuzz.<name>' runs every seed through it (catches regressions under gcc/ASan).
+set(NASION_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds of fuzzing per target in the smoke test")
+function(nasion_add_fuzz_target name)
+  cmake_parse_arguments(A "" "CORPUS" "SOURCES;LIBS" ${ARGN})
+  set(target fuzz_${name})
+  add_executable(${target} ${A_SOURCES})
+  target_link_libraries(${target} PRIVATE ${A_LIBS})
+  target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
+  if(NASION_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+    set(work ${CMAKE_CURRENT_BINARY_DIR}/corpus_${name})
+    add_test(NAME fuzz.${name}
+             COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+                     $<TARGET_FILE:${target}> -max_total_time=${NASION_FUZZ_SMOKE_SECONDS}
+                     -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 ${work} ${A_CORPUS})
+    file(MAKE_DIRECTORY ${work})
+  else()
+    target_link_libraries(${target} PRIVATE nasion_fuzz_replay)
+    add_test(NAME fuzz.${name} COMMAND ${target} ${A_CORPUS})
+  endif()
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 600)
+endfunction()
+
+# OpenCV: Debian splits it into per-module -dev packages, and only libopencv-dev (which pulls in
+# every module, VTK included) ships OpenCVConfig.cmake. We depend on single modules, so import
+# them directly: nasion_find_opencv(core calib3d ...) defines OpenCV::<module>.
+function(nasion_find_opencv)
+  find_path(NASION_OPENCV_INCLUDE opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+  foreach(module ${ARGN})
+    if(NOT TARGET OpenCV::${module})
+      find_library(NASION_OPENCV_${module} opencv_${module} REQUIRED)
+      add_library(OpenCV::${module} SHARED IMPORTED GLOBAL)
+      set_target_properties(OpenCV::${module} PROPERTIES
+        IMPORTED_LOCATION ${NASION_OPENCV_${module}}
+        INTERFACE_INCLUDE_DIRECTORIES ${NASION_OPENCV_INCLUDE})
+    endif()
+  endforeach()
+endfunction()

@@ -1,0 +1,3 @@
+# tracking/: pure algorithms. Includes nothing of ours outside tracking/ (checked by
+# toolchain/check-layers.sh), starts no threads, touches no devices.
+add_subdirectory(core)

@@ -1,0 +1,68 @@
+// Shared property-test helpers: random rigid transforms and numerical Jacobians. Every analytic
+// Jacobian in tracking/core is checked against numericJacobian() (central differences in the
+// tangent space), as manif's common_tester does.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "nasion/tracking/core/Lie.hpp"
+
+namespace nasion::core::test {
+
+inline std::mt19937_64& rng() {
+  static std::mt19937_64 g(20261213);
+  return g;
+}
+
+inline double uniform(double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng());
+}
+
+inline Vec3 randomUnitVector() {
+  std::normal_distribution<double> n;
+  Vec3 v(n(rng()), n(rng()), n(rng()));
+  return v.normalized();
+}
+
+// A random rotation vector with angle in [0, maxAngle).
+inline Vec3 randomRotationVector(double maxAngle = 3.14159) {
+  return randomUnitVector() * uniform(0.0, maxAngle);
+}
+
+inline Se3 randomSe3(double maxTranslationMm = 1000.0, double maxAngle = 3.14159) {
+  return {expSo3(randomRotationVector(maxAngle)), randomUnitVector() * uniform(0, maxTranslationMm)};
+}
+
+// d f / d x at x = 0 by central differences; f maps R^N -> R^M.
+template <int M, int N, class F>
+Eigen::Matrix<double, M, N> numericJacobian(F&& f, double h = 1e-6) {
+  Eigen::Matrix<double, M, N> J;
+  for (int i = 0; i < N; ++i) {
+    Eigen::Matrix<double, N, 1> d = Eigen::Matrix<double, N, 1>::Zero();
+    d(i) = h;
+    J.col(i) = (f(d) - f(-d)) / (2.0 * h);
+  }
+  return J;
+}
+
+template <class A, class B>
+::testing::AssertionResult matricesNear(const A& a, const B& b, double tol) {
+  const double err = (a - b).cwiseAbs().maxCoeff();
+  const double scale = std::max(1.0, b.cwiseAbs().maxCoeff());
+  if (err <= tol * scale) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "max |a - b| = " << err << " > " << tol << " * " << scale
+                                       << "\na =\n" << a << "\nb =\n" << b;
+}
+
+inline ::testing::AssertionResult posesNear(const Se3& a, const Se3& b, double tolMm,
+                                            double tolRad) {
+  const double dt = (a.translation() - b.translation()).norm();
+  const double dr = logSo3(a.rotation().conjugate() * b.rotation()).norm();
+  if (dt <= tolMm && dr <= tolRad) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "translation differs by " << dt << " mm, rotation by "
+                                       << dr << " rad";
+}
+
+}  // namespace nasion::core::test
