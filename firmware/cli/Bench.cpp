@@ -59,8 +59,9 @@ int benchMain(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
-      std::printf("usage: nasion bench core [--iterations N]\n"
-                  "  Times the camera model and SE(3) operations of tracking/core on one core.\n");
+      std::printf(
+          "usage: nasion bench core [--iterations N]\n"
+          "  Times the camera model and SE(3) operations of tracking/core on one core.\n");
       return 0;
     }
     if (a == "--iterations" && i + 1 < argc) {
@@ -103,10 +104,13 @@ int benchMain(int argc, char** argv) {
       }));
   row("unproject, NFOV depth pixel", nsPerCall(n, [&](long i) {
         Vec3 p;
-        unproject(D, Vec2(static_cast<double>(i % 640), static_cast<double>((i / 640) % 576)), 700.0, p);
+        unproject(D, Vec2(static_cast<double>(i % 640), static_cast<double>((i / 640) % 576)),
+                  700.0, p);
         g_sink = p.x();
       }));
-  row("Se3::exp", nsPerCall(n, [&](long i) { g_sink = Se3::exp(xi * (1.0 + 1e-9 * static_cast<double>(i))).translation().x(); }));
+  row("Se3::exp", nsPerCall(n, [&](long i) {
+        g_sink = Se3::exp(xi * (1.0 + 1e-9 * static_cast<double>(i))).translation().x();
+      }));
   row("Se3::log", nsPerCall(n, [&](long) { g_sink = T.log()(0); }));
   row("Se3 compose", nsPerCall(n, [&](long) { g_sink = (T * T).translation().x(); }));
   row("Se3::act (with 3x6 Jacobian)", nsPerCall(n, [&](long i) {

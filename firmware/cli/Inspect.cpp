@@ -114,14 +114,14 @@ int inspectMain(int argc, char** argv) {
     return 1;
   }
 
-  json doc = {{"file", path},
-              {"kind", "calibration"},
-              {"serial", cal->serial},
-              {"color_T_depth", poseJson(cal->color_T_depth())},
-              {"color_T_depth_angle_deg",
-               logSo3(cal->color_T_depth().rotation()).norm() * 180.0 / M_PI},
-              {"depth", json::array()},
-              {"color", json::array()}};
+  json doc = {
+      {"file", path},
+      {"kind", "calibration"},
+      {"serial", cal->serial},
+      {"color_T_depth", poseJson(cal->color_T_depth())},
+      {"color_T_depth_angle_deg", logSo3(cal->color_T_depth().rotation()).norm() * 180.0 / M_PI},
+      {"depth", json::array()},
+      {"color", json::array()}};
   for (DepthMode m : kAllDepthModes) {
     const auto K = depthModeIntrinsics(cal->depth, m);
     if (!K.ok()) {

@@ -18,7 +18,8 @@ int runFile(const std::filesystem::path& p) {
     std::fprintf(stderr, "replay: cannot open %s\n", p.c_str());
     return 1;
   }
-  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
   LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
   // Every prefix too: truncated input is the most common corruption of a file from outside.
   for (std::size_t n = 0; n < bytes.size(); n += 1 + bytes.size() / 64) {

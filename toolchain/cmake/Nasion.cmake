@@ -71,7 +71,8 @@ function(nasion_add_fuzz_target name)
     add_test(NAME fuzz.${name}
              COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
                      $<TARGET_FILE:${target}> -max_total_time=${NASION_FUZZ_SMOKE_SECONDS}
-                     -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 ${work} ${A_CORPUS})
+                     -timeout=5 -rss_limit_mb=2048 -print_final_stats=1
+                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/crash_${name}_ ${work} ${A_CORPUS})
     file(MAKE_DIRECTORY ${work})
   else()
     target_link_libraries(${target} PRIVATE nasion_fuzz_replay)

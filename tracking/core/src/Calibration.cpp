@@ -45,14 +45,14 @@ RawCamera parseCamera(const json& cam, const std::string& path) {
                                 " or " + kRational6kt + ")");
   }
 
-  const int count = integer(member(intr, ip, "ModelParameterCount"), ip + ".ModelParameterCount",
-                            14, 15);
+  const int count =
+      integer(member(intr, ip, "ModelParameterCount"), ip + ".ModelParameterCount", 14, 15);
   const json& params = member(intr, ip, "ModelParameters");
   const std::string pp = ip + ".ModelParameters";
   if (!params.is_array() || params.size() != static_cast<std::size_t>(count)) {
-    fail(pp, "expected " + std::to_string(count) + " numbers (ModelParameterCount), found " +
-                 (params.is_array() ? std::to_string(params.size())
-                                    : std::string(params.type_name())));
+    fail(pp,
+         "expected " + std::to_string(count) + " numbers (ModelParameterCount), found " +
+             (params.is_array() ? std::to_string(params.size()) : std::string(params.type_name())));
   }
   double v[14];
   for (int i = 0; i < 14; ++i) v[i] = number(params[i], pp + "[" + std::to_string(i) + "]");
@@ -65,7 +65,8 @@ RawCamera parseCamera(const json& cam, const std::string& path) {
   K.width = integer(member(cam, path, "SensorWidth"), path + ".SensorWidth", 1, 65536);
   K.height = integer(member(cam, path, "SensorHeight"), path + ".SensorHeight", 1, 65536);
   K.metricRadius = number(member(cam, path, "MetricRadius"), path + ".MetricRadius");
-  if (K.metricRadius <= 1e-4) K.metricRadius = 1.7;  // "not estimated": the SDK's default (~120 deg)
+  if (K.metricRadius <= 1e-4)
+    K.metricRadius = 1.7;  // "not estimated": the SDK's default (~120 deg)
 
   out.camera_T_depth = parseRt(member(cam, path, "Rt"), path + ".Rt");
   return out;
@@ -98,23 +99,34 @@ Intrinsics applyMode(const Intrinsics& raw, const ModeInfo& m, bool pixelized) {
 
 const char* toString(DepthMode m) noexcept {
   switch (m) {
-    case DepthMode::Nfov2x2Binned: return "NFOV_2X2BINNED";
-    case DepthMode::NfovUnbinned: return "NFOV_UNBINNED";
-    case DepthMode::Wfov2x2Binned: return "WFOV_2X2BINNED";
-    case DepthMode::WfovUnbinned: return "WFOV_UNBINNED";
-    case DepthMode::PassiveIr: return "PASSIVE_IR";
+    case DepthMode::Nfov2x2Binned:
+      return "NFOV_2X2BINNED";
+    case DepthMode::NfovUnbinned:
+      return "NFOV_UNBINNED";
+    case DepthMode::Wfov2x2Binned:
+      return "WFOV_2X2BINNED";
+    case DepthMode::WfovUnbinned:
+      return "WFOV_UNBINNED";
+    case DepthMode::PassiveIr:
+      return "PASSIVE_IR";
   }
   return "?";
 }
 
 const char* toString(ColorResolution r) noexcept {
   switch (r) {
-    case ColorResolution::R720p: return "720P";
-    case ColorResolution::R1080p: return "1080P";
-    case ColorResolution::R1440p: return "1440P";
-    case ColorResolution::R1536p: return "1536P";
-    case ColorResolution::R2160p: return "2160P";
-    case ColorResolution::R3072p: return "3072P";
+    case ColorResolution::R720p:
+      return "720P";
+    case ColorResolution::R1080p:
+      return "1080P";
+    case ColorResolution::R1440p:
+      return "1440P";
+    case ColorResolution::R1536p:
+      return "1536P";
+    case ColorResolution::R2160p:
+      return "2160P";
+    case ColorResolution::R3072p:
+      return "3072P";
   }
   return "?";
 }
@@ -122,22 +134,32 @@ const char* toString(ColorResolution r) noexcept {
 namespace {
 ModeInfo depthModeInfo(DepthMode m) {
   switch (m) {
-    case DepthMode::Nfov2x2Binned: return {512, 512, 96, 90, 320, 288};
-    case DepthMode::NfovUnbinned: return {1024, 1024, 192, 180, 640, 576};
-    case DepthMode::Wfov2x2Binned: return {512, 512, 0, 0, 512, 512};
+    case DepthMode::Nfov2x2Binned:
+      return {512, 512, 96, 90, 320, 288};
+    case DepthMode::NfovUnbinned:
+      return {1024, 1024, 192, 180, 640, 576};
+    case DepthMode::Wfov2x2Binned:
+      return {512, 512, 0, 0, 512, 512};
     case DepthMode::WfovUnbinned:
-    case DepthMode::PassiveIr: return {1024, 1024, 0, 0, 1024, 1024};
+    case DepthMode::PassiveIr:
+      return {1024, 1024, 0, 0, 1024, 1024};
   }
   return {};
 }
 ModeInfo colorModeInfo(ColorResolution r) {
   switch (r) {
-    case ColorResolution::R720p: return {1280, 960, 0, 120, 1280, 720};
-    case ColorResolution::R1080p: return {1920, 1440, 0, 180, 1920, 1080};
-    case ColorResolution::R1440p: return {2560, 1920, 0, 240, 2560, 1440};
-    case ColorResolution::R1536p: return {2048, 1536, 0, 0, 2048, 1536};
-    case ColorResolution::R2160p: return {3840, 2880, 0, 360, 3840, 2160};
-    case ColorResolution::R3072p: return {4096, 3072, 0, 0, 4096, 3072};
+    case ColorResolution::R720p:
+      return {1280, 960, 0, 120, 1280, 720};
+    case ColorResolution::R1080p:
+      return {1920, 1440, 0, 180, 1920, 1080};
+    case ColorResolution::R1440p:
+      return {2560, 1920, 0, 240, 2560, 1440};
+    case ColorResolution::R1536p:
+      return {2048, 1536, 0, 0, 2048, 1536};
+    case ColorResolution::R2160p:
+      return {3840, 2880, 0, 360, 3840, 2160};
+    case ColorResolution::R3072p:
+      return {4096, 3072, 0, 0, 4096, 3072};
   }
   return {};
 }
@@ -175,12 +197,9 @@ Expected<Intrinsics> colorModeIntrinsics(const RawCamera& color, ColorResolution
 
 Expected<DeviceCalibration> parseK4aCalibration(std::string_view text, std::string_view source) {
   const std::string where = std::string(source) + ": ";
-  json doc;
-  try {
-    doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    return makeError(where + "not valid JSON at byte " + std::to_string(e.byte));
-  }
+  auto parsed = parseDocument(text, where);
+  if (!parsed.ok()) return parsed.error();
+  const json& doc = *parsed;
   try {
     DeviceCalibration out;
     const json& info = member(doc, "", "CalibrationInformation");
@@ -220,8 +239,8 @@ namespace {
 json rtJson(const Se3& T) {
   const Mat3 R = T.rotationMatrix();
   const Vec3 t = T.translation() / 1000.0;  // mm -> metres
-  return {{"Rotation", {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1),
-                        R(2, 2)}},
+  return {{"Rotation",
+           {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)}},
           {"Translation", {t.x(), t.y(), t.z()}}};
 }
 

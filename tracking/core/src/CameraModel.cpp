@@ -54,7 +54,7 @@ bool project(const Intrinsics& K, const Vec3& p, Vec2& uv, Mat23* J) noexcept {
   Mat2 Jxy;
   if (!projectNormalized(K, xy, uv, J != nullptr ? &Jxy : nullptr)) return false;
   if (J != nullptr) {
-    Mat23 dxy;  // d(xy)/d(p)
+    Mat23 dxy;                     // d(xy)/d(p)
     dxy << iz, 0.0, -xy.x() * iz,  //
         0.0, iz, -xy.y() * iz;
     *J = Jxy * dxy;

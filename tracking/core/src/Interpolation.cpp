@@ -14,8 +14,7 @@ std::optional<Se3> interpolatePose(const TimedPose& a, const TimedPose& b, std::
                                    std::int64_t maxExtrapolationUs) noexcept {
   if (b.tUs <= a.tUs) return std::nullopt;
   if (tUs < a.tUs - maxExtrapolationUs || tUs > b.tUs + maxExtrapolationUs) return std::nullopt;
-  const double alpha =
-      static_cast<double>(tUs - a.tUs) / static_cast<double>(b.tUs - a.tUs);
+  const double alpha = static_cast<double>(tUs - a.tUs) / static_cast<double>(b.tUs - a.tUs);
   const Vec3 t = a.pose.translation() + alpha * (b.pose.translation() - a.pose.translation());
   return Se3(slerp(a.pose.rotation(), b.pose.rotation(), alpha), t);
 }

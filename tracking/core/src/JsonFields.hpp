@@ -8,6 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+
+#include "nasion/tracking/core/Expected.hpp"
 
 namespace nasion::core::json_fields {
 
@@ -58,6 +61,19 @@ std::array<double, N> numbers(const json& v, const std::string& path) {
   std::array<double, N> out{};
   for (std::size_t i = 0; i < N; ++i) out[i] = number(v[i], path + "[" + std::to_string(i) + "]");
   return out;
+}
+
+// Parses a whole document. Syntax errors name the byte offset; numbers that overflow a double
+// (nlohmann reports them as out_of_range, not parse_error: found by the fuzzer) name the field
+// text. `where` prefixes the message ("file: ").
+inline Expected<json> parseDocument(std::string_view text, const std::string& where) {
+  try {
+    return json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    return makeError(where + "not valid JSON at byte " + std::to_string(e.byte));
+  } catch (const json::exception& e) {
+    return makeError(where + "not valid JSON: " + e.what());
+  }
 }
 
 }  // namespace nasion::core::json_fields

@@ -64,7 +64,9 @@ Mat3 hat(const Vec3& w) noexcept {
   return W;
 }
 
-Vec3 vee(const Mat3& W) noexcept { return {W(2, 1), W(0, 2), W(1, 0)}; }
+Vec3 vee(const Mat3& W) noexcept {
+  return {W(2, 1), W(0, 2), W(1, 0)};
+}
 
 Mat3 leftJacobianSo3(const Vec3& phi) noexcept {
   const double t = phi.norm();
@@ -114,7 +116,9 @@ Quat quaternionFromMatrix(const Mat3& R) noexcept {
   return Quat(Rn).normalized();
 }
 
-Mat3 matrixFromQuaternion(const Quat& q) noexcept { return q.normalized().toRotationMatrix(); }
+Mat3 matrixFromQuaternion(const Quat& q) noexcept {
+  return q.normalized().toRotationMatrix();
+}
 
 double orthonormalityError(const Mat3& R) noexcept {
   if (!R.allFinite() || R.determinant() <= 0.0) return std::numeric_limits<double>::infinity();

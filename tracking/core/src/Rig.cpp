@@ -25,7 +25,8 @@ Se3 parsePose(const json& v, const std::string& path) {
   const auto q = numbers<4>(member(v, path, "q_wxyz"), path + ".q_wxyz");
   const auto t = numbers<3>(member(v, path, "t_mm"), path + ".t_mm");
   const Quat quat(q[0], q[1], q[2], q[3]);
-  if (std::abs(quat.norm() - 1.0) > kMaxQuatNormError) fail(path + ".q_wxyz", "not a unit quaternion");
+  if (std::abs(quat.norm() - 1.0) > kMaxQuatNormError)
+    fail(path + ".q_wxyz", "not a unit quaternion");
   return {quat, Vec3(t[0], t[1], t[2])};
 }
 
@@ -42,12 +43,9 @@ RigDevice parseDevice(const json& v, const std::string& path) {
 
 Expected<RigCalibration> parseRig(std::string_view text, std::string_view source) {
   const std::string where = std::string(source) + ": ";
-  json doc;
-  try {
-    doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    return makeError(where + "not valid JSON at byte " + std::to_string(e.byte));
-  }
+  auto parsed = parseDocument(text, where);
+  if (!parsed.ok()) return parsed.error();
+  const json& doc = *parsed;
   try {
     const json& format = member(doc, "", "format");
     if (!format.is_string() || format.get_ref<const std::string&>() != kFormat) {
@@ -73,7 +71,8 @@ std::string serializeRig(const RigCalibration& rig) {
       {"format", kFormat},
       {"version", kRigFormatVersion},
       {"ref_T_sub", poseJson(rig.ref_T_sub)},
-      {"master", {{"serial", rig.master.serial}, {"color_T_depth", poseJson(rig.master.color_T_depth)}}},
+      {"master",
+       {{"serial", rig.master.serial}, {"color_T_depth", poseJson(rig.master.color_T_depth)}}},
       {"subordinate",
        {{"serial", rig.subordinate.serial},
         {"color_T_depth", poseJson(rig.subordinate.color_T_depth)}}}};

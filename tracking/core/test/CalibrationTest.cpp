@@ -156,7 +156,10 @@ TEST(Calibration, ErrorsNameTheFileAndTheField) {
       {"no root", [](json& j) { j.erase("CalibrationInformation"); },
        "CalibrationInformation: missing"},
       {"root not object", [](json& j) { j = json::array(); }, "(document): expected an object"},
-      {"no params", [](json& j) { j["CalibrationInformation"]["Cameras"][1]["Intrinsics"].erase("ModelParameters"); },
+      {"no params",
+       [](json& j) {
+         j["CalibrationInformation"]["Cameras"][1]["Intrinsics"].erase("ModelParameters");
+       },
        cam1 + ".Intrinsics.ModelParameters: missing"},
       {"short params",
        [](json& j) {
@@ -166,27 +169,41 @@ TEST(Calibration, ErrorsNameTheFileAndTheField) {
        },
        cam1 + ".Intrinsics.ModelParameters: expected 14 numbers (ModelParameterCount), found 12"},
       {"string param",
-       [](json& j) { j["CalibrationInformation"]["Cameras"][1]["Intrinsics"]["ModelParameters"][3] = "x"; },
+       [](json& j) {
+         j["CalibrationInformation"]["Cameras"][1]["Intrinsics"]["ModelParameters"][3] = "x";
+       },
        cam1 + ".Intrinsics.ModelParameters[3]: expected a number"},
-      {"count", [](json& j) { j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelParameterCount"] = 4; },
-       "CalibrationInformation.Cameras[0].Intrinsics.ModelParameterCount: expected an integer in [14, 15]"},
+      {"count",
+       [](json& j) {
+         j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelParameterCount"] = 4;
+       },
+       "CalibrationInformation.Cameras[0].Intrinsics.ModelParameterCount: expected an integer in "
+       "[14, 15]"},
       {"lens model",
-       [](json& j) { j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelType"] = "CALIBRATION_LensDistortionModelTheta"; },
+       [](json& j) {
+         j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelType"] =
+             "CALIBRATION_LensDistortionModelTheta";
+       },
        "CalibrationInformation.Cameras[0].Intrinsics.ModelType: unsupported lens model"},
       {"negative fx",
-       [](json& j) { j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelParameters"][2] = -0.5; },
+       [](json& j) {
+         j["CalibrationInformation"]["Cameras"][0]["Intrinsics"]["ModelParameters"][2] = -0.5;
+       },
        "ModelParameters: fx and fy"},
       {"translation",
        [](json& j) { j["CalibrationInformation"]["Cameras"][1]["Rt"]["Translation"].erase(0); },
        cam1 + ".Rt.Translation: expected 3 numbers, found 2"},
-      {"rotation", [](json& j) { j["CalibrationInformation"]["Cameras"][1]["Rt"]["Rotation"][0] = 2.0; },
+      {"rotation",
+       [](json& j) { j["CalibrationInformation"]["Cameras"][1]["Rt"]["Rotation"][0] = 2.0; },
        cam1 + ".Rt.Rotation: not a rotation matrix"},
-      {"no Rt", [](json& j) { j["CalibrationInformation"]["Cameras"][1].erase("Rt"); }, cam1 + ".Rt: missing"},
+      {"no Rt", [](json& j) { j["CalibrationInformation"]["Cameras"][1].erase("Rt"); },
+       cam1 + ".Rt: missing"},
       {"width", [](json& j) { j["CalibrationInformation"]["Cameras"][0]["SensorWidth"] = 1.5; },
        "CalibrationInformation.Cameras[0].SensorWidth: expected an integer"},
       {"radius", [](json& j) { j["CalibrationInformation"]["Cameras"][0]["MetricRadius"] = "big"; },
        "CalibrationInformation.Cameras[0].MetricRadius: expected a number"},
-      {"no depth", [](json& j) { j["CalibrationInformation"]["Cameras"][0]["Location"] = "elsewhere"; },
+      {"no depth",
+       [](json& j) { j["CalibrationInformation"]["Cameras"][0]["Location"] = "elsewhere"; },
        "CalibrationInformation.Cameras: no camera with Location CALIBRATION_CameraLocationD0"},
       {"no color", [](json& j) { j["CalibrationInformation"]["Cameras"].erase(1); },
        "no camera with Location CALIBRATION_CameraLocationPV0"},
@@ -213,6 +230,10 @@ TEST(Calibration, MalformedJsonNamesTheByteOffset) {
   EXPECT_NE(r.error().message.find("cut.json: not valid JSON at byte"), std::string::npos)
       << r.error().message;
   EXPECT_FALSE(parseK4aCalibration("", "empty.json").ok());
+  // A number too large for a double is reported, not thrown (found by the fuzzer).
+  const auto overflow = parseK4aCalibration("{\"CalibrationInformation\": 1e999999}", "big.json");
+  ASSERT_FALSE(overflow.ok());
+  EXPECT_NE(overflow.error().message.find("big.json: not valid JSON"), std::string::npos);
   EXPECT_FALSE(parseK4aCalibration(std::string("\0\xff{", 3), "bin.json").ok());
 }
 

@@ -29,7 +29,8 @@ std::vector<std::pair<std::string, Intrinsics>> allModes() {
   for (const char* dev : {"k4a-device-a.json", "k4a-device-b.json"}) {
     const DeviceCalibration cal = fixture(dev);
     for (DepthMode m : kAllDepthModes) {
-      out.emplace_back(std::string(dev) + " depth " + toString(m), *depthModeIntrinsics(cal.depth, m));
+      out.emplace_back(std::string(dev) + " depth " + toString(m),
+                       *depthModeIntrinsics(cal.depth, m));
     }
     for (ColorResolution r : kAllColorResolutions) {
       out.emplace_back(std::string(dev) + " color " + toString(r),
@@ -72,10 +73,10 @@ TEST(CameraModel, ValidityRulesAreTheSdks) {
   K.cy = 288.0;
   K.metricRadius = 1.0;
   Vec2 uv;
-  EXPECT_FALSE(project(K, Vec3(0, 0, 0), uv));       // z = 0
-  EXPECT_FALSE(project(K, Vec3(0, 0, -100), uv));    // behind the camera
-  EXPECT_TRUE(project(K, Vec3(99, 0, 100), uv));     // r = 0.99 < 1
-  EXPECT_FALSE(project(K, Vec3(101, 0, 100), uv));   // r = 1.01 > metric radius
+  EXPECT_FALSE(project(K, Vec3(0, 0, 0), uv));      // z = 0
+  EXPECT_FALSE(project(K, Vec3(0, 0, -100), uv));   // behind the camera
+  EXPECT_TRUE(project(K, Vec3(99, 0, 100), uv));    // r = 0.99 < 1
+  EXPECT_FALSE(project(K, Vec3(101, 0, 100), uv));  // r = 1.01 > metric radius
   EXPECT_FALSE(project(K, Vec3(std::nan(""), 0, 100), uv));
   Vec3 p;
   EXPECT_FALSE(unproject(K, Vec2(320, 288), 0.0, p));  // depth 0 means invalid, as in the SDK
@@ -131,8 +132,8 @@ TEST(CameraModel, UnprojectProjectRoundTripOverEveryModesWholeImage) {
     EXPECT_LT(maxErr, 1e-6) << name;
     // NFOV and color images lie inside the lens' metric radius: every pixel must unproject. The
     // WFOV images' corners are outside the 120-degree circle, as on the device.
-    const bool wfov = name.find("WFOV") != std::string::npos ||
-                      name.find("PASSIVE_IR") != std::string::npos;
+    const bool wfov =
+        name.find("WFOV") != std::string::npos || name.find("PASSIVE_IR") != std::string::npos;
     const double fraction = static_cast<double>(valid) / static_cast<double>(total);
     if (wfov) {
       EXPECT_GT(fraction, 0.75) << name;

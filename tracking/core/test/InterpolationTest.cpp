@@ -85,8 +85,7 @@ TEST(RotationAveraging, WeightsSelectAndNoiseAverages) {
     samples.push_back(truth * expSo3(Vec3(n(test::rng()), n(test::rng()), n(test::rng()))));
     w.push_back(1.0);
   }
-  EXPECT_LT(logSo3(truth.conjugate() * *averageRotations(samples, w)).norm(),
-            0.1 * M_PI / 180.0);
+  EXPECT_LT(logSo3(truth.conjugate() * *averageRotations(samples, w)).norm(), 0.1 * M_PI / 180.0);
 }
 
 TEST(RotationAveraging, RejectsBadInput) {

@@ -32,7 +32,8 @@ inline Vec3 randomRotationVector(double maxAngle = 3.14159) {
 }
 
 inline Se3 randomSe3(double maxTranslationMm = 1000.0, double maxAngle = 3.14159) {
-  return {expSo3(randomRotationVector(maxAngle)), randomUnitVector() * uniform(0, maxTranslationMm)};
+  return {expSo3(randomRotationVector(maxAngle)),
+          randomUnitVector() * uniform(0, maxTranslationMm)};
 }
 
 // d f / d x at x = 0 by central differences; f maps R^N -> R^M.
@@ -52,8 +53,10 @@ template <class A, class B>
   const double err = (a - b).cwiseAbs().maxCoeff();
   const double scale = std::max(1.0, b.cwiseAbs().maxCoeff());
   if (err <= tol * scale) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "max |a - b| = " << err << " > " << tol << " * " << scale
-                                       << "\na =\n" << a << "\nb =\n" << b;
+  return ::testing::AssertionFailure()
+         << "max |a - b| = " << err << " > " << tol << " * " << scale << "\na =\n"
+         << a << "\nb =\n"
+         << b;
 }
 
 inline ::testing::AssertionResult posesNear(const Se3& a, const Se3& b, double tolMm,
@@ -61,8 +64,8 @@ inline ::testing::AssertionResult posesNear(const Se3& a, const Se3& b, double t
   const double dt = (a.translation() - b.translation()).norm();
   const double dr = logSo3(a.rotation().conjugate() * b.rotation()).norm();
   if (dt <= tolMm && dr <= tolRad) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "translation differs by " << dt << " mm, rotation by "
-                                       << dr << " rad";
+  return ::testing::AssertionFailure()
+         << "translation differs by " << dt << " mm, rotation by " << dr << " rad";
 }
 
 }  // namespace nasion::core::test

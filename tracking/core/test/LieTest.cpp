@@ -17,8 +17,8 @@ using test::randomSe3;
 
 constexpr int kTrials = 500;
 // Angles that exercise every small-angle branch of the series expansions and the general case.
-constexpr double kAngles[] = {0.0, 1e-9, 1e-6, 1e-3, 0.03, 0.05, 0.085, 0.095, 0.12, 0.14,
-                              0.5, 1.0, 2.0, 3.0, 3.1};
+constexpr double kAngles[] = {0.0,  1e-9, 1e-6, 1e-3, 0.03, 0.05, 0.085, 0.095,
+                              0.12, 0.14, 0.5,  1.0,  2.0,  3.0,  3.1};
 
 Vec6 randomTangent(double angle, double maxRhoMm = 500.0) {
   Vec6 xi;
@@ -99,11 +99,11 @@ TEST(So3, JacobiansMatchNumerical) {
 
       Mat3 Jlog;
       const Vec3 l = logSo3(q, &Jlog);
-      const auto numLog = numericJacobian<3, 3>(
-          [&](const Vec3& d) { return Vec3(logSo3(expSo3(d) * q) - l); });
+      const auto numLog =
+          numericJacobian<3, 3>([&](const Vec3& d) { return Vec3(logSo3(expSo3(d) * q) - l); });
       EXPECT_TRUE(matricesNear(Jlog, numLog, 1e-7)) << "log, angle " << angle;
-      EXPECT_TRUE(matricesNear(leftJacobianSo3(phi) * leftJacobianInvSo3(phi),
-                               Mat3::Identity(), 1e-12));
+      EXPECT_TRUE(
+          matricesNear(leftJacobianSo3(phi) * leftJacobianInvSo3(phi), Mat3::Identity(), 1e-12));
     }
   }
 }
@@ -182,8 +182,8 @@ TEST(Se3, JacobiansMatchNumerical) {
       const auto numLog =
           numericJacobian<6, 6>([&](const Vec6& d) { return Vec6(E.plus(d).log() - l); });
       EXPECT_TRUE(matricesNear(Jlog, numLog, 1e-6)) << "log, angle " << angle;
-      EXPECT_TRUE(matricesNear(leftJacobianSe3(xi) * leftJacobianInvSe3(xi), Mat6::Identity(),
-                               1e-10));
+      EXPECT_TRUE(
+          matricesNear(leftJacobianSe3(xi) * leftJacobianInvSe3(xi), Mat6::Identity(), 1e-10));
     }
   }
 }

@@ -67,10 +67,15 @@ TEST(Rig, ErrorsNameTheField) {
       {[](json& j) { j["format"] = "other"; }, "format: expected \"nasion.rig\""},
       {[](json& j) { j["version"] = 2; }, "version: unsupported version 2"},
       {[](json& j) { j.erase("ref_T_sub"); }, "ref_T_sub: missing"},
-      {[](json& j) { j["ref_T_sub"]["t_mm"].erase(0); }, "ref_T_sub.t_mm: expected 3 numbers, found 2"},
-      {[](json& j) { j["ref_T_sub"]["q_wxyz"] = {1, 1, 0, 0}; }, "ref_T_sub.q_wxyz: not a unit quaternion"},
+      {[](json& j) { j["ref_T_sub"]["t_mm"].erase(0); },
+       "ref_T_sub.t_mm: expected 3 numbers, found 2"},
+      {[](json& j) {
+         j["ref_T_sub"]["q_wxyz"] = {1, 1, 0, 0};
+       },
+       "ref_T_sub.q_wxyz: not a unit quaternion"},
       {[](json& j) { j["master"]["serial"] = 5; }, "master.serial: expected a string"},
-      {[](json& j) { j["subordinate"].erase("color_T_depth"); }, "subordinate.color_T_depth: missing"},
+      {[](json& j) { j["subordinate"].erase("color_T_depth"); },
+       "subordinate.color_T_depth: missing"},
       {[](json& j) { j["subordinate"]["color_T_depth"]["q_wxyz"][2] = nullptr; },
        "subordinate.color_T_depth.q_wxyz[2]: expected a number"},
   };

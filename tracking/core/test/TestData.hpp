@@ -18,6 +18,8 @@ inline std::string readFile(const std::string& path) {
   return ss.str();
 }
 
-inline std::string readData(const std::string& relative) { return readFile(dataPath(relative)); }
+inline std::string readData(const std::string& relative) {
+  return readFile(dataPath(relative));
+}
 
 }  // namespace nasion::core::test

@@ -1,7 +1,8 @@
 // An Azure Kinect device's factory calibration (the calibration.json that the device stores and
 // that k4arecorder attaches to every recording), and its conversion to per-mode pixel intrinsics.
 //
-// Facts from the SDK (src/calibration/calibration.c, src/transformation/mode_specific_calibration.c):
+// Facts from the SDK (src/calibration/calibration.c,
+// src/transformation/mode_specific_calibration.c):
 // - CalibrationInformation.Cameras[] holds one entry per camera, found by Location:
 //   "CALIBRATION_CameraLocationD0" (depth) and "CALIBRATION_CameraLocationPV0" (color).
 // - Intrinsics.ModelParameters are normalised to the raw sensor (SensorWidth x SensorHeight:
