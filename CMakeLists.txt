@@ -11,6 +11,7 @@ project(nasion VERSION 0.1.0 LANGUAGES CXX)
 option(NASION_WERROR "Treat warnings as errors" OFF)
 option(NASION_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(NASION_SANITIZE "Build with ASan+UBSan" OFF)
+option(NASION_TESTS "Build the tests (needs toolchain/packages-test.txt)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -29,7 +30,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 enable_testing()
-if(NOT NASION_FUZZ)
+if(NASION_TESTS AND NOT NASION_FUZZ)
   find_package(GTest REQUIRED)
   nasion_find_opencv(core calib3d)  # test reference for the camera model
 endif()

@@ -1,5 +1,8 @@
 # Cross-layer tests: hil/ (recorded streams), integration/ (processes over DDS), fuzz/, bench/.
 # Unit tests live beside the code they test.
+if(NOT NASION_TESTS)
+  return()
+endif()
 if(NOT NASION_FUZZ)
   add_library(nasion_fuzz_replay STATIC fuzz/Replay.cpp)
   target_compile_options(nasion_fuzz_replay PRIVATE ${NASION_WARNINGS})

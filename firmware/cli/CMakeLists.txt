@@ -2,5 +2,5 @@ add_executable(nasion Main.cpp Inspect.cpp Bench.cpp)
 target_link_libraries(nasion PRIVATE nasion::tracking_core nlohmann_json::nlohmann_json)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 
-nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nasion::tracking_core
+nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nlohmann_json::nlohmann_json
   ARGS $<TARGET_FILE:nasion>)
