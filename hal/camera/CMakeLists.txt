@@ -1,0 +1,8 @@
+# hal/camera: the capture-source interface, captures, the frame pool, and the backends.
+nasion_add_library(hal_camera
+  SOURCES src/Camera.cpp src/FramePool.cpp
+  PUBLIC_DEPS nasion::tracking_core)
+
+nasion_add_unit_test(hal.frame_pool SOURCES test/FramePoolTest.cpp LIBS nasion::hal_camera)
+
+add_subdirectory(mkv)

@@ -1,0 +1,791 @@
+// The allocation-free EBML reader for Azure Kinect recordings; see MkvReader.hpp.
+#include "nasion/hal/camera/mkv/MkvReader.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+
+#include "nasion/hal/camera/mkv/K4aFormat.hpp"
+
+namespace nasion::hal::mkv {
+
+using core::makeError;
+using core::Ok;
+using core::Status;
+
+namespace {
+
+constexpr std::size_t kCacheBytes = 64 * 1024;
+constexpr std::uint64_t kMaxMetadataElement = 64ull << 20;  // Tracks, Tags, ...: 64 MiB at most
+constexpr std::uint64_t kMaxFrameBytes = 256ull << 20;
+
+std::string hexId(std::uint32_t id) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%X", id);
+  return buf;
+}
+
+bool isLevel1(std::uint32_t id) {
+  using namespace id;  // NOLINT(google-build-using-namespace)
+  return id == kCluster || id == kCues || id == kTags || id == kAttachments || id == kTracks ||
+         id == kInfo || id == kSeekHead || id == kChapters;
+}
+
+std::uint64_t beUint(const std::uint8_t* p, std::size_t n) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < n; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+}  // namespace
+
+const TagInfo* RecordingInfo::findTag(std::string_view name) const noexcept {
+  for (const TagInfo& t : tags) {
+    if (t.name == name) return &t;
+  }
+  return nullptr;
+}
+
+int RecordingInfo::customTrackIndex(std::string_view name) const noexcept {
+  for (const auto& [n, i] : customTracks) {
+    if (n == name) return i;
+  }
+  return -1;
+}
+
+MkvReader::~MkvReader() {
+  if (m_fd >= 0) ::close(m_fd);
+}
+
+bool MkvReader::readBytes(std::uint64_t pos, void* dst, std::size_t n) noexcept {
+  if (pos + n > m_fileSize || pos + n < pos) return false;
+  if (n > kCacheBytes / 2) {  // large payloads go straight to the destination
+    auto* d = static_cast<std::uint8_t*>(dst);
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t r = ::pread(m_fd, d + done, n - done, static_cast<off_t>(pos + done));
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) return false;
+      done += static_cast<std::size_t>(r);
+    }
+    return true;
+  }
+  if (pos < m_cacheStart || pos + n > m_cacheStart + m_cacheLen) {
+    const std::uint64_t want = std::min<std::uint64_t>(kCacheBytes, m_fileSize - pos);
+    std::size_t got = 0;
+    while (got < want) {
+      const ssize_t r = ::pread(m_fd, m_cache.get() + got, want - got, static_cast<off_t>(pos + got));
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) break;
+      got += static_cast<std::size_t>(r);
+    }
+    m_cacheStart = pos;
+    m_cacheLen = got;
+    if (got < n) return false;
+  }
+  std::memcpy(dst, m_cache.get() + (pos - m_cacheStart), n);
+  return true;
+}
+
+MkvReader::HeaderStatus MkvReader::readElement(std::uint64_t pos, std::uint64_t parentEnd,
+                                               Element& e) noexcept {
+  std::uint8_t b[12];
+  const std::size_t avail = static_cast<std::size_t>(std::min<std::uint64_t>(12, m_fileSize - std::min(pos, m_fileSize)));
+  if (avail == 0 || pos >= parentEnd) return HeaderStatus::Eof;
+  if (!readBytes(pos, b, avail)) return HeaderStatus::Eof;
+  // ID: 1-4 bytes, marker bits kept.
+  int idLen = 0;
+  for (int i = 0; i < 4; ++i) {
+    if (b[0] & (0x80 >> i)) {
+      idLen = i + 1;
+      break;
+    }
+  }
+  if (idLen == 0 || static_cast<std::size_t>(idLen) >= avail) {
+    return idLen == 0 ? HeaderStatus::Bad : HeaderStatus::Eof;
+  }
+  e.id = static_cast<std::uint32_t>(beUint(b, static_cast<std::size_t>(idLen)));
+  // Size: 1-8 bytes, marker stripped; all ones means unknown.
+  const std::uint8_t first = b[idLen];
+  int sizeLen = 0;
+  for (int i = 0; i < 8; ++i) {
+    if (first & (0x80 >> i)) {
+      sizeLen = i + 1;
+      break;
+    }
+  }
+  if (sizeLen == 0) return HeaderStatus::Bad;
+  if (static_cast<std::size_t>(idLen + sizeLen) > avail) return HeaderStatus::Eof;
+  std::uint64_t size = first & (0xFFu >> sizeLen);
+  bool allOnes = size == (0xFFu >> sizeLen);
+  for (int i = 1; i < sizeLen; ++i) {
+    size = (size << 8) | b[idLen + i];
+    allOnes = allOnes && b[idLen + i] == 0xFF;
+  }
+  e.offset = pos;
+  e.dataOffset = pos + static_cast<std::uint64_t>(idLen + sizeLen);
+  e.unknownSize = allOnes;
+  if (allOnes) {
+    e.size = parentEnd > e.dataOffset ? parentEnd - e.dataOffset : 0;
+  } else {
+    e.size = size;
+    if (e.dataOffset + size > parentEnd || e.dataOffset + size < e.dataOffset) {
+      return HeaderStatus::Bad;  // overruns its parent (or the file)
+    }
+  }
+  return HeaderStatus::Ok;
+}
+
+// Metadata parsing: start-up code, may allocate and returns errors naming the offset.
+struct ReaderParsing {
+  MkvReader& r;
+
+  core::Error fail(std::uint64_t offset, const std::string& what) {
+    return makeError(r.m_info.path + ": offset " + std::to_string(offset) + ": " + what);
+  }
+
+  // Iterates the children of e; calls f(child) for each.
+  template <class F>
+  Status children(const MkvReader::Element& e, const char* name, F&& f) {
+    std::uint64_t pos = e.dataOffset;
+    const std::uint64_t end = e.end();
+    while (pos < end) {
+      MkvReader::Element c;
+      const auto st = r.readElement(pos, end, c);
+      if (st != MkvReader::HeaderStatus::Ok) {
+        return fail(pos, std::string("damaged element inside ") + name);
+      }
+      if (c.unknownSize) return fail(pos, std::string("element of unknown size inside ") + name);
+      if (Status s = f(c); !s.ok()) return s;
+      pos = c.end();
+    }
+    return Ok{};
+  }
+
+  core::Expected<std::uint64_t> uint(const MkvReader::Element& e) {
+    if (e.size > 8) return fail(e.offset, "unsigned integer of " + std::to_string(e.size) + " bytes");
+    std::uint8_t b[8];
+    if (!r.readBytes(e.dataOffset, b, e.size)) return fail(e.offset, "unreadable integer");
+    return beUint(b, e.size);
+  }
+
+  core::Expected<double> flt(const MkvReader::Element& e) {
+    std::uint8_t b[8];
+    if ((e.size != 4 && e.size != 8) || !r.readBytes(e.dataOffset, b, e.size)) {
+      return fail(e.offset, "float of " + std::to_string(e.size) + " bytes");
+    }
+    if (e.size == 4) {
+      const auto u = static_cast<std::uint32_t>(beUint(b, 4));
+      float f;
+      std::memcpy(&f, &u, 4);
+      return static_cast<double>(f);
+    }
+    const std::uint64_t u = beUint(b, 8);
+    double d;
+    std::memcpy(&d, &u, 8);
+    return d;
+  }
+
+  core::Expected<std::string> str(const MkvReader::Element& e) {
+    if (e.size > kMaxMetadataElement) return fail(e.offset, "string too long");
+    std::string s(e.size, '\0');
+    if (!r.readBytes(e.dataOffset, s.data(), e.size)) return fail(e.offset, "unreadable string");
+    while (!s.empty() && s.back() == '\0') s.pop_back();  // EBML strings may be NUL-padded
+    return s;
+  }
+};
+
+Status MkvReader::parseHeader() {
+  ReaderParsing p{*this};
+  Element head;
+  if (readElement(0, m_fileSize, head) != HeaderStatus::Ok || head.id != id::kEbml) {
+    return p.fail(0, "not a Matroska file (no EBML header)");
+  }
+  std::string docType;
+  std::uint64_t readVersion = 1;
+  if (Status s = p.children(head, "EBML header",
+                            [&](const Element& c) -> Status {
+                              if (c.id == id::kDocType) {
+                                auto v = p.str(c);
+                                if (!v.ok()) return v.error();
+                                docType = *v;
+                              } else if (c.id == id::kDocTypeReadVersion) {
+                                auto v = p.uint(c);
+                                if (!v.ok()) return v.error();
+                                readVersion = *v;
+                              }
+                              return Ok{};
+                            });
+      !s.ok()) {
+    return s;
+  }
+  if (docType != "matroska") return p.fail(head.offset, "DocType is '" + docType + "', not matroska");
+  if (readVersion > 2) {
+    return p.fail(head.offset, "DocTypeReadVersion " + std::to_string(readVersion) + " > 2");
+  }
+  Element seg;
+  std::uint64_t pos = head.end();
+  // Skip Void/CRC between the header and the Segment.
+  for (;;) {
+    const auto st = readElement(pos, m_fileSize, seg);
+    if (st != HeaderStatus::Ok) return p.fail(pos, "no Segment after the EBML header");
+    if (seg.id == id::kSegment) break;
+    if (seg.id != id::kVoid && seg.id != id::kCrc32) {
+      return p.fail(pos, "expected the Segment, found element " + hexId(seg.id));
+    }
+    pos = seg.end();
+  }
+  m_segmentData = seg.dataOffset;
+  m_segmentEnd = seg.end();
+  m_info.segmentSizeKnown = !seg.unknownSize;
+
+  // Level-1 elements up to the first cluster; then those the SeekHead points to past it.
+  std::vector<std::uint64_t> seekTargets;
+  bool seen[4] = {false, false, false, false};  // Info, Tracks, Attachments, Tags
+  auto slot = [](std::uint32_t i) {
+    return i == id::kInfo ? 0 : i == id::kTracks ? 1 : i == id::kAttachments ? 2 : i == id::kTags ? 3 : -1;
+  };
+  pos = m_segmentData;
+  while (pos < m_segmentEnd) {
+    Element e;
+    const auto st = readElement(pos, m_segmentEnd, e);
+    if (st == HeaderStatus::Eof) break;
+    if (st == HeaderStatus::Bad) return p.fail(pos, "damaged top-level element");
+    if (e.id == id::kCluster) {
+      m_firstCluster = e.offset;
+      break;
+    }
+    if (e.unknownSize) return p.fail(pos, "top-level element " + hexId(e.id) + " of unknown size");
+    if (e.id == id::kSeekHead) {
+      Status s = p.children(e, "SeekHead", [&](const Element& seek) -> Status {
+        if (seek.id != 0x4DBB) return Ok{};
+        std::uint32_t target = 0;
+        std::uint64_t where = 0;
+        Status cs = p.children(seek, "Seek", [&](const Element& f) -> Status {
+          if (f.id == 0x53AB && f.size <= 4) {  // SeekID
+            std::uint8_t b[4];
+            if (!readBytes(f.dataOffset, b, f.size)) return p.fail(f.offset, "unreadable SeekID");
+            target = static_cast<std::uint32_t>(beUint(b, f.size));
+          } else if (f.id == 0x53AC) {  // SeekPosition
+            auto v = p.uint(f);
+            if (!v.ok()) return v.error();
+            where = *v;
+          }
+          return Ok{};
+        });
+        if (!cs.ok()) return cs;
+        if (slot(target) >= 0) seekTargets.push_back(m_segmentData + where);
+        return Ok{};
+      });
+      if (!s.ok()) return s;
+    } else if (slot(e.id) >= 0) {
+      if (!seen[slot(e.id)]) {
+        if (Status s = parseLevel1(e); !s.ok()) return s;
+        seen[slot(e.id)] = true;
+      }
+    }
+    pos = e.end();
+  }
+  if (m_firstCluster == 0) return p.fail(pos, "the recording contains no frames (no Cluster)");
+  for (std::uint64_t t : seekTargets) {
+    Element e;
+    if (t >= m_segmentEnd || readElement(t, m_segmentEnd, e) != HeaderStatus::Ok ||
+        slot(e.id) < 0 || e.unknownSize) {
+      continue;  // a stale SeekHead entry (e.g. a writer that died) is not fatal
+    }
+    if (!seen[slot(e.id)]) {
+      if (Status s = parseLevel1(e); !s.ok()) return s;
+      seen[slot(e.id)] = true;
+    }
+  }
+  if (!seen[1]) return p.fail(m_segmentData, "no Tracks element");
+  return interpret();
+}
+
+Status MkvReader::parseLevel1(const Element& e) {
+  ReaderParsing p{*this};
+  if (e.size > kMaxMetadataElement && e.id != id::kAttachments) {
+    return p.fail(e.offset, "element " + hexId(e.id) + " of " + std::to_string(e.size) + " bytes");
+  }
+  if (e.id == id::kInfo) {
+    return p.children(e, "Info", [&](const Element& c) -> Status {
+      if (c.id == id::kTimecodeScale) {
+        auto v = p.uint(c);
+        if (!v.ok()) return v.error();
+        if (*v == 0) return p.fail(c.offset, "TimecodeScale is 0");
+        m_timecodeScaleNs = *v;
+      } else if (c.id == id::kDuration) {
+        auto v = p.flt(c);
+        if (!v.ok()) return v.error();
+        m_info.durationUs = *v;
+      }
+      return Ok{};
+    });
+  }
+  if (e.id == id::kTracks) {
+    return p.children(e, "Tracks", [&](const Element& te) -> Status {
+      if (te.id != id::kTrackEntry) return Ok{};
+      TrackInfo t;
+      Status s = p.children(te, "TrackEntry", [&](const Element& c) -> Status {
+        switch (c.id) {
+          case id::kTrackNumber:
+          case id::kTrackUid:
+          case id::kTrackType:
+          case id::kDefaultDuration: {
+            auto v = p.uint(c);
+            if (!v.ok()) return v.error();
+            if (c.id == id::kTrackNumber) t.number = *v;
+            if (c.id == id::kTrackUid) t.uid = *v;
+            if (c.id == id::kTrackType) t.type = static_cast<std::uint8_t>(*v);
+            if (c.id == id::kDefaultDuration) t.defaultDurationNs = *v;
+            return Ok{};
+          }
+          case id::kTrackName:
+          case id::kCodecId: {
+            auto v = p.str(c);
+            if (!v.ok()) return v.error();
+            (c.id == id::kTrackName ? t.name : t.codecId) = *v;
+            return Ok{};
+          }
+          case id::kCodecPrivate: {
+            if (c.size > 1 << 20) return p.fail(c.offset, "CodecPrivate too large");
+            t.codecPrivate.resize(c.size);
+            if (!readBytes(c.dataOffset, t.codecPrivate.data(), c.size)) {
+              return p.fail(c.offset, "unreadable CodecPrivate");
+            }
+            return Ok{};
+          }
+          case id::kVideo:
+            return p.children(c, "Video", [&](const Element& v) -> Status {
+              if (v.id != id::kPixelWidth && v.id != id::kPixelHeight) return Ok{};
+              auto n = p.uint(v);
+              if (!n.ok()) return n.error();
+              if (*n > 65536) return p.fail(v.offset, "pixel size " + std::to_string(*n));
+              (v.id == id::kPixelWidth ? t.pixelWidth : t.pixelHeight) = static_cast<int>(*n);
+              return Ok{};
+            });
+          default: return Ok{};
+        }
+      });
+      if (!s.ok()) return s;
+      if (t.number == 0) return p.fail(te.offset, "TrackEntry without TrackNumber");
+      m_info.tracks.push_back(std::move(t));
+      return Ok{};
+    });
+  }
+  if (e.id == id::kTags) {
+    return p.children(e, "Tags", [&](const Element& tg) -> Status {
+      if (tg.id != id::kTag) return Ok{};
+      TagInfo target;
+      std::vector<TagInfo> simple;
+      Status s = p.children(tg, "Tag", [&](const Element& c) -> Status {
+        if (c.id == id::kTargets) {
+          return p.children(c, "Targets", [&](const Element& t) -> Status {
+            if (t.id == id::kTargetType) {
+              auto v = p.str(t);
+              if (!v.ok()) return v.error();
+              target.targetType = *v;
+            } else if (t.id == id::kTagTrackUid || t.id == id::kTagAttachmentUid) {
+              auto v = p.uint(t);
+              if (!v.ok()) return v.error();
+              (t.id == id::kTagTrackUid ? target.trackUid : target.attachmentUid) = *v;
+            }
+            return Ok{};
+          });
+        }
+        if (c.id == id::kSimpleTag) {
+          TagInfo one;
+          Status ss = p.children(c, "SimpleTag", [&](const Element& t) -> Status {
+            if (t.id != id::kTagName && t.id != id::kTagString) return Ok{};
+            auto v = p.str(t);
+            if (!v.ok()) return v.error();
+            (t.id == id::kTagName ? one.name : one.value) = *v;
+            return Ok{};
+          });
+          if (!ss.ok()) return ss;
+          simple.push_back(std::move(one));
+        }
+        return Ok{};
+      });
+      if (!s.ok()) return s;
+      for (TagInfo& one : simple) {
+        one.targetType = target.targetType;
+        one.trackUid = target.trackUid;
+        one.attachmentUid = target.attachmentUid;
+        m_info.tags.push_back(std::move(one));
+      }
+      return Ok{};
+    });
+  }
+  if (e.id == id::kAttachments) {
+    return p.children(e, "Attachments", [&](const Element& af) -> Status {
+      if (af.id != id::kAttachedFile) return Ok{};
+      AttachmentInfo a;
+      Status s = p.children(af, "AttachedFile", [&](const Element& c) -> Status {
+        if (c.id == id::kFileName || c.id == id::kFileMime) {
+          auto v = p.str(c);
+          if (!v.ok()) return v.error();
+          (c.id == id::kFileName ? a.fileName : a.mimeType) = *v;
+        } else if (c.id == id::kFileUid) {
+          auto v = p.uint(c);
+          if (!v.ok()) return v.error();
+          a.uid = *v;
+        } else if (c.id == id::kFileData) {
+          a.dataOffset = c.dataOffset;
+          a.dataSize = c.size;
+        }
+        return Ok{};
+      });
+      if (!s.ok()) return s;
+      m_info.attachments.push_back(std::move(a));
+      return Ok{};
+    });
+  }
+  return Ok{};
+}
+
+namespace {
+
+core::Expected<std::int64_t> parseInt(const RecordingInfo& info, const TagInfo& t) {
+  std::int64_t v = 0;
+  const char* b = t.value.data();
+  const char* e = b + t.value.size();
+  const auto [ptr, ec] = std::from_chars(b, e, v);
+  if (ec != std::errc() || ptr != e) {
+    return makeError(info.path + ": tag " + t.name + " contains invalid value '" + t.value + "'");
+  }
+  return v;
+}
+
+}  // namespace
+
+Status MkvReader::interpret() {
+  RecordingInfo& in = m_info;
+  ReaderParsing p{*this};
+  auto findTrack = [&](std::string_view tagName, std::initializer_list<std::string_view> names) {
+    if (const TagInfo* t = in.findTag(tagName)) {
+      std::uint64_t uid = t->targetType == "TRACK" ? t->trackUid : 0;
+      if (uid == 0) std::from_chars(t->value.data(), t->value.data() + t->value.size(), uid);
+      for (std::size_t i = 0; i < in.tracks.size(); ++i) {
+        if (uid != 0 && in.tracks[i].uid == uid) return static_cast<int>(i);
+      }
+    }
+    for (std::size_t i = 0; i < in.tracks.size(); ++i) {
+      for (auto n : names) {
+        if (in.tracks[i].name == n) return static_cast<int>(i);
+      }
+    }
+    return -1;
+  };
+  in.colorTrack = findTrack(tag::kColorTrack, {kTrackColor});
+  in.depthTrack = findTrack(tag::kDepthTrack, {kTrackDepth});
+  in.irTrack = findTrack(tag::kIrTrack, {kTrackIr, kTrackIrLegacy});
+  in.imuTrack = findTrack(tag::kImuTrack, {kTrackImu});
+  for (const TagInfo& t : in.tags) {
+    if (t.name.rfind(kCustomTrackTagPrefix, 0) != 0) continue;
+    std::uint64_t uid = t.trackUid;
+    if (uid == 0) std::from_chars(t.value.data(), t.value.data() + t.value.size(), uid);
+    for (std::size_t i = 0; i < in.tracks.size(); ++i) {
+      if (in.tracks[i].uid == uid) {
+        in.customTracks.emplace_back(t.name.substr(kCustomTrackTagPrefix.size()), static_cast<int>(i));
+      }
+    }
+  }
+
+  DeviceConfig& c = in.config;
+  std::uint64_t frameDurationNs = 0;
+  auto videoTrack = [&](int index, const char* what) -> core::Expected<BitmapInfoHeader> {
+    const TrackInfo& t = in.tracks[static_cast<std::size_t>(index)];
+    const std::string where = std::string(what) + " track '" + t.name + "'";
+    if (t.type != kTrackVideo) return makeError(in.path + ": " + where + " is not a video track");
+    if (t.codecId != kCodecVfw) {
+      return makeError(in.path + ": " + where + ": unsupported CodecID '" + t.codecId + "'");
+    }
+    const auto h = decodeBitmapInfoHeader(t.codecPrivate.data(), t.codecPrivate.size());
+    if (!h) {
+      return makeError(in.path + ": " + where + ": CodecPrivate is " +
+                       std::to_string(t.codecPrivate.size()) +
+                       " bytes, expected a 40-byte BITMAPINFOHEADER");
+    }
+    if (t.defaultDurationNs == 0) return makeError(in.path + ": " + where + ": no DefaultDuration");
+    if (frameDurationNs != 0 && frameDurationNs != t.defaultDurationNs) {
+      return makeError(in.path + ": track frame durations differ (" +
+                       std::to_string(frameDurationNs) + " ns and " +
+                       std::to_string(t.defaultDurationNs) + " ns)");
+    }
+    frameDurationNs = t.defaultDurationNs;
+    return *h;
+  };
+
+  c.colorEnabled = in.colorTrack >= 0;
+  if (c.colorEnabled) {
+    auto h = videoTrack(in.colorTrack, "COLOR");
+    if (!h.ok()) return h.error();
+    const auto fmt = colorFormatFromFourcc(h->compression);
+    if (!fmt) {
+      return makeError(in.path + ": COLOR track: unsupported FOURCC 0x" + hexId(h->compression).substr(2));
+    }
+    c.colorFormat = *fmt;
+    const TrackInfo& t = in.tracks[static_cast<std::size_t>(in.colorTrack)];
+    const auto res = colorResolutionFromSize(t.pixelWidth, t.pixelHeight);
+    if (!res) {
+      return makeError(in.path + ": COLOR track: " + std::to_string(t.pixelWidth) + "x" +
+                       std::to_string(t.pixelHeight) + " is not an Azure Kinect color resolution");
+    }
+    c.colorResolution = *res;
+  }
+  c.depthEnabled = in.depthTrack >= 0;
+  c.irEnabled = in.irTrack >= 0;
+  if (c.depthEnabled || c.irEnabled) {
+    const TagInfo* mode = in.findTag(tag::kDepthMode);
+    if (mode == nullptr) return makeError(in.path + ": K4A_DEPTH_MODE tag is missing");
+    const auto m = depthModeFromString(mode->value);
+    if (!m) return makeError(in.path + ": unsupported depth mode '" + mode->value + "'");
+    c.depthMode = *m;
+    const auto want = core::imageSize(*m);
+    for (int idx : {in.depthTrack, in.irTrack}) {
+      if (idx < 0) continue;
+      const char* what = idx == in.depthTrack ? "DEPTH" : "IR";
+      auto h = videoTrack(idx, what);
+      if (!h.ok()) return h.error();
+      const TrackInfo& t = in.tracks[static_cast<std::size_t>(idx)];
+      if (h->compression != kFourccB16g) {
+        return makeError(in.path + ": " + what + " track: FOURCC 0x" + hexId(h->compression).substr(2) +
+                         ", expected b16g");
+      }
+      if (t.pixelWidth != want.width || t.pixelHeight != want.height) {
+        return makeError(in.path + ": " + what + " track is " + std::to_string(t.pixelWidth) + "x" +
+                         std::to_string(t.pixelHeight) + ", depth mode " + mode->value +
+                         " needs " + std::to_string(want.width) + "x" + std::to_string(want.height));
+      }
+    }
+  }
+  if (frameDurationNs == 0) {
+    c.fps = 30;  // no video track: the SDK's default
+  } else {
+    const std::uint64_t fps = 1'000'000'000ULL / frameDurationNs;
+    if (fps != 5 && fps != 15 && fps != 30) {
+      return makeError(in.path + ": unsupported frame period " + std::to_string(frameDurationNs) +
+                       " ns (" + std::to_string(fps) + " fps; the Kinect records 5, 15 or 30)");
+    }
+    c.fps = static_cast<int>(fps);
+  }
+  auto intTag = [&](std::string_view name, std::int64_t& out) -> Status {
+    if (const TagInfo* t = in.findTag(name)) {
+      auto v = parseInt(in, *t);
+      if (!v.ok()) return v.error();
+      out = *v;
+    }
+    return Ok{};
+  };
+  std::int64_t depthDelayNs = 0, subDelayNs = 0, startNs = 0;
+  if (Status s = intTag(tag::kDepthDelayNs, depthDelayNs); !s.ok()) return s;
+  if (Status s = intTag(tag::kSubordinateDelayNs, subDelayNs); !s.ok()) return s;
+  if (Status s = intTag(tag::kStartOffsetNs, startNs); !s.ok()) return s;
+  c.depthDelayOffColorUs = depthDelayNs / 1000;
+  c.subordinateDelayOffMasterUs = subDelayNs / 1000;
+  in.startOffsetUs = startNs / 1000;
+  if (const TagInfo* t = in.findTag(tag::kWiredSyncMode)) {
+    const auto m = syncModeFromString(t->value);
+    if (!m) return makeError(in.path + ": unsupported wired sync mode '" + t->value + "'");
+    c.syncMode = *m;
+  }
+  c.imuEnabled = in.imuTrack >= 0;
+  if (c.imuEnabled && in.tracks[static_cast<std::size_t>(in.imuTrack)].type != kTrackSubtitle) {
+    return makeError(in.path + ": IMU track is not a subtitle track");
+  }
+  if (const TagInfo* t = in.findTag(tag::kSerial)) in.device.serial = t->value;
+  if (const TagInfo* t = in.findTag(tag::kColorFirmware)) in.device.colorFirmware = t->value;
+  if (const TagInfo* t = in.findTag(tag::kDepthFirmware)) in.device.depthFirmware = t->value;
+
+  // Calibration: the attachment the K4A_CALIBRATION_FILE tag targets, else by file name.
+  const AttachmentInfo* cal = nullptr;
+  if (const TagInfo* t = in.findTag(tag::kCalibrationFile); t != nullptr && t->targetType == "ATTACHMENT") {
+    for (const auto& a : in.attachments) {
+      if (a.uid == t->attachmentUid) cal = &a;
+    }
+  }
+  for (const auto& a : in.attachments) {
+    if (cal == nullptr && a.fileName == kCalibrationFileName) cal = &a;
+  }
+  if (cal != nullptr) {
+    if (cal->dataSize > kMaxMetadataElement) return p.fail(cal->dataOffset, "calibration.json too large");
+    in.calibrationJson.resize(cal->dataSize);
+    if (!readBytes(cal->dataOffset, in.calibrationJson.data(), cal->dataSize)) {
+      return p.fail(cal->dataOffset, "calibration.json attachment is cut off");
+    }
+    while (!in.calibrationJson.empty() && in.calibrationJson.back() == '\0') in.calibrationJson.pop_back();
+  }
+  return Ok{};
+}
+
+core::Expected<std::unique_ptr<MkvReader>> MkvReader::open(const std::string& path) {
+  std::unique_ptr<MkvReader> r(new MkvReader());
+  r->m_info.path = path;
+  r->m_fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (r->m_fd < 0) return makeError(path + ": cannot open: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(r->m_fd, &st) != 0) return makeError(path + ": cannot stat: " + std::strerror(errno));
+  r->m_fileSize = static_cast<std::uint64_t>(st.st_size);
+  r->m_cache.reset(new std::uint8_t[kCacheBytes]);
+  if (Status s = r->parseHeader(); !s.ok()) return s.error();
+  r->rewind();
+  return r;
+}
+
+void MkvReader::rewind() noexcept {
+  m_pos = m_firstCluster;
+  m_inCluster = false;
+  m_ended = false;
+}
+
+BlockStatus MkvReader::corrupt(std::uint64_t offset, const char* what) noexcept {
+  try {
+    m_error = m_info.path + ": offset " + std::to_string(offset) + ": " + what;
+  } catch (...) {
+  }
+  return BlockStatus::Corrupt;
+}
+
+BlockStatus MkvReader::parseBlock(const Element& block, std::uint64_t elementOffset,
+                                  BlockRef& out) noexcept {
+  std::uint8_t b[12];
+  const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(sizeof b, block.size));
+  if (n < 4 || !readBytes(block.dataOffset, b, n)) return corrupt(block.offset, "block too short");
+  int len = 0;
+  for (int i = 0; i < 8; ++i) {
+    if (b[0] & (0x80 >> i)) {
+      len = i + 1;
+      break;
+    }
+  }
+  if (len == 0 || static_cast<std::size_t>(len) + 3 > n) return corrupt(block.offset, "bad block track number");
+  std::uint64_t track = b[0] & (0xFFu >> len);
+  for (int i = 1; i < len; ++i) track = (track << 8) | b[i];
+  const auto rel = static_cast<std::int16_t>((b[len] << 8) | b[len + 1]);
+  const std::uint8_t flags = b[len + 2];
+  std::uint64_t header = static_cast<std::uint64_t>(len) + 3;
+  std::uint32_t frames = 1;
+  const int lacing = (flags >> 1) & 3;
+  if (lacing != 0) {
+    if (header >= block.size) return corrupt(block.offset, "laced block without frame count");
+    frames = static_cast<std::uint32_t>(b[header]) + 1;
+    header += 1;
+    if (lacing != 2) return corrupt(block.offset, "Xiph/EBML lacing is not used by Azure Kinect recordings");
+  }
+  const std::uint64_t payload = block.size - header;
+  if (payload == 0 || payload % frames != 0 || payload / frames > kMaxFrameBytes) {
+    return corrupt(block.offset, "block payload does not split into its frames");
+  }
+  if (!m_haveClusterTime) return corrupt(block.offset, "block before the ClusterTimecode");
+  out.track = -1;
+  for (std::size_t i = 0; i < m_info.tracks.size(); ++i) {
+    if (m_info.tracks[i].number == track) out.track = static_cast<int>(i);
+  }
+  const auto t = static_cast<std::int64_t>(m_clusterTime) + rel;
+  out.deviceTimestampUs =
+      t * static_cast<std::int64_t>(m_timecodeScaleNs) / 1000 + m_info.startOffsetUs;
+  out.payloadOffset = block.dataOffset + header;
+  out.payloadSize = static_cast<std::uint32_t>(payload);
+  out.frameCount = frames;
+  out.frameSize = static_cast<std::uint32_t>(payload / frames);
+  out.elementOffset = elementOffset;
+  return BlockStatus::Ok;
+}
+
+BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
+  while (!m_ended) {
+    if (!m_inCluster) {
+      if (m_pos >= m_segmentEnd || m_pos >= m_fileSize) {
+        m_ended = true;
+        break;
+      }
+      Element e;
+      const auto st = readElement(m_pos, std::max(m_segmentEnd, m_pos), e);
+      if (st == HeaderStatus::Eof) {
+        m_ended = true;
+        break;
+      }
+      if (st == HeaderStatus::Bad && e.id != id::kCluster) {
+        // An element that overruns the file: the recording was cut here.
+        m_ended = true;
+        return corrupt(m_pos, "top-level element runs past the end of the file") ==
+                       BlockStatus::Corrupt
+                   ? BlockStatus::Truncated
+                   : BlockStatus::Truncated;
+      }
+      if (e.id == id::kCluster || st == HeaderStatus::Bad) {
+        m_inCluster = true;
+        m_haveClusterTime = false;
+        m_clusterUnknownSize = e.unknownSize;
+        m_clusterTruncated = st == HeaderStatus::Bad || e.end() > m_fileSize;
+        m_clusterEnd = std::min(st == HeaderStatus::Bad ? m_fileSize : e.end(), m_fileSize);
+        m_pos = e.dataOffset;
+        continue;
+      }
+      m_pos = e.end();
+      continue;
+    }
+    if (m_pos >= m_clusterEnd) {
+      m_inCluster = false;
+      if (m_clusterTruncated) {
+        m_ended = true;
+        corrupt(m_pos, "the file ends inside a cluster");
+        return BlockStatus::Truncated;
+      }
+      continue;
+    }
+    Element e;
+    const auto st = readElement(m_pos, m_clusterEnd, e);
+    if (st != HeaderStatus::Ok || e.unknownSize) {
+      const std::uint64_t at = m_pos;
+      m_pos = m_clusterEnd;  // skip the rest of this cluster
+      if (m_clusterTruncated) continue;  // reported as Truncated when leaving the cluster
+      return corrupt(at, "damaged element inside a cluster; rest of the cluster skipped");
+    }
+    if (m_clusterUnknownSize && isLevel1(e.id)) {  // an unknown-size cluster ends here
+      m_inCluster = false;
+      continue;
+    }
+    m_pos = e.end();
+    switch (e.id) {
+      case id::kClusterTimecode: {
+        std::uint8_t b[8];
+        if (e.size > 8 || !readBytes(e.dataOffset, b, e.size)) {
+          return corrupt(e.offset, "bad ClusterTimecode");
+        }
+        m_clusterTime = beUint(b, e.size);
+        m_haveClusterTime = true;
+        break;
+      }
+      case id::kSimpleBlock: return parseBlock(e, e.offset, out);
+      case id::kBlockGroup: {
+        std::uint64_t p = e.dataOffset;
+        while (p < e.end()) {
+          Element c;
+          if (readElement(p, e.end(), c) != HeaderStatus::Ok || c.unknownSize) {
+            return corrupt(p, "damaged element inside a BlockGroup");
+          }
+          if (c.id == id::kBlock) return parseBlock(c, e.offset, out);
+          p = c.end();
+        }
+        return corrupt(e.offset, "BlockGroup without a Block");
+      }
+      default: break;  // CRC-32, Void, Position, PrevSize, ...
+    }
+  }
+  return BlockStatus::End;
+}
+
+bool MkvReader::readFrame(const BlockRef& b, std::uint32_t index, std::uint8_t* dst,
+                          std::size_t capacity) noexcept {
+  if (index >= b.frameCount || b.frameSize > capacity) return false;
+  return readBytes(b.payloadOffset + static_cast<std::uint64_t>(index) * b.frameSize, dst, b.frameSize);
+}
+
+}  // namespace nasion::hal::mkv
