@@ -6,3 +6,5 @@ nasion_add_library(hal_camera
 nasion_add_unit_test(hal.frame_pool SOURCES test/FramePoolTest.cpp LIBS nasion::hal_camera)
 
 add_subdirectory(mkv)
+add_subdirectory(jpeg)
+add_subdirectory(recorded)

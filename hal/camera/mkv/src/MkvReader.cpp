@@ -232,7 +232,8 @@ Status MkvReader::parseHeader() {
   std::uint64_t pos = head.end();
   // Skip Void/CRC between the header and the Segment.
   for (;;) {
-    const auto st = readElement(pos, m_fileSize, seg);
+    // The Segment may claim more bytes than the file has (a cut file): read what there is.
+    const auto st = readElement(pos, ~std::uint64_t{0}, seg);
     if (st != HeaderStatus::Ok) return p.fail(pos, "no Segment after the EBML header");
     if (seg.id == id::kSegment) break;
     if (seg.id != id::kVoid && seg.id != id::kCrc32) {
@@ -241,8 +242,10 @@ Status MkvReader::parseHeader() {
     pos = seg.end();
   }
   m_segmentData = seg.dataOffset;
-  m_segmentEnd = seg.end();
-  m_info.segmentSizeKnown = !seg.unknownSize;
+  // Size 0 is what some writers leave when they die before finalising (libmatroska 1.7 without
+  // SetSizeInfinite): treat it, like an unknown size, as "to the end of the file", as FFmpeg does.
+  m_info.segmentSizeKnown = !seg.unknownSize && seg.size != 0;
+  m_segmentEnd = m_info.segmentSizeKnown ? std::min(seg.end(), m_fileSize) : m_fileSize;
 
   // Level-1 elements up to the first cluster; then those the SeekHead points to past it.
   std::vector<std::uint64_t> seekTargets;

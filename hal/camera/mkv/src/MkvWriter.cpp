@@ -254,7 +254,8 @@ struct MkvWriter::Impl {
     GetChild<ebml::EDocTypeVersion>(head).SetValue(2);
     GetChild<ebml::EDocTypeReadVersion>(head).SetValue(2);
     head.Render(io, true);
-    segment.WriteHead(io, 8);  // unknown size until close()
+    segment.SetSizeInfinite(true);  // "unknown" (all ones) until close() writes the real size
+    segment.WriteHead(io, 8);
     seekVoid.SetSize(1024);
     seekVoid.Render(io);
     infoVoid.SetSize(256);

@@ -1,0 +1,78 @@
+// MJPEG decode with libjpeg-turbo (its libjpeg API, which has the crop and skip calls the
+// TurboJPEG 2.1 API lacks), into caller-owned (pooled) buffers. Three ways: the full frame; a
+// frame scaled by DCT scaling (1/2, 1/4, 1/8); and a region of interest (jpeg_crop_scanline for
+// columns, jpeg_skip_scanlines for rows above it, rows below are never decoded).
+// One decoder per thread; reusing it reuses libjpeg's state.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace nasion::hal::jpeg {
+
+enum class PixelFormat : std::uint8_t { Gray8, Rgb24 };
+
+inline int bytesPerPixel(PixelFormat f) noexcept { return f == PixelFormat::Gray8 ? 1 : 3; }
+
+struct Rect {
+  int x = 0, y = 0, width = 0, height = 0;
+};
+
+enum class DecodeStatus : std::uint8_t { Ok, BadData, BufferTooSmall, BadRequest };
+const char* toString(DecodeStatus s) noexcept;
+
+struct DecodeResult {
+  DecodeStatus status = DecodeStatus::BadData;
+  int width = 0;   // of the decoded image
+  int height = 0;
+  Rect region;     // the part of the source frame (full-resolution pixels) it covers
+};
+
+struct ImageInfo {
+  int width = 0;
+  int height = 0;
+  int components = 0;
+};
+
+class Decoder {
+ public:
+  Decoder();
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+
+  // Reads the header only.
+  bool info(std::span<const std::uint8_t> jpeg, ImageInfo& out) noexcept;
+
+  // Full frame. dst holds height rows of strideBytes.
+  DecodeResult decode(std::span<const std::uint8_t> jpeg, PixelFormat format, std::uint8_t* dst,
+                      std::size_t dstBytes, int strideBytes) noexcept;
+  // Scaled by 1/denominator, denominator in {1, 2, 4, 8}.
+  DecodeResult decodeScaled(std::span<const std::uint8_t> jpeg, int denominator,
+                            PixelFormat format, std::uint8_t* dst, std::size_t dstBytes,
+                            int strideBytes) noexcept;
+  // A region of interest at full resolution. The region is widened on the left to the JPEG's
+  // iMCU boundary (8 or 16 px) as libjpeg requires; the result's `region` says what was decoded.
+  // Rows are written from dst with strideBytes; the region is clipped to the image.
+  DecodeResult decodeRegion(std::span<const std::uint8_t> jpeg, Rect roi, PixelFormat format,
+                            std::uint8_t* dst, std::size_t dstBytes, int strideBytes) noexcept;
+
+  const char* lastError() const noexcept { return m_error; }
+
+  struct State;
+
+ private:
+  std::unique_ptr<State> m_state;
+  char m_error[200] = {};
+};
+
+// Encodes 8-bit gray or RGB rows into a baseline JPEG (4:2:0 for RGB, as a Kinect's MJPEG).
+// For tests, the synthetic generator and the recorder; allocates.
+std::vector<std::uint8_t> encode(const std::uint8_t* pixels, int width, int height, int strideBytes,
+                                 PixelFormat format, int quality);
+
+}  // namespace nasion::hal::jpeg

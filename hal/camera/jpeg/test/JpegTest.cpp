@@ -1,0 +1,135 @@
+#include "nasion/hal/camera/jpeg/Jpeg.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <vector>
+
+namespace nasion::hal::jpeg {
+namespace {
+
+// A smooth colour pattern with some texture: JPEG keeps it well, so decoded pixels can be
+// compared with the source.
+std::vector<std::uint8_t> pattern(int w, int h) {
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+      p[0] = static_cast<std::uint8_t>(128 + 100 * std::sin(x * 0.05));
+      p[1] = static_cast<std::uint8_t>(128 + 100 * std::cos(y * 0.07));
+      p[2] = static_cast<std::uint8_t>((x + y) / 4 % 256);
+    }
+  }
+  return rgb;
+}
+
+double meanAbsDiff(const std::uint8_t* a, int strideA, const std::uint8_t* b, int strideB, int w,
+                   int h, int bpp) {
+  double sum = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w * bpp; ++x) sum += std::abs(a[y * strideA + x] - b[y * strideB + x]);
+  }
+  return sum / (static_cast<double>(w) * h * bpp);
+}
+
+TEST(Jpeg, FullDecodeReproducesTheImage) {
+  const int w = 320, h = 240;
+  const auto rgb = pattern(w, h);
+  const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 95);
+  Decoder d;
+  ImageInfo info;
+  ASSERT_TRUE(d.info(jpg, info));
+  EXPECT_EQ(info.width, w);
+  EXPECT_EQ(info.height, h);
+  EXPECT_EQ(info.components, 3);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+  for (int round = 0; round < 3; ++round) {  // the decoder is reusable
+    const auto r = d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+    ASSERT_EQ(r.status, DecodeStatus::Ok) << d.lastError();
+    EXPECT_EQ(r.width, w);
+    EXPECT_EQ(r.height, h);
+    EXPECT_LT(meanAbsDiff(out.data(), w * 3, rgb.data(), w * 3, w, h, 3), 3.0);
+  }
+  std::vector<std::uint8_t> gray(static_cast<std::size_t>(w) * h);
+  EXPECT_EQ(d.decode(jpg, PixelFormat::Gray8, gray.data(), gray.size(), w).status, DecodeStatus::Ok);
+}
+
+TEST(Jpeg, ScaledDecodeHasTheScaledSize) {
+  const int w = 320, h = 240;
+  const auto rgb = pattern(w, h);
+  const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 95);
+  Decoder d;
+  for (int den : {2, 4, 8}) {
+    std::vector<std::uint8_t> out(static_cast<std::size_t>(w / den) * (h / den) * 3);
+    const auto r = d.decodeScaled(jpg, den, PixelFormat::Rgb24, out.data(), out.size(), w / den * 3);
+    ASSERT_EQ(r.status, DecodeStatus::Ok) << den;
+    EXPECT_EQ(r.width, w / den);
+    EXPECT_EQ(r.height, h / den);
+    // Each output pixel is close to the source pixel at the centre of its block.
+    double sum = 0;
+    for (int y = 0; y < r.height; ++y) {
+      for (int x = 0; x < r.width; ++x) {
+        const int sx = x * den + den / 2, sy = y * den + den / 2;
+        sum += std::abs(out[(y * r.width + x) * 3] - rgb[(sy * w + sx) * 3]);
+      }
+    }
+    EXPECT_LT(sum / (r.width * r.height), 8.0) << den;
+  }
+  std::vector<std::uint8_t> out(100);
+  EXPECT_EQ(d.decodeScaled(jpg, 3, PixelFormat::Rgb24, out.data(), out.size(), 30).status,
+            DecodeStatus::BadRequest);
+}
+
+TEST(Jpeg, RegionDecodeMatchesTheFullDecode) {
+  const int w = 640, h = 480;
+  const auto rgb = pattern(w, h);
+  const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90);
+  Decoder d;
+  std::vector<std::uint8_t> full(static_cast<std::size_t>(w) * h * 3);
+  ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status, DecodeStatus::Ok);
+  const Rect roi{203, 117, 150, 90};
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+  const auto r = d.decodeRegion(jpg, roi, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+  ASSERT_EQ(r.status, DecodeStatus::Ok) << d.lastError();
+  // The decoded region contains the request, starting at an iMCU boundary at or left of it.
+  EXPECT_LE(r.region.x, roi.x);
+  EXPECT_GT(r.region.x, roi.x - 16);
+  EXPECT_EQ(r.region.x % 8, 0);
+  EXPECT_EQ(r.region.y, roi.y);
+  EXPECT_GE(r.region.x + r.region.width, roi.x + roi.width);
+  EXPECT_EQ(r.region.height, roi.height);
+  // Same pixels as the full decode (fancy upsampling may differ by a level at the crop edge).
+  const double diff = meanAbsDiff(out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3],
+                                  w * 3, r.width, r.height, 3);
+  EXPECT_LT(diff, 0.5);
+  // Clipped to the image.
+  const auto edge = d.decodeRegion(jpg, Rect{600, 450, 100, 100}, PixelFormat::Gray8, out.data(), out.size(), w);
+  ASSERT_EQ(edge.status, DecodeStatus::Ok);
+  EXPECT_EQ(edge.region.y + edge.region.height, h);
+  EXPECT_EQ(edge.region.x + edge.region.width, w);
+  EXPECT_EQ(d.decodeRegion(jpg, Rect{700, 0, 10, 10}, PixelFormat::Gray8, out.data(), out.size(), w).status,
+            DecodeStatus::BadRequest);
+}
+
+TEST(Jpeg, BadDataAndSmallBuffersAreReportedNotCrashed) {
+  const int w = 64, h = 48;
+  const auto rgb = pattern(w, h);
+  const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90);
+  Decoder d;
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+  EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size() - 1, w * 3).status,
+            DecodeStatus::BufferTooSmall);
+  const std::vector<std::uint8_t> junk(500, 0x5A);
+  EXPECT_EQ(d.decode(junk, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::BadData);
+  EXPECT_NE(std::string(d.lastError()), "");
+  EXPECT_EQ(d.decode({}, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::BadData);
+  // A frame cut in half still decodes (libjpeg pads it) or fails cleanly; the decoder then works.
+  const std::vector<std::uint8_t> cut(jpg.begin(), jpg.begin() + static_cast<long>(jpg.size() / 2));
+  const auto r = d.decode(cut, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+  EXPECT_TRUE(r.status == DecodeStatus::Ok || r.status == DecodeStatus::BadData);
+  EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::Ok);
+}
+
+}  // namespace
+}  // namespace nasion::hal::jpeg

@@ -1,0 +1,7 @@
+# hal/camera/recorded: playback of Azure Kinect recordings through the CaptureSource interface.
+nasion_add_library(hal_camera_recorded
+  SOURCES src/RecordedSource.cpp
+  PUBLIC_DEPS nasion::hal_camera nasion::hal_camera_mkv)
+
+nasion_add_unit_test(hal.recording SOURCES test/RecordingTest.cpp
+  LIBS nasion::hal_camera_recorded nasion::hal_camera_jpeg nlohmann_json::nlohmann_json)
