@@ -5,3 +5,5 @@ nasion_add_library(hal_camera_recorded
 
 nasion_add_unit_test(hal.recording SOURCES test/RecordingTest.cpp
   LIBS nasion::hal_camera_recorded nasion::hal_camera_jpeg nlohmann_json::nlohmann_json)
+nasion_add_unit_test(hal.playback_allocation SOURCES test/PlaybackAllocationTest.cpp
+  LIBS nasion::hal_camera_recorded nasion::hal_camera_jpeg nasion_test_alloc)

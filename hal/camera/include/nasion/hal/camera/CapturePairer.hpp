@@ -1,0 +1,75 @@
+// Pairs the captures of a master and a subordinate Azure Kinect by device timestamp.
+//
+// In wired sync the two devices' timestamps share a time base; the subordinate's captures are
+// taken subordinateDelayUs after the master's (its K4A_SUBORDINATE_DELAY_NS, e.g. 160 us so
+// the two depth cameras' IR pulses do not overlap), and each device's depth may be offset from
+// its color by its own depth delay, which the capture times already reflect (a capture's time is
+// its color time). A subordinate capture at ts pairs with the master capture at tm when
+//   |ts - (tm + subordinateDelayUs)| <= tolerance,   tolerance = half a frame period.
+// Unmatched captures are counted and dropped, never paired anyway. Timestamps that go
+// backwards or skip frames are detected per device and counted.
+//
+// Fixed capacity, no heap allocation after construction; single-threaded (the pairing stage).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "nasion/hal/camera/FramePool.hpp"
+
+namespace nasion::hal {
+
+struct PairingConfig {
+  int fps = 30;
+  std::int64_t subordinateDelayUs = 0;
+  std::size_t queueDepth = 4;  // captures held per device while waiting for a partner
+};
+
+struct CapturePair {
+  PooledCapture master;
+  PooledCapture subordinate;
+  std::int64_t skewUs = 0;  // subordinate time - (master time + delay)
+};
+
+struct PairingCounters {
+  std::uint64_t pairs = 0;
+  std::uint64_t unmatchedMaster = 0;
+  std::uint64_t unmatchedSubordinate = 0;
+  std::uint64_t backwardsMaster = 0;  // a capture not later than the previous one: dropped
+  std::uint64_t backwardsSubordinate = 0;
+  std::uint64_t skippedMaster = 0;  // frames missing between consecutive captures
+  std::uint64_t skippedSubordinate = 0;
+};
+
+class CapturePairer {
+ public:
+  explicit CapturePairer(const PairingConfig& config);
+
+  void pushMaster(PooledCapture&& c) noexcept { push(0, std::move(c)); }
+  void pushSubordinate(PooledCapture&& c) noexcept { push(1, std::move(c)); }
+  // The oldest matched pair, if any.
+  bool pop(CapturePair& out) noexcept;
+  // Drops everything held (e.g. on a device reset); counted as unmatched.
+  void clear() noexcept;
+
+  const PairingCounters& counters() const noexcept { return m_counters; }
+  std::int64_t toleranceUs() const noexcept { return m_tolerance; }
+
+ private:
+  struct Queue {
+    std::unique_ptr<PooledCapture[]> items;
+    std::size_t head = 0, size = 0;
+    bool haveLast = false;
+    std::int64_t last = 0;
+  };
+  void push(int device, PooledCapture&& c) noexcept;
+  void dropFront(int device) noexcept;
+  PooledCapture& front(int device) noexcept;
+
+  PairingConfig m_config;
+  std::int64_t m_tolerance;
+  Queue m_q[2];
+  PairingCounters m_counters;
+};
+
+}  // namespace nasion::hal

@@ -1,0 +1,107 @@
+#include "nasion/hal/camera/CapturePairer.hpp"
+
+#include <gtest/gtest.h>
+
+namespace nasion::hal {
+namespace {
+
+constexpr std::int64_t kPeriod = 33'333;
+constexpr std::int64_t kSubDelay = 160;
+
+struct Rig {
+  FramePool masterPool{{16, 16, 16}, 8};
+  FramePool subPool{{16, 16, 16}, 8};
+  CapturePairer pairer{{30, kSubDelay, 4}};
+
+  PooledCapture make(FramePool& pool, std::int64_t t) {
+    PooledCapture c;
+    c.frame = pool.acquire();
+    c.capture.deviceTimestampUs = t;
+    return c;
+  }
+  void master(std::int64_t t) { pairer.pushMaster(make(masterPool, t)); }
+  void sub(std::int64_t t) { pairer.pushSubordinate(make(subPool, t)); }
+};
+
+TEST(CapturePairer, PairsBySubordinateDelayWithinHalfAFramePeriod) {
+  Rig r;
+  EXPECT_EQ(r.pairer.toleranceUs(), kPeriod / 2);
+  for (int k = 0; k < 5; ++k) {
+    r.master(1'000'000 + k * kPeriod);
+    r.sub(1'000'000 + k * kPeriod + kSubDelay + (k % 2 ? 300 : -200));  // jitter
+    CapturePair p;
+    ASSERT_TRUE(r.pairer.pop(p)) << k;
+    EXPECT_EQ(p.master.capture.deviceTimestampUs, 1'000'000 + k * kPeriod);
+    EXPECT_EQ(p.skewUs, k % 2 ? 300 : -200);
+    EXPECT_FALSE(r.pairer.pop(p));
+  }
+  EXPECT_EQ(r.pairer.counters().pairs, 5u);
+  EXPECT_EQ(r.masterPool.inUse(), 0u);  // popped pairs released their buffers
+}
+
+TEST(CapturePairer, UnmatchedCapturesAreCountedNeverPaired) {
+  Rig r;
+  const std::int64_t t0 = 5'000'000;
+  r.master(t0);
+  r.sub(t0 + kSubDelay);
+  r.master(t0 + kPeriod);  // its subordinate frame was lost
+  r.master(t0 + 2 * kPeriod);
+  r.sub(t0 + 2 * kPeriod + kSubDelay);
+  r.sub(t0 + 3 * kPeriod + kSubDelay);  // its master frame was lost
+  r.master(t0 + 4 * kPeriod);
+  r.sub(t0 + 4 * kPeriod + kSubDelay);
+  std::vector<std::int64_t> paired;
+  CapturePair p;
+  while (r.pairer.pop(p)) paired.push_back(p.master.capture.deviceTimestampUs - t0);
+  EXPECT_EQ(paired, (std::vector<std::int64_t>{0, 2 * kPeriod, 4 * kPeriod}));
+  EXPECT_EQ(r.pairer.counters().unmatchedMaster, 1u);
+  EXPECT_EQ(r.pairer.counters().unmatchedSubordinate, 1u);
+  // Skipped frames are seen in each device's own timestamps.
+  EXPECT_EQ(r.pairer.counters().skippedSubordinate, 1u);
+  EXPECT_EQ(r.pairer.counters().skippedMaster, 1u);
+}
+
+TEST(CapturePairer, ToleranceIsHalfAFramePeriodInclusive) {
+  Rig r;
+  r.master(0);
+  r.sub(kSubDelay + kPeriod / 2 + 1);  // just outside: the master is dropped, never paired
+  CapturePair p;
+  EXPECT_FALSE(r.pairer.pop(p));
+  EXPECT_EQ(r.pairer.counters().unmatchedMaster, 1u);
+  r.master(kPeriod);  // now the same subordinate capture is within tolerance of this one
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_EQ(p.skewUs, (kPeriod / 2 + 1) - kPeriod);
+  r.master(2 * kPeriod);
+  r.sub(2 * kPeriod + kSubDelay - kPeriod / 2);  // exactly at the tolerance: paired
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_EQ(p.skewUs, -kPeriod / 2);
+  EXPECT_EQ(r.pairer.counters().pairs, 2u);
+}
+
+TEST(CapturePairer, BackwardsTimestampsAreDroppedAndCounted) {
+  Rig r;
+  r.master(10 * kPeriod);
+  r.master(9 * kPeriod);  // backwards
+  r.master(10 * kPeriod);  // repeated
+  EXPECT_EQ(r.pairer.counters().backwardsMaster, 2u);
+  r.sub(10 * kPeriod + kSubDelay);
+  CapturePair p;
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 10 * kPeriod);
+  EXPECT_EQ(r.masterPool.inUse(), 1u);  // only the popped pair's buffer is still held
+}
+
+TEST(CapturePairer, ADeadSubordinateNeverBlocksTheMasterQueue) {
+  Rig r;
+  for (int k = 0; k < 20; ++k) r.master(k * kPeriod);  // bounded: oldest dropped as unmatched
+  EXPECT_EQ(r.pairer.counters().unmatchedMaster, 16u);
+  EXPECT_LE(r.masterPool.inUse(), 4u);
+  r.sub(19 * kPeriod + kSubDelay);
+  CapturePair p;
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 19 * kPeriod);
+  r.pairer.clear();
+}
+
+}  // namespace
+}  // namespace nasion::hal
