@@ -1,5 +1,6 @@
 add_executable(nasion Main.cpp Inspect.cpp Bench.cpp)
-target_link_libraries(nasion PRIVATE nasion::tracking_core nlohmann_json::nlohmann_json)
+target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded
+  nlohmann_json::nlohmann_json)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 
 nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nlohmann_json::nlohmann_json

@@ -79,6 +79,33 @@ TEST(Cli, InspectTextAndBadFiles) {
   std::remove(bad.c_str());
 }
 
+TEST(Cli, InspectRecording) {
+  const std::string mkv = std::string(NASION_TEST_DATA_DIR) + "/mkv/color-imu-trigger.mkv";
+  const CmdResult r = run("inspect " + mkv + " --json");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["kind"], "recording");
+  EXPECT_EQ(doc["fps"], 30);
+  EXPECT_EQ(doc["frame_count"], 4);
+  EXPECT_EQ(doc["color"]["format"], "MJPG");
+  EXPECT_EQ(doc["color"]["resolution"], "720P");
+  EXPECT_EQ(doc["sync_mode"], "MASTER");
+  EXPECT_EQ(doc["serial"], "000123412312");
+  EXPECT_EQ(doc["imu_samples"], 4);
+  EXPECT_EQ(doc["custom_tracks"][0]["name"], "TMS_TRIGGER");
+  EXPECT_EQ(doc["custom_tracks"][0]["blocks"], 4);
+  EXPECT_EQ(doc["tracks"][0]["fourcc"], "MJPG");
+  EXPECT_DOUBLE_EQ(doc["calibration"]["color"]["fx"].get<double>(), 0.4781 * 1280);
+  EXPECT_EQ(doc["finalized"], true);
+  const CmdResult text = run("inspect " + mkv);
+  EXPECT_EQ(text.exitCode, 0);
+  EXPECT_NE(text.out.find("custom track TMS_TRIGGER: 4 blocks"), std::string::npos) << text.out;
+  const std::string cut = std::string(NASION_TEST_DATA_DIR) + "/mkv/cut-in-header.mkv";
+  const CmdResult bad = run("inspect " + cut);
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.out.find(cut + ": offset"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, BenchPrintsFigures) {
   const CmdResult r = run("bench core --iterations 1000");
   ASSERT_EQ(r.exitCode, 0) << r.out;

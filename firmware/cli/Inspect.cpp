@@ -1,5 +1,5 @@
-// nasion inspect FILE [--json]: describes a device calibration (calibration.json) in every mode.
-// Recordings (.mkv) arrive with issue 3. JSON keys are stable; see firmware/cli/README.md.
+// nasion inspect FILE [--json]: describes an Azure Kinect recording (.mkv) or a device
+// calibration (calibration.json). JSON keys are stable; see firmware/cli/README.md.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -8,6 +8,8 @@
 #include <string>
 
 #include "Commands.hpp"
+#include "nasion/hal/camera/mkv/K4aFormat.hpp"
+#include "nasion/hal/camera/recorded/RecordedSource.hpp"
 #include "nasion/tracking/core/Calibration.hpp"
 
 namespace nasion::cli {
@@ -73,6 +75,172 @@ void printText(const json& doc) {
   }
 }
 
+int inspectRecording(const std::string& path, bool asJson) {
+  using namespace nasion::hal;  // NOLINT(google-build-using-namespace)
+  auto src = RecordedSource::open(path, {.poolDepth = 2, .eventCapacity = 4096, .requireCalibration = false});
+  if (!src.ok()) {
+    std::fprintf(stderr, "nasion inspect: %s\n", src.error().message.c_str());
+    return 1;
+  }
+  RecordedSource& s = **src;
+  const mkv::RecordingInfo& rec = s.recording();
+  const DeviceConfig& c = rec.config;
+  json tracks = json::array();
+  for (const auto& t : rec.tracks) {
+    json tj = {{"number", t.number}, {"name", t.name}, {"codec_id", t.codecId},
+               {"type", t.type == mkv::kTrackVideo ? "video" : t.type == mkv::kTrackSubtitle ? "subtitle" : "other"}};
+    if (t.type == mkv::kTrackVideo) {
+      tj["width"] = t.pixelWidth;
+      tj["height"] = t.pixelHeight;
+      if (const auto h = mkv::decodeBitmapInfoHeader(t.codecPrivate.data(), t.codecPrivate.size())) {
+        const char fcc[5] = {static_cast<char>(h->compression & 0xFF), static_cast<char>((h->compression >> 8) & 0xFF),
+                             static_cast<char>((h->compression >> 16) & 0xFF), static_cast<char>(h->compression >> 24), 0};
+        tj["fourcc"] = fcc;
+      }
+    }
+    tracks.push_back(tj);
+  }
+  // Walk every capture: frame count, depth/IR ranges, events.
+  std::uint64_t captures = 0;
+  int dMin = 65536, dMax = -1, iMin = 65536, iMax = -1;
+  std::int64_t first = 0, last = 0;
+  std::uint64_t imuSamples = 0;
+  std::vector<std::uint64_t> customBlocks(rec.customTracks.size(), 0);
+  PooledCapture pc;
+  DataEvent events[256];
+  for (;;) {
+    const ReadStatus st = s.next(pc);
+    const std::size_t n = s.drainEvents(events);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (events[i].track == kImuTrack) {
+        ++imuSamples;
+      } else if (events[i].track >= 0 && static_cast<std::size_t>(events[i].track) < customBlocks.size()) {
+        ++customBlocks[static_cast<std::size_t>(events[i].track)];
+      }
+    }
+    if (st == ReadStatus::EndOfStream || st == ReadStatus::Failed) break;
+    if (st != ReadStatus::Ok) continue;
+    if (captures == 0) first = pc.capture.deviceTimestampUs;
+    last = pc.capture.deviceTimestampUs;
+    ++captures;
+    auto range = [](const ImageView& v, int& lo, int& hi) {
+      if (!v.present()) return;
+      const std::uint16_t* p = v.u16();
+      for (std::size_t i = 0; i < v.size / 2; ++i) {
+        if (p[i] == 0) continue;  // 0 = invalid
+        lo = std::min<int>(lo, p[i]);
+        hi = std::max<int>(hi, p[i]);
+      }
+    };
+    range(pc.capture.depth, dMin, dMax);
+    range(pc.capture.ir, iMin, iMax);
+    pc.frame.reset();
+  }
+  const SourceCounters k = s.counters();
+  json doc = {{"file", path},
+              {"kind", "recording"},
+              {"tracks", tracks},
+              {"color", c.colorEnabled ? json{{"format", hal::toString(c.colorFormat)},
+                                               {"resolution", core::toString(c.colorResolution)}}
+                                       : json(nullptr)},
+              {"depth_mode", c.depthEnabled || c.irEnabled ? json(core::toString(c.depthMode)) : json(nullptr)},
+              {"depth", c.depthEnabled},
+              {"ir", c.irEnabled},
+              {"imu", c.imuEnabled},
+              {"fps", c.fps},
+              {"frame_count", captures},
+              {"duration_us", captures > 0 ? last - first + framePeriodUs(c.fps) : 0},
+              {"serial", rec.device.serial},
+              {"color_firmware", rec.device.colorFirmware},
+              {"depth_firmware", rec.device.depthFirmware},
+              {"sync_mode", hal::toString(c.syncMode)},
+              {"depth_delay_us", c.depthDelayOffColorUs},
+              {"subordinate_delay_us", c.subordinateDelayOffMasterUs},
+              {"start_offset_us", rec.startOffsetUs},
+              {"first_timestamp_us", first},
+              {"imu_samples", imuSamples},
+              {"corrupt_blocks", k.corruptBlocks},
+              {"incomplete_captures", k.incompleteCaptures},
+              {"timestamp_gaps", k.timestampGaps},
+              {"finalized", rec.segmentSizeKnown}};
+  json custom = json::array();
+  for (std::size_t i = 0; i < rec.customTracks.size(); ++i) {
+    custom.push_back({{"name", rec.customTracks[i].first}, {"blocks", customBlocks[i]}});
+  }
+  doc["custom_tracks"] = custom;
+  doc["depth_range_mm"] = dMax >= 0 ? json{{"min", dMin}, {"max", dMax}} : json(nullptr);
+  doc["ir_range"] = iMax >= 0 ? json{{"min", iMin}, {"max", iMax}} : json(nullptr);
+  int rc = 0;
+  if (rec.calibrationJson.empty()) {
+    doc["calibration"] = nullptr;
+  } else if (auto cal = parseK4aCalibration(rec.calibrationJson, path + ":calibration.json"); !cal.ok()) {
+    std::fprintf(stderr, "nasion inspect: %s\n", cal.error().message.c_str());
+    doc["calibration"] = nullptr;
+    rc = 1;
+  } else {
+    json cj = {{"serial", cal->serial}};
+    auto cam = [](const Intrinsics& K) {
+      return json{{"fx", K.fx}, {"fy", K.fy}, {"cx", K.cx}, {"cy", K.cy}, {"width", K.width}, {"height", K.height}};
+    };
+    if (c.colorEnabled) {
+      if (auto K = colorModeIntrinsics(cal->color, c.colorResolution); K.ok()) cj["color"] = cam(*K);
+    }
+    if (c.depthEnabled || c.irEnabled) {
+      if (auto K = depthModeIntrinsics(cal->depth, c.depthMode); K.ok()) cj["depth"] = cam(*K);
+    }
+    cj["color_T_depth"] = poseJson(cal->color_T_depth());
+    doc["calibration"] = cj;
+  }
+  if (asJson) {
+    std::printf("%s\n", doc.dump(2).c_str());
+    return rc;
+  }
+  std::printf("%s: Azure Kinect recording%s\n", path.c_str(), rec.segmentSizeKnown ? "" : " (not finalized: the writer did not finish)");
+  for (const auto& t : doc["tracks"]) {
+    std::printf("  track %d %-12s %-16s %s", t["number"].get<int>(), t["name"].get<std::string>().c_str(),
+                t["codec_id"].get<std::string>().c_str(), t["type"].get<std::string>().c_str());
+    if (t.contains("width")) {
+      std::printf(" %dx%d %s", t["width"].get<int>(), t["height"].get<int>(), t.value("fourcc", std::string("?")).c_str());
+    }
+    std::printf("\n");
+  }
+  std::printf("  %s, %d fps, %llu captures, %.3f s; IMU %s (%llu samples)\n",
+              c.colorEnabled ? (std::string(hal::toString(c.colorFormat)) + " " + core::toString(c.colorResolution)).c_str() : "no color",
+              c.fps, static_cast<unsigned long long>(captures), doc["duration_us"].get<double>() / 1e6,
+              c.imuEnabled ? "on" : "off", static_cast<unsigned long long>(imuSamples));
+  if (c.depthEnabled || c.irEnabled) {
+    std::printf("  depth mode %s, depth %s, IR %s\n", core::toString(c.depthMode), c.depthEnabled ? "on" : "off", c.irEnabled ? "on" : "off");
+  }
+  std::printf("  serial %s, firmware color %s depth %s\n", rec.device.serial.c_str(), rec.device.colorFirmware.c_str(),
+              rec.device.depthFirmware.c_str());
+  std::printf("  sync %s, depth delay %lld us, subordinate delay %lld us, start offset %lld us\n", hal::toString(c.syncMode),
+              static_cast<long long>(c.depthDelayOffColorUs), static_cast<long long>(c.subordinateDelayOffMasterUs),
+              static_cast<long long>(rec.startOffsetUs));
+  if (doc["calibration"].is_null()) {
+    std::printf("  calibration: none\n");
+  } else {
+    for (const char* cam : {"color", "depth"}) {
+      if (!doc["calibration"].contains(cam)) continue;
+      const auto& K = doc["calibration"][cam];
+      std::printf("  calibration %s: fx %.3f fy %.3f cx %.3f cy %.3f (%dx%d)\n", cam, K["fx"].get<double>(),
+                  K["fy"].get<double>(), K["cx"].get<double>(), K["cy"].get<double>(), K["width"].get<int>(),
+                  K["height"].get<int>());
+    }
+  }
+  if (dMax >= 0) std::printf("  depth valid range %d..%d mm\n", dMin, dMax);
+  if (iMax >= 0) std::printf("  IR range %d..%d\n", iMin, iMax);
+  for (const auto& t : doc["custom_tracks"]) {
+    std::printf("  custom track %s: %llu blocks\n", t["name"].get<std::string>().c_str(),
+                static_cast<unsigned long long>(t["blocks"].get<std::uint64_t>()));
+  }
+  if (k.corruptBlocks + k.incompleteCaptures + k.timestampGaps > 0) {
+    std::printf("  defects: %llu corrupt blocks, %llu incomplete captures, %llu frames missing\n",
+                static_cast<unsigned long long>(k.corruptBlocks), static_cast<unsigned long long>(k.incompleteCaptures),
+                static_cast<unsigned long long>(k.timestampGaps));
+  }
+  return rc;
+}
+
 }  // namespace
 
 int inspectMain(int argc, char** argv) {
@@ -83,9 +251,11 @@ int inspectMain(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf(
           "usage: nasion inspect FILE [--json]\n"
-          "  FILE  an Azure Kinect calibration.json (the device's factory calibration)\n"
-          "  Prints the serial, color_T_depth and, for every depth mode and color resolution,\n"
-          "  the pixel intrinsics and an unproject->project round-trip check over the image.\n");
+          "  FILE.mkv  an Azure Kinect recording: tracks, modes, fps, frame count, duration,\n"
+          "            device and sync facts, calibration in the recording's modes, and the\n"
+          "            min/max of valid depth and IR values over all frames\n"
+          "  FILE      an Azure Kinect calibration.json: per-mode intrinsics for every depth mode\n"
+          "            and color resolution, with an unproject->project round-trip check\n");
       return 0;
     }
     if (a == "--json") {
@@ -100,6 +270,9 @@ int inspectMain(int argc, char** argv) {
   if (path.empty()) {
     std::fprintf(stderr, "usage: nasion inspect FILE [--json]\n");
     return 2;
+  }
+  if (path.size() > 4 && path.compare(path.size() - 4, 4, ".mkv") == 0) {
+    return inspectRecording(path, asJson);
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -87,11 +89,20 @@ inline std::int64_t captureTimeUs(const DeviceConfig& c, int k) {
   return kStartUs + k * framePeriodUs(c.fps);
 }
 
+// A real device calibration (the fixture in tests/data/calibration).
+inline const std::string& calibrationJson() {
+  static const std::string text = [] {
+    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/calibration/k4a-device-a.json", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }();
+  return text;
+}
+
 inline mkv::RecordingSpec specFor(const DeviceConfig& c, const WriteOptions& o) {
   mkv::RecordingSpec spec;
   spec.config = c;
   spec.device = {"000123412312", "1.6.110", "1.6.79"};
-  if (o.calibration) spec.calibrationJson = R"({"CalibrationInformation":{"Cameras":[]}})";
+  if (o.calibration) spec.calibrationJson = calibrationJson();
   if (o.customTrack) spec.customTracks.push_back({"TMS_TRIGGER", "S_NASION/TRIGGER", {}});
   return spec;
 }

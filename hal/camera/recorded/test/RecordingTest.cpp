@@ -72,7 +72,7 @@ void expectPlaysBack(const std::string& path, const DeviceConfig& c, const Write
   EXPECT_EQ((*src)->info().device.serial, "000123412312");
   EXPECT_EQ((*src)->info().device.colorFirmware, "1.6.110");
   EXPECT_EQ((*src)->info().device.depthFirmware, "1.6.79");
-  EXPECT_EQ((*src)->info().calibrationJson, R"({"CalibrationInformation":{"Cameras":[]}})");
+  EXPECT_EQ((*src)->info().calibrationJson, test::calibrationJson());
 
   int k = 0, got = 0;
   PooledCapture pc;
