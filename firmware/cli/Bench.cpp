@@ -1,10 +1,11 @@
-// nasion bench core: micro-benchmarks of tracking/core. Prints figures; never asserts on time.
+// nasion bench core | jpeg | playback: benchmarks. Print figures; never assert on time.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
+#include "BenchSupport.hpp"
 #include "Commands.hpp"
 #include "nasion/tracking/core/Calibration.hpp"
 
@@ -54,30 +55,44 @@ volatile double g_sink;  // keeps results alive
 }  // namespace
 
 int benchMain(int argc, char** argv) {
-  long n = 200000;
-  std::string what = "core";
+  long n = 0;
+  std::string what;
+  std::string dir = "/tmp";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: nasion bench core [--iterations N]\n"
-          "  Times the camera model and SE(3) operations of tracking/core on one core.\n");
+          "usage: nasion bench core|jpeg|playback [--iterations N] [--dir DIR]\n"
+          "  core      camera model and SE(3) operations of tracking/core (ns per call)\n"
+          "  jpeg      MJPEG decode, full / DCT-scaled / 512x512 ROI, 2160p and 720p frames\n"
+          "  playback  captures/s reading a 2160p MJPEG + NFOV depth recording (written to DIR)\n");
       return 0;
     }
     if (a == "--iterations" && i + 1 < argc) {
       n = std::strtol(argv[++i], nullptr, 10);
-    } else if (a == "core") {
+      if (n <= 0) {
+        std::fprintf(stderr, "nasion bench: --iterations must be > 0\n");
+        return 2;
+      }
+    } else if (a == "--dir" && i + 1 < argc) {
+      dir = argv[++i];
+    } else if (what.empty() && (a == "core" || a == "jpeg" || a == "playback")) {
       what = a;
     } else {
       std::fprintf(stderr, "nasion bench: unexpected argument '%s'\n", a.c_str());
       return 2;
     }
   }
-  if (n <= 0) {
-    std::fprintf(stderr, "nasion bench: --iterations must be > 0\n");
+  if (what.empty()) {
+    std::fprintf(stderr, "usage: nasion bench core|jpeg|playback [--iterations N]\n");
     return 2;
   }
+  if (what == "jpeg") return benchJpeg(n > 0 ? n : 20);
+  if (what == "playback") return benchPlayback(n > 0 ? n : 300, dir);
+  return benchCore(n > 0 ? n : 200000);
+}
 
+int benchCore(long n) {
   const Intrinsics D = nfovDepth();
   const Intrinsics C = color1080p();
   std::vector<Vec3> pts(1024);

@@ -111,6 +111,13 @@ TEST(Cli, BenchPrintsFigures) {
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_NE(r.out.find("ns/call"), std::string::npos);
   EXPECT_EQ(run("bench core --iterations 0").exitCode, 2);
+  EXPECT_EQ(run("bench").exitCode, 2);
+  const CmdResult jpeg = run("bench jpeg --iterations 1");
+  ASSERT_EQ(jpeg.exitCode, 0) << jpeg.out;
+  EXPECT_NE(jpeg.out.find("ROI 512x512"), std::string::npos);
+  const CmdResult playback = run("bench playback --iterations 10 --dir " + ::testing::TempDir());
+  ASSERT_EQ(playback.exitCode, 0) << playback.out;
+  EXPECT_NE(playback.out.find("captures/s"), std::string::npos);
 }
 
 }  // namespace
