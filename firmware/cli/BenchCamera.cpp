@@ -72,6 +72,15 @@ int benchJpeg(long repetitions) {
         time([&] { d.decodeRegion(jpg, face, jpeg::PixelFormat::Rgb24, out.data(), out.size(), w * 3); }));
     row("ROI 512x512 around the face, gray",
         time([&] { d.decodeRegion(jpg, face, jpeg::PixelFormat::Gray8, out.data(), out.size(), w); }));
+    // The same frame with a restart marker at every MCU row: the ROI decode cuts the
+    // entropy-coded data and decodes only the rows it needs.
+    const auto rst = jpeg::encode(rgb.data(), w, h, w * 3, jpeg::PixelFormat::Rgb24, 90, 1);
+    const double fullRst = time([&] { d.decode(rst, jpeg::PixelFormat::Rgb24, out.data(), out.size(), w * 3); });
+    std::printf("%-10s %-34s %10.2f %10.2f  (%.0f KiB)\n", frame.c_str(), "restart markers: full, RGB", fullRst,
+                full / fullRst, static_cast<double>(rst.size()) / 1024.0);
+    const double roiRst = time([&] { d.decodeRegion(rst, face, jpeg::PixelFormat::Rgb24, out.data(), out.size(), w * 3); });
+    std::printf("%-10s %-34s %10.2f %10.2f  (x full of the same frame: %.2f)\n", frame.c_str(),
+                "restart markers: ROI 512x512, RGB", roiRst, full / roiRst, fullRst / roiRst);
   }
   return 0;
 }

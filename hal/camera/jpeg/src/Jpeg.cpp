@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 // jpeglib.h needs size_t and FILE declared first.
 #include <jpeglib.h>
@@ -46,6 +47,7 @@ const char* toString(DecodeStatus s) noexcept {
 struct Decoder::State {
   jpeg_decompress_struct cinfo{};
   ErrorManager err{};
+  std::vector<std::uint8_t> cut;  // the reduced JPEG of the restart-marker path; grows rarely
 };
 
 Decoder::Decoder() : m_state(std::make_unique<State>()) {
@@ -136,6 +138,127 @@ DecodeResult run(Decoder::State& s, std::span<const std::uint8_t> jpeg, int deno
 
 }  // namespace
 
+namespace {
+
+// The parts of a baseline JPEG the restart-marker cut needs.
+struct Layout {
+  std::size_t sofHeightAt = 0;  // offset of the 16-bit height in SOF0/SOF1
+  int width = 0, height = 0;
+  int mcuWidth = 8, mcuHeight = 8;
+  unsigned restartInterval = 0;  // MCUs per restart interval (DRI)
+  std::size_t scanStart = 0;     // first byte of entropy-coded data
+};
+
+bool parseLayout(std::span<const std::uint8_t> j, Layout& out) noexcept {
+  if (j.size() < 4 || j[0] != 0xFF || j[1] != 0xD8) return false;
+  std::size_t p = 2;
+  bool haveSof = false;
+  while (p + 4 <= j.size()) {
+    if (j[p] != 0xFF) return false;
+    const std::uint8_t m = j[p + 1];
+    if (m == 0xFF) {  // fill byte
+      ++p;
+      continue;
+    }
+    const std::size_t len = static_cast<std::size_t>(j[p + 2]) << 8 | j[p + 3];
+    if (len < 2 || p + 2 + len > j.size()) return false;
+    const std::uint8_t* seg = &j[p + 4];
+    if (m == 0xC0 || m == 0xC1) {  // baseline / extended sequential, Huffman
+      if (len < 8) return false;
+      out.sofHeightAt = p + 5;
+      out.height = seg[1] << 8 | seg[2];
+      out.width = seg[3] << 8 | seg[4];
+      const int n = seg[5];
+      if (len < static_cast<std::size_t>(8 + 3 * n) || n < 1) return false;
+      int hMax = 1, vMax = 1;
+      for (int c = 0; c < n; ++c) {
+        hMax = std::max(hMax, seg[6 + 3 * c + 1] >> 4);
+        vMax = std::max(vMax, seg[6 + 3 * c + 1] & 15);
+      }
+      out.mcuWidth = 8 * hMax;
+      out.mcuHeight = 8 * vMax;
+      haveSof = true;
+    } else if ((m >= 0xC2 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC)) {
+      return false;  // progressive, lossless or arithmetic: not cut
+    } else if (m == 0xDD && len == 4) {
+      out.restartInterval = static_cast<unsigned>(seg[0] << 8 | seg[1]);
+    } else if (m == 0xDA) {
+      out.scanStart = p + 2 + len;
+      return haveSof && out.width > 0 && out.height > 0;
+    }
+    p += 2 + len;
+  }
+  return false;
+}
+
+// Builds in `cut` a JPEG holding MCU rows [r0, r1] of `j`, whose restart intervals start on MCU
+// row boundaries. Returns false when the frame does not allow it.
+bool cutRows(std::span<const std::uint8_t> j, const Layout& L, int r0, int r1,
+             std::vector<std::uint8_t>& cut) noexcept {
+  const int mcusPerRow = (L.width + L.mcuWidth - 1) / L.mcuWidth;
+  const unsigned ri = L.restartInterval;
+  if (ri == 0 || ri % static_cast<unsigned>(mcusPerRow) != 0) return false;
+  const int rowsPerInterval = static_cast<int>(ri / static_cast<unsigned>(mcusPerRow));
+  const int k0 = r0 / rowsPerInterval;
+  const int k1 = r1 / rowsPerInterval;
+  const int mcuRows = (L.height + L.mcuHeight - 1) / L.mcuHeight;
+  // Find the byte range of intervals k0..k1: interval k starts after the k-th RST marker.
+  std::size_t begin = 0, end = 0;
+  int interval = 0;
+  std::size_t p = L.scanStart;
+  if (k0 == 0) begin = p;
+  while (p + 1 < j.size()) {
+    const auto* ff = static_cast<const std::uint8_t*>(std::memchr(&j[p], 0xFF, j.size() - p - 1));
+    if (ff == nullptr) return false;
+    p = static_cast<std::size_t>(ff - j.data());
+    const std::uint8_t m = j[p + 1];
+    if (m >= 0xD0 && m <= 0xD7) {
+      ++interval;
+      if (interval == k1 + 1) {
+        end = p;
+        break;
+      }
+      if (interval == k0) begin = p + 2;
+      p += 2;
+    } else if (m == 0xD9) {  // EOI
+      end = p;
+      break;
+    } else {
+      p += 2;  // stuffed 0xFF00 or fill: part of the data
+    }
+  }
+  if (end == 0 || begin == 0 || end <= begin) return false;
+  const int firstRow = k0 * rowsPerInterval;
+  const int lastRow = std::min(mcuRows - 1, (k1 + 1) * rowsPerInterval - 1);
+  const int height = std::min(L.height, (lastRow + 1) * L.mcuHeight) - firstRow * L.mcuHeight;
+  const std::size_t need = L.scanStart + (end - begin) + 2;
+  if (cut.size() < need) cut.resize(need + need / 4);  // grows once to the largest frame
+  std::memcpy(cut.data(), j.data(), L.scanStart);
+  cut[L.sofHeightAt] = static_cast<std::uint8_t>(height >> 8);
+  cut[L.sofHeightAt + 1] = static_cast<std::uint8_t>(height & 0xFF);
+  std::size_t o = L.scanStart;
+  // Copy the intervals, renumbering RST markers from RST0.
+  int rst = 0;
+  std::size_t q = begin;
+  while (q < end) {
+    const auto* ff = static_cast<const std::uint8_t*>(std::memchr(&j[q], 0xFF, end - q));
+    const std::size_t stop = ff == nullptr ? end : static_cast<std::size_t>(ff - j.data());
+    std::memcpy(&cut[o], &j[q], stop - q);
+    o += stop - q;
+    if (stop >= end) break;
+    cut[o++] = 0xFF;
+    const std::uint8_t m = stop + 1 < end ? j[stop + 1] : 0x00;
+    cut[o++] = (m >= 0xD0 && m <= 0xD7) ? static_cast<std::uint8_t>(0xD0 + (rst++ & 7)) : m;
+    q = stop + 2;
+  }
+  cut[o++] = 0xFF;
+  cut[o++] = 0xD9;
+  cut.resize(o);
+  return true;
+}
+
+}  // namespace
+
 bool Decoder::info(std::span<const std::uint8_t> jpeg, ImageInfo& out) noexcept {
   State& s = *m_state;
   if (jpeg.empty()) return false;
@@ -162,7 +285,7 @@ DecodeResult Decoder::decodeScaled(std::span<const std::uint8_t> jpeg, int denom
                                    PixelFormat format, std::uint8_t* dst, std::size_t dstBytes,
                                    int strideBytes) noexcept {
   if (denominator != 1 && denominator != 2 && denominator != 4 && denominator != 8) {
-    return {DecodeStatus::BadRequest, 0, 0, {}};
+    return {DecodeStatus::BadRequest, 0, 0, {}, false};
   }
   return run(*m_state, jpeg, denominator, nullptr, format, dst, dstBytes, strideBytes);
 }
@@ -170,12 +293,32 @@ DecodeResult Decoder::decodeScaled(std::span<const std::uint8_t> jpeg, int denom
 DecodeResult Decoder::decodeRegion(std::span<const std::uint8_t> jpeg, Rect roi,
                                    PixelFormat format, std::uint8_t* dst, std::size_t dstBytes,
                                    int strideBytes) noexcept {
-  if (roi.width <= 0 || roi.height <= 0) return {DecodeStatus::BadRequest, 0, 0, {}};
+  if (roi.width <= 0 || roi.height <= 0) return {DecodeStatus::BadRequest, 0, 0, {}, false};
+  Layout L;
+  if (parseLayout(jpeg, L) && roi.y >= 0 && roi.y < L.height) {
+    const int r0 = roi.y / L.mcuHeight;
+    const int r1 = (std::min(L.height, roi.y + roi.height) - 1) / L.mcuHeight;
+    std::vector<std::uint8_t>& cut = m_state->cut;
+    const std::size_t keep = cut.capacity();
+    if (cut.size() < keep) cut.resize(keep);  // reuse the buffer without reallocating
+    if (cutRows(jpeg, L, r0, r1, cut)) {
+      const int rowsPerInterval = static_cast<int>(L.restartInterval / static_cast<unsigned>((L.width + L.mcuWidth - 1) / L.mcuWidth));
+      const int y0 = (r0 / rowsPerInterval) * rowsPerInterval * L.mcuHeight;
+      Rect local = roi;
+      local.y -= y0;
+      DecodeResult r = run(*m_state, cut, 1, &local, format, dst, dstBytes, strideBytes);
+      if (r.status == DecodeStatus::Ok) {
+        r.region.y += y0;
+        r.restartCut = true;
+        return r;
+      }
+    }
+  }
   return run(*m_state, jpeg, 1, &roi, format, dst, dstBytes, strideBytes);
 }
 
 std::vector<std::uint8_t> encode(const std::uint8_t* pixels, int width, int height, int strideBytes,
-                                 PixelFormat format, int quality) {
+                                 PixelFormat format, int quality, int restartRows) {
   jpeg_compress_struct c{};
   jpeg_error_mgr err{};
   c.err = jpeg_std_error(&err);  // errors here are programming errors: libjpeg exits
@@ -189,6 +332,7 @@ std::vector<std::uint8_t> encode(const std::uint8_t* pixels, int width, int heig
   c.in_color_space = format == PixelFormat::Gray8 ? JCS_GRAYSCALE : JCS_RGB;
   jpeg_set_defaults(&c);
   jpeg_set_quality(&c, quality, TRUE);
+  c.restart_in_rows = restartRows;
   jpeg_start_compress(&c, TRUE);
   while (c.next_scanline < c.image_height) {
     auto* row = const_cast<JSAMPROW>(pixels + static_cast<std::size_t>(c.next_scanline) *

@@ -112,6 +112,36 @@ TEST(Jpeg, RegionDecodeMatchesTheFullDecode) {
             DecodeStatus::BadRequest);
 }
 
+TEST(Jpeg, RegionDecodeCutsAtRestartMarkers) {
+  const int w = 640, h = 480;
+  const auto rgb = pattern(w, h);
+  Decoder d;
+  for (int restartRows : {1, 2, 3}) {
+    SCOPED_TRACE(restartRows);
+    const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90, restartRows);
+    std::vector<std::uint8_t> full(static_cast<std::size_t>(w) * h * 3);
+    ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status, DecodeStatus::Ok);
+    for (const Rect roi : {Rect{203, 117, 150, 90}, Rect{0, 0, 64, 20}, Rect{500, 400, 140, 80}, Rect{16, 33, 600, 1}}) {
+      std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+      const auto r = d.decodeRegion(jpg, roi, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+      ASSERT_EQ(r.status, DecodeStatus::Ok) << d.lastError();
+      EXPECT_TRUE(r.restartCut);
+      EXPECT_EQ(r.region.y, roi.y);
+      EXPECT_EQ(r.region.height, std::min(roi.height, h - roi.y));
+      EXPECT_LE(r.region.x, roi.x);
+      const double diff = meanAbsDiff(out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3],
+                                      w * 3, r.width, r.height, 3);
+      EXPECT_LT(diff, 0.5) << roi.x << "," << roi.y;
+    }
+  }
+  // Without restart markers the region is still right, through the skip path.
+  const auto plain = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+  const auto r = d.decodeRegion(plain, Rect{100, 100, 50, 50}, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+  ASSERT_EQ(r.status, DecodeStatus::Ok);
+  EXPECT_FALSE(r.restartCut);
+}
+
 TEST(Jpeg, BadDataAndSmallBuffersAreReportedNotCrashed) {
   const int w = 64, h = 48;
   const auto rgb = pattern(w, h);

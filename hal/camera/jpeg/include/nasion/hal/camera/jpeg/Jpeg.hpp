@@ -1,8 +1,14 @@
 // MJPEG decode with libjpeg-turbo (its libjpeg API, which has the crop and skip calls the
 // TurboJPEG 2.1 API lacks), into caller-owned (pooled) buffers. Three ways: the full frame; a
-// frame scaled by DCT scaling (1/2, 1/4, 1/8); and a region of interest (jpeg_crop_scanline for
-// columns, jpeg_skip_scanlines for rows above it, rows below are never decoded).
-// One decoder per thread; reusing it reuses libjpeg's state.
+// frame scaled by DCT scaling (1/2, 1/4, 1/8); and a region of interest.
+//
+// Region of interest: jpeg_crop_scanline limits IDCT and colour conversion to the columns,
+// jpeg_skip_scanlines skips them for the rows above, rows below are never decoded. Entropy
+// decoding of every row above the region still has to run, which bounds the gain (about 2.3x on
+// a 2160p frame). When the frame carries restart markers at MCU-row boundaries (DRI), the decoder
+// instead cuts the entropy-coded data at the markers and decodes only the MCU rows the region
+// needs (about 8x); DecodeResult::restartCut says which path was taken.
+// One decoder per thread; reusing it reuses libjpeg's state and the cut buffer.
 #pragma once
 
 #include <cstddef>
@@ -30,6 +36,7 @@ struct DecodeResult {
   int width = 0;   // of the decoded image
   int height = 0;
   Rect region;     // the part of the source frame (full-resolution pixels) it covers
+  bool restartCut = false;  // decodeRegion decoded only the needed MCU rows (restart markers)
 };
 
 struct ImageInfo {
@@ -70,9 +77,10 @@ class Decoder {
   char m_error[200] = {};
 };
 
-// Encodes 8-bit gray or RGB rows into a baseline JPEG (4:2:0 for RGB, as a Kinect's MJPEG).
-// For tests, the synthetic generator and the recorder; allocates.
+// Encodes 8-bit gray or RGB rows into a baseline JPEG (4:2:0 for RGB, as a Kinect's MJPEG),
+// with a restart marker every `restartRows` MCU rows (0: none). For tests, the synthetic
+// generator and the recorder; allocates.
 std::vector<std::uint8_t> encode(const std::uint8_t* pixels, int width, int height, int strideBytes,
-                                 PixelFormat format, int quality);
+                                 PixelFormat format, int quality, int restartRows = 0);
 
 }  // namespace nasion::hal::jpeg
