@@ -20,14 +20,24 @@ main_job() {
   stage "bootstrap"; toolchain/bootstrap.sh; stage_done
   stage "build (release)"; build release; stage_done
   local nasion=build/release/firmware/cli/nasion
-  # The pipeline (recorded session -> tracker -> DDS) lands with issues 3-8. Until then the main
+  # The pipeline (recorded session -> tracker -> DDS) lands with issues 4-8. Until then the main
   # job runs the most complete slice that exists: a device calibration through the Kinect camera
-  # model in every mode, and the core's speed. It prints no pose: none is computed yet.
+  # model in every mode, a recording through the playback source, and the speed of both. It
+  # prints no pose: none is computed yet.
   stage "nasion inspect: factory calibration, every depth mode and color resolution"
   "$nasion" inspect tests/data/calibration/k4a-device-a.json
   stage_done
+  stage "nasion inspect: an Azure Kinect recording"
+  "$nasion" inspect tests/data/mkv/color-imu-trigger.mkv
+  stage_done
   stage "nasion bench core"
   "$nasion" bench core
+  stage_done
+  stage "nasion bench playback (2160p MJPEG + NFOV depth)"
+  "$nasion" bench playback --iterations 150
+  stage_done
+  stage "nasion bench jpeg"
+  "$nasion" bench jpeg --iterations 5
   stage_done
 }
 

@@ -77,7 +77,8 @@ void printText(const json& doc) {
 
 int inspectRecording(const std::string& path, bool asJson) {
   using namespace nasion::hal;  // NOLINT(google-build-using-namespace)
-  auto src = RecordedSource::open(path, {.poolDepth = 2, .eventCapacity = 4096, .requireCalibration = false});
+  auto src = RecordedSource::open(
+      path, {.poolDepth = 2, .eventCapacity = 4096, .requireCalibration = false});
   if (!src.ok()) {
     std::fprintf(stderr, "nasion inspect: %s\n", src.error().message.c_str());
     return 1;
@@ -87,14 +88,21 @@ int inspectRecording(const std::string& path, bool asJson) {
   const DeviceConfig& c = rec.config;
   json tracks = json::array();
   for (const auto& t : rec.tracks) {
-    json tj = {{"number", t.number}, {"name", t.name}, {"codec_id", t.codecId},
-               {"type", t.type == mkv::kTrackVideo ? "video" : t.type == mkv::kTrackSubtitle ? "subtitle" : "other"}};
+    json tj = {{"number", t.number},
+               {"name", t.name},
+               {"codec_id", t.codecId},
+               {"type", t.type == mkv::kTrackVideo      ? "video"
+                        : t.type == mkv::kTrackSubtitle ? "subtitle"
+                                                        : "other"}};
     if (t.type == mkv::kTrackVideo) {
       tj["width"] = t.pixelWidth;
       tj["height"] = t.pixelHeight;
-      if (const auto h = mkv::decodeBitmapInfoHeader(t.codecPrivate.data(), t.codecPrivate.size())) {
-        const char fcc[5] = {static_cast<char>(h->compression & 0xFF), static_cast<char>((h->compression >> 8) & 0xFF),
-                             static_cast<char>((h->compression >> 16) & 0xFF), static_cast<char>(h->compression >> 24), 0};
+      if (const auto h =
+              mkv::decodeBitmapInfoHeader(t.codecPrivate.data(), t.codecPrivate.size())) {
+        const char fcc[5] = {static_cast<char>(h->compression & 0xFF),
+                             static_cast<char>((h->compression >> 8) & 0xFF),
+                             static_cast<char>((h->compression >> 16) & 0xFF),
+                             static_cast<char>(h->compression >> 24), 0};
         tj["fourcc"] = fcc;
       }
     }
@@ -114,7 +122,8 @@ int inspectRecording(const std::string& path, bool asJson) {
     for (std::size_t i = 0; i < n; ++i) {
       if (events[i].track == kImuTrack) {
         ++imuSamples;
-      } else if (events[i].track >= 0 && static_cast<std::size_t>(events[i].track) < customBlocks.size()) {
+      } else if (events[i].track >= 0 &&
+                 static_cast<std::size_t>(events[i].track) < customBlocks.size()) {
         ++customBlocks[static_cast<std::size_t>(events[i].track)];
       }
     }
@@ -141,9 +150,10 @@ int inspectRecording(const std::string& path, bool asJson) {
               {"kind", "recording"},
               {"tracks", tracks},
               {"color", c.colorEnabled ? json{{"format", hal::toString(c.colorFormat)},
-                                               {"resolution", core::toString(c.colorResolution)}}
+                                              {"resolution", core::toString(c.colorResolution)}}
                                        : json(nullptr)},
-              {"depth_mode", c.depthEnabled || c.irEnabled ? json(core::toString(c.depthMode)) : json(nullptr)},
+              {"depth_mode",
+               c.depthEnabled || c.irEnabled ? json(core::toString(c.depthMode)) : json(nullptr)},
               {"depth", c.depthEnabled},
               {"ir", c.irEnabled},
               {"imu", c.imuEnabled},
@@ -173,17 +183,20 @@ int inspectRecording(const std::string& path, bool asJson) {
   int rc = 0;
   if (rec.calibrationJson.empty()) {
     doc["calibration"] = nullptr;
-  } else if (auto cal = parseK4aCalibration(rec.calibrationJson, path + ":calibration.json"); !cal.ok()) {
+  } else if (auto cal = parseK4aCalibration(rec.calibrationJson, path + ":calibration.json");
+             !cal.ok()) {
     std::fprintf(stderr, "nasion inspect: %s\n", cal.error().message.c_str());
     doc["calibration"] = nullptr;
     rc = 1;
   } else {
     json cj = {{"serial", cal->serial}};
     auto cam = [](const Intrinsics& K) {
-      return json{{"fx", K.fx}, {"fy", K.fy}, {"cx", K.cx}, {"cy", K.cy}, {"width", K.width}, {"height", K.height}};
+      return json{{"fx", K.fx}, {"fy", K.fy},       {"cx", K.cx},
+                  {"cy", K.cy}, {"width", K.width}, {"height", K.height}};
     };
     if (c.colorEnabled) {
-      if (auto K = colorModeIntrinsics(cal->color, c.colorResolution); K.ok()) cj["color"] = cam(*K);
+      if (auto K = colorModeIntrinsics(cal->color, c.colorResolution); K.ok())
+        cj["color"] = cam(*K);
     }
     if (c.depthEnabled || c.irEnabled) {
       if (auto K = depthModeIntrinsics(cal->depth, c.depthMode); K.ok()) cj["depth"] = cam(*K);
@@ -195,26 +208,35 @@ int inspectRecording(const std::string& path, bool asJson) {
     std::printf("%s\n", doc.dump(2).c_str());
     return rc;
   }
-  std::printf("%s: Azure Kinect recording%s\n", path.c_str(), rec.segmentSizeKnown ? "" : " (not finalized: the writer did not finish)");
+  std::printf("%s: Azure Kinect recording%s\n", path.c_str(),
+              rec.segmentSizeKnown ? "" : " (not finalized: the writer did not finish)");
   for (const auto& t : doc["tracks"]) {
-    std::printf("  track %d %-12s %-16s %s", t["number"].get<int>(), t["name"].get<std::string>().c_str(),
-                t["codec_id"].get<std::string>().c_str(), t["type"].get<std::string>().c_str());
+    std::printf("  track %d %-12s %-16s %s", t["number"].get<int>(),
+                t["name"].get<std::string>().c_str(), t["codec_id"].get<std::string>().c_str(),
+                t["type"].get<std::string>().c_str());
     if (t.contains("width")) {
-      std::printf(" %dx%d %s", t["width"].get<int>(), t["height"].get<int>(), t.value("fourcc", std::string("?")).c_str());
+      std::printf(" %dx%d %s", t["width"].get<int>(), t["height"].get<int>(),
+                  t.value("fourcc", std::string("?")).c_str());
     }
     std::printf("\n");
   }
-  std::printf("  %s, %d fps, %llu captures, %.3f s; IMU %s (%llu samples)\n",
-              c.colorEnabled ? (std::string(hal::toString(c.colorFormat)) + " " + core::toString(c.colorResolution)).c_str() : "no color",
-              c.fps, static_cast<unsigned long long>(captures), doc["duration_us"].get<double>() / 1e6,
-              c.imuEnabled ? "on" : "off", static_cast<unsigned long long>(imuSamples));
+  std::printf(
+      "  %s, %d fps, %llu captures, %.3f s; IMU %s (%llu samples)\n",
+      c.colorEnabled
+          ? (std::string(hal::toString(c.colorFormat)) + " " + core::toString(c.colorResolution))
+                .c_str()
+          : "no color",
+      c.fps, static_cast<unsigned long long>(captures), doc["duration_us"].get<double>() / 1e6,
+      c.imuEnabled ? "on" : "off", static_cast<unsigned long long>(imuSamples));
   if (c.depthEnabled || c.irEnabled) {
-    std::printf("  depth mode %s, depth %s, IR %s\n", core::toString(c.depthMode), c.depthEnabled ? "on" : "off", c.irEnabled ? "on" : "off");
+    std::printf("  depth mode %s, depth %s, IR %s\n", core::toString(c.depthMode),
+                c.depthEnabled ? "on" : "off", c.irEnabled ? "on" : "off");
   }
-  std::printf("  serial %s, firmware color %s depth %s\n", rec.device.serial.c_str(), rec.device.colorFirmware.c_str(),
-              rec.device.depthFirmware.c_str());
-  std::printf("  sync %s, depth delay %lld us, subordinate delay %lld us, start offset %lld us\n", hal::toString(c.syncMode),
-              static_cast<long long>(c.depthDelayOffColorUs), static_cast<long long>(c.subordinateDelayOffMasterUs),
+  std::printf("  serial %s, firmware color %s depth %s\n", rec.device.serial.c_str(),
+              rec.device.colorFirmware.c_str(), rec.device.depthFirmware.c_str());
+  std::printf("  sync %s, depth delay %lld us, subordinate delay %lld us, start offset %lld us\n",
+              hal::toString(c.syncMode), static_cast<long long>(c.depthDelayOffColorUs),
+              static_cast<long long>(c.subordinateDelayOffMasterUs),
               static_cast<long long>(rec.startOffsetUs));
   if (doc["calibration"].is_null()) {
     std::printf("  calibration: none\n");
@@ -222,9 +244,9 @@ int inspectRecording(const std::string& path, bool asJson) {
     for (const char* cam : {"color", "depth"}) {
       if (!doc["calibration"].contains(cam)) continue;
       const auto& K = doc["calibration"][cam];
-      std::printf("  calibration %s: fx %.3f fy %.3f cx %.3f cy %.3f (%dx%d)\n", cam, K["fx"].get<double>(),
-                  K["fy"].get<double>(), K["cx"].get<double>(), K["cy"].get<double>(), K["width"].get<int>(),
-                  K["height"].get<int>());
+      std::printf("  calibration %s: fx %.3f fy %.3f cx %.3f cy %.3f (%dx%d)\n", cam,
+                  K["fx"].get<double>(), K["fy"].get<double>(), K["cx"].get<double>(),
+                  K["cy"].get<double>(), K["width"].get<int>(), K["height"].get<int>());
     }
   }
   if (dMax >= 0) std::printf("  depth valid range %d..%d mm\n", dMin, dMax);
@@ -235,7 +257,8 @@ int inspectRecording(const std::string& path, bool asJson) {
   }
   if (k.corruptBlocks + k.incompleteCaptures + k.timestampGaps > 0) {
     std::printf("  defects: %llu corrupt blocks, %llu incomplete captures, %llu frames missing\n",
-                static_cast<unsigned long long>(k.corruptBlocks), static_cast<unsigned long long>(k.incompleteCaptures),
+                static_cast<unsigned long long>(k.corruptBlocks),
+                static_cast<unsigned long long>(k.incompleteCaptures),
                 static_cast<unsigned long long>(k.timestampGaps));
   }
   return rc;

@@ -16,7 +16,8 @@ struct Command {
 constexpr Command kCommands[] = {
     {"inspect", "describe a device calibration (calibration.json): per-mode intrinsics",
      nasion::cli::inspectMain},
-    {"bench", "benchmarks: core (camera model, SE(3)), jpeg (MJPEG decode), playback", nasion::cli::benchMain},
+    {"bench", "benchmarks: core (camera model, SE(3)), jpeg (MJPEG decode), playback",
+     nasion::cli::benchMain},
 };
 
 void usage(std::FILE* out) {

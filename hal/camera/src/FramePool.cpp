@@ -6,7 +6,9 @@ namespace nasion::hal {
 
 namespace {
 constexpr std::size_t kAlign = 64;  // cache line; keeps every image 2-byte (u16) aligned too
-std::size_t roundUp(std::size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
+std::size_t roundUp(std::size_t n) {
+  return (n + kAlign - 1) / kAlign * kAlign;
+}
 }  // namespace
 
 FramePool::FramePool(const FrameSizes& sizes, std::size_t count)
@@ -56,7 +58,9 @@ FrameHandle& FrameHandle::operator=(FrameHandle&& o) noexcept {
   return *this;
 }
 
-FrameBuffer& FrameHandle::buffer() const noexcept { return m_pool->m_buffers[m_index]; }
+FrameBuffer& FrameHandle::buffer() const noexcept {
+  return m_pool->m_buffers[m_index];
+}
 
 void FrameHandle::reset() noexcept {
   if (m_pool != nullptr) {

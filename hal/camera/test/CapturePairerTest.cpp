@@ -81,7 +81,7 @@ TEST(CapturePairer, ToleranceIsHalfAFramePeriodInclusive) {
 TEST(CapturePairer, BackwardsTimestampsAreDroppedAndCounted) {
   Rig r;
   r.master(10 * kPeriod);
-  r.master(9 * kPeriod);  // backwards
+  r.master(9 * kPeriod);   // backwards
   r.master(10 * kPeriod);  // repeated
   EXPECT_EQ(r.pairer.counters().backwardsMaster, 2u);
   r.sub(10 * kPeriod + kSubDelay);

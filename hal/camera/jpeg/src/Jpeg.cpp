@@ -36,10 +36,14 @@ void onMessage(j_common_ptr, int) {}  // corrupt-data warnings: the decode resul
 
 const char* toString(DecodeStatus s) noexcept {
   switch (s) {
-    case DecodeStatus::Ok: return "ok";
-    case DecodeStatus::BadData: return "bad JPEG data";
-    case DecodeStatus::BufferTooSmall: return "destination too small";
-    case DecodeStatus::BadRequest: return "bad request";
+    case DecodeStatus::Ok:
+      return "ok";
+    case DecodeStatus::BadData:
+      return "bad JPEG data";
+    case DecodeStatus::BufferTooSmall:
+      return "destination too small";
+    case DecodeStatus::BadRequest:
+      return "bad request";
   }
   return "?";
 }
@@ -59,7 +63,9 @@ Decoder::Decoder() : m_state(std::make_unique<State>()) {
   jpeg_create_decompress(&s.cinfo);
 }
 
-Decoder::~Decoder() { jpeg_destroy_decompress(&m_state->cinfo); }
+Decoder::~Decoder() {
+  jpeg_destroy_decompress(&m_state->cinfo);
+}
 
 namespace {
 
@@ -115,7 +121,8 @@ DecodeResult run(Decoder::State& s, std::span<const std::uint8_t> jpeg, int deno
   }
   const std::size_t rowBytes = static_cast<std::size_t>(w) * static_cast<std::size_t>(bpp);
   if (strideBytes < static_cast<int>(rowBytes) ||
-      static_cast<std::size_t>(strideBytes) * static_cast<std::size_t>(rows - 1) + rowBytes > dstBytes) {
+      static_cast<std::size_t>(strideBytes) * static_cast<std::size_t>(rows - 1) + rowBytes >
+          dstBytes) {
     jpeg_abort_decompress(&c);
     r.status = DecodeStatus::BufferTooSmall;
     return r;
@@ -129,8 +136,8 @@ DecodeResult run(Decoder::State& s, std::span<const std::uint8_t> jpeg, int deno
   }
   r.width = static_cast<int>(w);
   r.height = rows;
-  r.region = {static_cast<int>(x) * denominator, y0 * denominator, static_cast<int>(w) * denominator,
-              rows * denominator};
+  r.region = {static_cast<int>(x) * denominator, y0 * denominator,
+              static_cast<int>(w) * denominator, rows * denominator};
   jpeg_abort_decompress(&c);  // rows below the region are never decoded
   r.status = DecodeStatus::Ok;
   return r;
@@ -290,8 +297,8 @@ DecodeResult Decoder::decodeScaled(std::span<const std::uint8_t> jpeg, int denom
   return run(*m_state, jpeg, denominator, nullptr, format, dst, dstBytes, strideBytes);
 }
 
-DecodeResult Decoder::decodeRegion(std::span<const std::uint8_t> jpeg, Rect roi,
-                                   PixelFormat format, std::uint8_t* dst, std::size_t dstBytes,
+DecodeResult Decoder::decodeRegion(std::span<const std::uint8_t> jpeg, Rect roi, PixelFormat format,
+                                   std::uint8_t* dst, std::size_t dstBytes,
                                    int strideBytes) noexcept {
   if (roi.width <= 0 || roi.height <= 0) return {DecodeStatus::BadRequest, 0, 0, {}, false};
   Layout L;
@@ -302,7 +309,8 @@ DecodeResult Decoder::decodeRegion(std::span<const std::uint8_t> jpeg, Rect roi,
     const std::size_t keep = cut.capacity();
     if (cut.size() < keep) cut.resize(keep);  // reuse the buffer without reallocating
     if (cutRows(jpeg, L, r0, r1, cut)) {
-      const int rowsPerInterval = static_cast<int>(L.restartInterval / static_cast<unsigned>((L.width + L.mcuWidth - 1) / L.mcuWidth));
+      const int rowsPerInterval = static_cast<int>(
+          L.restartInterval / static_cast<unsigned>((L.width + L.mcuWidth - 1) / L.mcuWidth));
       const int y0 = (r0 / rowsPerInterval) * rowsPerInterval * L.mcuHeight;
       Rect local = roi;
       local.y -= y0;

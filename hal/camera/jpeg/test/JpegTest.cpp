@@ -52,7 +52,8 @@ TEST(Jpeg, FullDecodeReproducesTheImage) {
     EXPECT_LT(meanAbsDiff(out.data(), w * 3, rgb.data(), w * 3, w, h, 3), 3.0);
   }
   std::vector<std::uint8_t> gray(static_cast<std::size_t>(w) * h);
-  EXPECT_EQ(d.decode(jpg, PixelFormat::Gray8, gray.data(), gray.size(), w).status, DecodeStatus::Ok);
+  EXPECT_EQ(d.decode(jpg, PixelFormat::Gray8, gray.data(), gray.size(), w).status,
+            DecodeStatus::Ok);
 }
 
 TEST(Jpeg, ScaledDecodeHasTheScaledSize) {
@@ -62,7 +63,8 @@ TEST(Jpeg, ScaledDecodeHasTheScaledSize) {
   Decoder d;
   for (int den : {2, 4, 8}) {
     std::vector<std::uint8_t> out(static_cast<std::size_t>(w / den) * (h / den) * 3);
-    const auto r = d.decodeScaled(jpg, den, PixelFormat::Rgb24, out.data(), out.size(), w / den * 3);
+    const auto r =
+        d.decodeScaled(jpg, den, PixelFormat::Rgb24, out.data(), out.size(), w / den * 3);
     ASSERT_EQ(r.status, DecodeStatus::Ok) << den;
     EXPECT_EQ(r.width, w / den);
     EXPECT_EQ(r.height, h / den);
@@ -87,7 +89,8 @@ TEST(Jpeg, RegionDecodeMatchesTheFullDecode) {
   const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90);
   Decoder d;
   std::vector<std::uint8_t> full(static_cast<std::size_t>(w) * h * 3);
-  ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status, DecodeStatus::Ok);
+  ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status,
+            DecodeStatus::Ok);
   const Rect roi{203, 117, 150, 90};
   std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
   const auto r = d.decodeRegion(jpg, roi, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
@@ -100,15 +103,18 @@ TEST(Jpeg, RegionDecodeMatchesTheFullDecode) {
   EXPECT_GE(r.region.x + r.region.width, roi.x + roi.width);
   EXPECT_EQ(r.region.height, roi.height);
   // Same pixels as the full decode (fancy upsampling may differ by a level at the crop edge).
-  const double diff = meanAbsDiff(out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3],
-                                  w * 3, r.width, r.height, 3);
+  const double diff = meanAbsDiff(
+      out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3], w * 3,
+      r.width, r.height, 3);
   EXPECT_LT(diff, 0.5);
   // Clipped to the image.
-  const auto edge = d.decodeRegion(jpg, Rect{600, 450, 100, 100}, PixelFormat::Gray8, out.data(), out.size(), w);
+  const auto edge =
+      d.decodeRegion(jpg, Rect{600, 450, 100, 100}, PixelFormat::Gray8, out.data(), out.size(), w);
   ASSERT_EQ(edge.status, DecodeStatus::Ok);
   EXPECT_EQ(edge.region.y + edge.region.height, h);
   EXPECT_EQ(edge.region.x + edge.region.width, w);
-  EXPECT_EQ(d.decodeRegion(jpg, Rect{700, 0, 10, 10}, PixelFormat::Gray8, out.data(), out.size(), w).status,
+  EXPECT_EQ(d.decodeRegion(jpg, Rect{700, 0, 10, 10}, PixelFormat::Gray8, out.data(), out.size(), w)
+                .status,
             DecodeStatus::BadRequest);
 }
 
@@ -120,8 +126,10 @@ TEST(Jpeg, RegionDecodeCutsAtRestartMarkers) {
     SCOPED_TRACE(restartRows);
     const auto jpg = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90, restartRows);
     std::vector<std::uint8_t> full(static_cast<std::size_t>(w) * h * 3);
-    ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status, DecodeStatus::Ok);
-    for (const Rect roi : {Rect{203, 117, 150, 90}, Rect{0, 0, 64, 20}, Rect{500, 400, 140, 80}, Rect{16, 33, 600, 1}}) {
+    ASSERT_EQ(d.decode(jpg, PixelFormat::Rgb24, full.data(), full.size(), w * 3).status,
+              DecodeStatus::Ok);
+    for (const Rect roi : {Rect{203, 117, 150, 90}, Rect{0, 0, 64, 20}, Rect{500, 400, 140, 80},
+                           Rect{16, 33, 600, 1}}) {
       std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
       const auto r = d.decodeRegion(jpg, roi, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
       ASSERT_EQ(r.status, DecodeStatus::Ok) << d.lastError();
@@ -129,15 +137,17 @@ TEST(Jpeg, RegionDecodeCutsAtRestartMarkers) {
       EXPECT_EQ(r.region.y, roi.y);
       EXPECT_EQ(r.region.height, std::min(roi.height, h - roi.y));
       EXPECT_LE(r.region.x, roi.x);
-      const double diff = meanAbsDiff(out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3],
-                                      w * 3, r.width, r.height, 3);
+      const double diff = meanAbsDiff(
+          out.data(), w * 3, &full[(static_cast<std::size_t>(r.region.y) * w + r.region.x) * 3],
+          w * 3, r.width, r.height, 3);
       EXPECT_LT(diff, 0.5) << roi.x << "," << roi.y;
     }
   }
   // Without restart markers the region is still right, through the skip path.
   const auto plain = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 90);
   std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
-  const auto r = d.decodeRegion(plain, Rect{100, 100, 50, 50}, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
+  const auto r = d.decodeRegion(plain, Rect{100, 100, 50, 50}, PixelFormat::Rgb24, out.data(),
+                                out.size(), w * 3);
   ASSERT_EQ(r.status, DecodeStatus::Ok);
   EXPECT_FALSE(r.restartCut);
 }
@@ -151,14 +161,17 @@ TEST(Jpeg, BadDataAndSmallBuffersAreReportedNotCrashed) {
   EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size() - 1, w * 3).status,
             DecodeStatus::BufferTooSmall);
   const std::vector<std::uint8_t> junk(500, 0x5A);
-  EXPECT_EQ(d.decode(junk, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::BadData);
+  EXPECT_EQ(d.decode(junk, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status,
+            DecodeStatus::BadData);
   EXPECT_NE(std::string(d.lastError()), "");
-  EXPECT_EQ(d.decode({}, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::BadData);
+  EXPECT_EQ(d.decode({}, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status,
+            DecodeStatus::BadData);
   // A frame cut in half still decodes (libjpeg pads it) or fails cleanly; the decoder then works.
   const std::vector<std::uint8_t> cut(jpg.begin(), jpg.begin() + static_cast<long>(jpg.size() / 2));
   const auto r = d.decode(cut, PixelFormat::Rgb24, out.data(), out.size(), w * 3);
   EXPECT_TRUE(r.status == DecodeStatus::Ok || r.status == DecodeStatus::BadData);
-  EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status, DecodeStatus::Ok);
+  EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status,
+            DecodeStatus::Ok);
 }
 
 }  // namespace

@@ -63,10 +63,14 @@ std::optional<BitmapInfoHeader> decodeBitmapInfoHeader(const std::uint8_t* d,
 
 std::uint32_t fourccOf(ColorFormat f) noexcept {
   switch (f) {
-    case ColorFormat::Mjpg: return kFourccMjpg;
-    case ColorFormat::Nv12: return kFourccNv12;
-    case ColorFormat::Yuy2: return kFourccYuy2;
-    case ColorFormat::Bgra: return kFourccBgra;
+    case ColorFormat::Mjpg:
+      return kFourccMjpg;
+    case ColorFormat::Nv12:
+      return kFourccNv12;
+    case ColorFormat::Yuy2:
+      return kFourccYuy2;
+    case ColorFormat::Bgra:
+      return kFourccBgra;
   }
   return 0;
 }
@@ -87,10 +91,18 @@ BitmapInfoHeader colorBitmapInfo(const DeviceConfig& c) noexcept {
   h.compression = fourccOf(c.colorFormat);
   h.sizeImage = static_cast<std::uint32_t>(rawColorBytes(c));
   switch (c.colorFormat) {
-    case ColorFormat::Mjpg: h.bitCount = 24; break;
-    case ColorFormat::Nv12: h.bitCount = 12; break;
-    case ColorFormat::Yuy2: h.bitCount = 16; break;
-    case ColorFormat::Bgra: h.bitCount = 32; break;
+    case ColorFormat::Mjpg:
+      h.bitCount = 24;
+      break;
+    case ColorFormat::Nv12:
+      h.bitCount = 12;
+      break;
+    case ColorFormat::Yuy2:
+      h.bitCount = 16;
+      break;
+    case ColorFormat::Bgra:
+      h.bitCount = 32;
+      break;
   }
   return h;
 }

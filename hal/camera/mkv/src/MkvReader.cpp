@@ -79,7 +79,8 @@ bool MkvReader::readBytes(std::uint64_t pos, void* dst, std::size_t n) noexcept 
     const std::uint64_t want = std::min<std::uint64_t>(kCacheBytes, m_fileSize - pos);
     std::size_t got = 0;
     while (got < want) {
-      const ssize_t r = ::pread(m_fd, m_cache.get() + got, want - got, static_cast<off_t>(pos + got));
+      const ssize_t r =
+          ::pread(m_fd, m_cache.get() + got, want - got, static_cast<off_t>(pos + got));
       if (r < 0 && errno == EINTR) continue;
       if (r <= 0) break;
       got += static_cast<std::size_t>(r);
@@ -95,7 +96,8 @@ bool MkvReader::readBytes(std::uint64_t pos, void* dst, std::size_t n) noexcept 
 MkvReader::HeaderStatus MkvReader::readElement(std::uint64_t pos, std::uint64_t parentEnd,
                                                Element& e) noexcept {
   std::uint8_t b[12];
-  const std::size_t avail = static_cast<std::size_t>(std::min<std::uint64_t>(12, m_fileSize - std::min(pos, m_fileSize)));
+  const std::size_t avail =
+      static_cast<std::size_t>(std::min<std::uint64_t>(12, m_fileSize - std::min(pos, m_fileSize)));
   if (avail == 0 || pos >= parentEnd) return HeaderStatus::Eof;
   if (!readBytes(pos, b, avail)) return HeaderStatus::Eof;
   // ID: 1-4 bytes, marker bits kept.
@@ -168,7 +170,8 @@ struct ReaderParsing {
   }
 
   core::Expected<std::uint64_t> uint(const MkvReader::Element& e) {
-    if (e.size > 8) return fail(e.offset, "unsigned integer of " + std::to_string(e.size) + " bytes");
+    if (e.size > 8)
+      return fail(e.offset, "unsigned integer of " + std::to_string(e.size) + " bytes");
     std::uint8_t b[8];
     if (!r.readBytes(e.dataOffset, b, e.size)) return fail(e.offset, "unreadable integer");
     return beUint(b, e.size);
@@ -224,7 +227,8 @@ Status MkvReader::parseHeader() {
       !s.ok()) {
     return s;
   }
-  if (docType != "matroska") return p.fail(head.offset, "DocType is '" + docType + "', not matroska");
+  if (docType != "matroska")
+    return p.fail(head.offset, "DocType is '" + docType + "', not matroska");
   if (readVersion > 2) {
     return p.fail(head.offset, "DocTypeReadVersion " + std::to_string(readVersion) + " > 2");
   }
@@ -251,7 +255,11 @@ Status MkvReader::parseHeader() {
   std::vector<std::uint64_t> seekTargets;
   bool seen[4] = {false, false, false, false};  // Info, Tracks, Attachments, Tags
   auto slot = [](std::uint32_t i) {
-    return i == id::kInfo ? 0 : i == id::kTracks ? 1 : i == id::kAttachments ? 2 : i == id::kTags ? 3 : -1;
+    return i == id::kInfo          ? 0
+           : i == id::kTracks      ? 1
+           : i == id::kAttachments ? 2
+           : i == id::kTags        ? 3
+                                   : -1;
   };
   pos = m_segmentData;
   while (pos < m_segmentEnd) {
@@ -372,7 +380,8 @@ Status MkvReader::parseLevel1(const Element& e) {
               (v.id == id::kPixelWidth ? t.pixelWidth : t.pixelHeight) = static_cast<int>(*n);
               return Ok{};
             });
-          default: return Ok{};
+          default:
+            return Ok{};
         }
       });
       if (!s.ok()) return s;
@@ -495,7 +504,8 @@ Status MkvReader::interpret() {
     if (uid == 0) std::from_chars(t.value.data(), t.value.data() + t.value.size(), uid);
     for (std::size_t i = 0; i < in.tracks.size(); ++i) {
       if (in.tracks[i].uid == uid) {
-        in.customTracks.emplace_back(t.name.substr(kCustomTrackTagPrefix.size()), static_cast<int>(i));
+        in.customTracks.emplace_back(t.name.substr(kCustomTrackTagPrefix.size()),
+                                     static_cast<int>(i));
       }
     }
   }
@@ -531,7 +541,8 @@ Status MkvReader::interpret() {
     if (!h.ok()) return h.error();
     const auto fmt = colorFormatFromFourcc(h->compression);
     if (!fmt) {
-      return makeError(in.path + ": COLOR track: unsupported FOURCC 0x" + hexId(h->compression).substr(2));
+      return makeError(in.path + ": COLOR track: unsupported FOURCC 0x" +
+                       hexId(h->compression).substr(2));
     }
     c.colorFormat = *fmt;
     const TrackInfo& t = in.tracks[static_cast<std::size_t>(in.colorTrack)];
@@ -558,13 +569,13 @@ Status MkvReader::interpret() {
       if (!h.ok()) return h.error();
       const TrackInfo& t = in.tracks[static_cast<std::size_t>(idx)];
       if (h->compression != kFourccB16g) {
-        return makeError(in.path + ": " + what + " track: FOURCC 0x" + hexId(h->compression).substr(2) +
-                         ", expected b16g");
+        return makeError(in.path + ": " + what + " track: FOURCC 0x" +
+                         hexId(h->compression).substr(2) + ", expected b16g");
       }
       if (t.pixelWidth != want.width || t.pixelHeight != want.height) {
         return makeError(in.path + ": " + what + " track is " + std::to_string(t.pixelWidth) + "x" +
-                         std::to_string(t.pixelHeight) + ", depth mode " + mode->value +
-                         " needs " + std::to_string(want.width) + "x" + std::to_string(want.height));
+                         std::to_string(t.pixelHeight) + ", depth mode " + mode->value + " needs " +
+                         std::to_string(want.width) + "x" + std::to_string(want.height));
       }
     }
   }
@@ -608,7 +619,8 @@ Status MkvReader::interpret() {
 
   // Calibration: the attachment the K4A_CALIBRATION_FILE tag targets, else by file name.
   const AttachmentInfo* cal = nullptr;
-  if (const TagInfo* t = in.findTag(tag::kCalibrationFile); t != nullptr && t->targetType == "ATTACHMENT") {
+  if (const TagInfo* t = in.findTag(tag::kCalibrationFile);
+      t != nullptr && t->targetType == "ATTACHMENT") {
     for (const auto& a : in.attachments) {
       if (a.uid == t->attachmentUid) cal = &a;
     }
@@ -617,12 +629,14 @@ Status MkvReader::interpret() {
     if (cal == nullptr && a.fileName == kCalibrationFileName) cal = &a;
   }
   if (cal != nullptr) {
-    if (cal->dataSize > kMaxMetadataElement) return p.fail(cal->dataOffset, "calibration.json too large");
+    if (cal->dataSize > kMaxMetadataElement)
+      return p.fail(cal->dataOffset, "calibration.json too large");
     in.calibrationJson.resize(cal->dataSize);
     if (!readBytes(cal->dataOffset, in.calibrationJson.data(), cal->dataSize)) {
       return p.fail(cal->dataOffset, "calibration.json attachment is cut off");
     }
-    while (!in.calibrationJson.empty() && in.calibrationJson.back() == '\0') in.calibrationJson.pop_back();
+    while (!in.calibrationJson.empty() && in.calibrationJson.back() == '\0')
+      in.calibrationJson.pop_back();
   }
   return Ok{};
 }
@@ -667,7 +681,8 @@ BlockStatus MkvReader::parseBlock(const Element& block, std::uint64_t elementOff
       break;
     }
   }
-  if (len == 0 || static_cast<std::size_t>(len) + 3 > n) return corrupt(block.offset, "bad block track number");
+  if (len == 0 || static_cast<std::size_t>(len) + 3 > n)
+    return corrupt(block.offset, "bad block track number");
   std::uint64_t track = b[0] & (0xFFu >> len);
   for (int i = 1; i < len; ++i) track = (track << 8) | b[i];
   const auto rel = static_cast<std::int16_t>((b[len] << 8) | b[len + 1]);
@@ -679,7 +694,8 @@ BlockStatus MkvReader::parseBlock(const Element& block, std::uint64_t elementOff
     if (header >= block.size) return corrupt(block.offset, "laced block without frame count");
     frames = static_cast<std::uint32_t>(b[header]) + 1;
     header += 1;
-    if (lacing != 2) return corrupt(block.offset, "Xiph/EBML lacing is not used by Azure Kinect recordings");
+    if (lacing != 2)
+      return corrupt(block.offset, "Xiph/EBML lacing is not used by Azure Kinect recordings");
   }
   const std::uint64_t payload = block.size - header;
   if (payload == 0 || payload % frames != 0 || payload / frames > kMaxFrameBytes) {
@@ -747,7 +763,7 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
     const auto st = readElement(m_pos, m_clusterEnd, e);
     if (st != HeaderStatus::Ok || e.unknownSize) {
       const std::uint64_t at = m_pos;
-      m_pos = m_clusterEnd;  // skip the rest of this cluster
+      m_pos = m_clusterEnd;              // skip the rest of this cluster
       if (m_clusterTruncated) continue;  // reported as Truncated when leaving the cluster
       return corrupt(at, "damaged element inside a cluster; rest of the cluster skipped");
     }
@@ -766,7 +782,8 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
         m_haveClusterTime = true;
         break;
       }
-      case id::kSimpleBlock: return parseBlock(e, e.offset, out);
+      case id::kSimpleBlock:
+        return parseBlock(e, e.offset, out);
       case id::kBlockGroup: {
         std::uint64_t p = e.dataOffset;
         while (p < e.end()) {
@@ -779,7 +796,8 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
         }
         return corrupt(e.offset, "BlockGroup without a Block");
       }
-      default: break;  // CRC-32, Void, Position, PrevSize, ...
+      default:
+        break;  // CRC-32, Void, Position, PrevSize, ...
     }
   }
   return BlockStatus::End;
@@ -788,7 +806,8 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
 bool MkvReader::readFrame(const BlockRef& b, std::uint32_t index, std::uint8_t* dst,
                           std::size_t capacity) noexcept {
   if (index >= b.frameCount || b.frameSize > capacity) return false;
-  return readBytes(b.payloadOffset + static_cast<std::uint64_t>(index) * b.frameSize, dst, b.frameSize);
+  return readBytes(b.payloadOffset + static_cast<std::uint64_t>(index) * b.frameSize, dst,
+                   b.frameSize);
 }
 
 }  // namespace nasion::hal::mkv

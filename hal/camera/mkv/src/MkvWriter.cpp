@@ -5,15 +5,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <cerrno>
-#include <cstring>
-#include <ctime>
 #include <ebml/EbmlHead.h>
 #include <ebml/EbmlSubHead.h>
 #include <ebml/EbmlVoid.h>
 #include <ebml/IOCallback.h>
-#include <limits>
 #include <matroska/KaxAttached.h>
 #include <matroska/KaxAttachments.h>
 #include <matroska/KaxBlock.h>
@@ -30,6 +25,11 @@
 #include <matroska/KaxTrackVideo.h>
 #include <matroska/KaxTracks.h>
 #include <matroska/KaxVersion.h>
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -196,11 +196,13 @@ struct MkvWriter::Impl {
     const DeviceConfig& c = spec.config;
     // Tags, in record.cpp's order.
     if (color >= 0) {
-      trackTag(tag::kColorTrack, color, std::to_string(tracks[static_cast<std::size_t>(color)].uid));
+      trackTag(tag::kColorTrack, color,
+               std::to_string(tracks[static_cast<std::size_t>(color)].uid));
       trackTag(tag::kColorMode, color, std::string(colorModeString(c)));
     }
     if (depth >= 0) {
-      trackTag(tag::kDepthTrack, depth, std::to_string(tracks[static_cast<std::size_t>(depth)].uid));
+      trackTag(tag::kDepthTrack, depth,
+               std::to_string(tracks[static_cast<std::size_t>(depth)].uid));
       trackTag(tag::kDepthMode, depth, core::toString(c.depthMode));
     } else if (ir >= 0 && c.depthMode == DepthMode::PassiveIr) {
       addTag(tag::kDepthMode, "PASSIVE_IR", nullptr, 0, 0);
@@ -306,9 +308,9 @@ struct MkvWriter::Impl {
         group->SetParentTrack(*tr.entry);
         group->SetBlockDuration(kTimecodeScaleNs);  // one sample: 1 us
       }
-      auto* buffer = new mk::DataBuffer(item.data.data(),
-                                          static_cast<::uint32>(item.data.size()), nullptr,
-                                          false);  // freed by the block; data stays in `pending`
+      auto* buffer =
+          new mk::DataBuffer(item.data.data(), static_cast<::uint32>(item.data.size()), nullptr,
+                             false);  // freed by the block; data stays in `pending`
       const std::int64_t rel = item.tsUs - startOffsetUs;
       blob->AddFrameAuto(*tr.entry, static_cast<std::uint64_t>(rel) * kTimecodeScaleNs, *buffer,
                          mk::LACING_NONE);
@@ -512,6 +514,8 @@ Status MkvWriter::writeCustom(std::size_t customTrack, std::int64_t deviceTimest
                      false);
 }
 
-Status MkvWriter::close() { return m_impl->finish(); }
+Status MkvWriter::close() {
+  return m_impl->finish();
+}
 
 }  // namespace nasion::hal::mkv

@@ -116,7 +116,8 @@ bool RecordedSource::fetch(mkv::BlockRef& b) noexcept {
     const mkv::BlockStatus st = m_reader->nextBlock(b);
     switch (st) {
       case mkv::BlockStatus::Ok: {
-        const std::int32_t role = b.track >= 0 ? m_trackRole[static_cast<std::size_t>(b.track)] : kRoleNone;
+        const std::int32_t role =
+            b.track >= 0 ? m_trackRole[static_cast<std::size_t>(b.track)] : kRoleNone;
         if (role == kRoleColor || role == kRoleDepth || role == kRoleIr) {
           if (b.frameCount != 1) {  // video blocks carry exactly one frame
             ++m_counters.corruptBlocks;
@@ -131,10 +132,14 @@ bool RecordedSource::fetch(mkv::BlockRef& b) noexcept {
         }
         continue;
       }
-      case mkv::BlockStatus::Corrupt: ++m_counters.corruptBlocks; continue;
+      case mkv::BlockStatus::Corrupt:
+        ++m_counters.corruptBlocks;
+        continue;
       case mkv::BlockStatus::Truncated:
       case mkv::BlockStatus::End:
-      case mkv::BlockStatus::IoError: m_ended = true; break;
+      case mkv::BlockStatus::IoError:
+        m_ended = true;
+        break;
     }
   }
   return false;
@@ -168,11 +173,13 @@ ReadStatus RecordedSource::next(PooledCapture& out) noexcept {
     have[role] = true;
     if (frame) {
       FrameBuffer& fb = frame.buffer();
-      std::span<std::uint8_t> dst = role == kRoleColor ? fb.color : role == kRoleDepth ? fb.depth : fb.ir;
+      std::span<std::uint8_t> dst = role == kRoleColor   ? fb.color
+                                    : role == kRoleDepth ? fb.depth
+                                                         : fb.ir;
       ImageView& v = role == kRoleColor ? cap.color : role == kRoleDepth ? cap.depth : cap.ir;
-      const bool sized = role == kRoleColor
-                             ? (c.colorFormat == ColorFormat::Mjpg || b.frameSize == rawColorBytes(c))
-                             : b.frameSize == depthBytes(c);
+      const bool sized = role == kRoleColor ? (c.colorFormat == ColorFormat::Mjpg ||
+                                               b.frameSize == rawColorBytes(c))
+                                            : b.frameSize == depthBytes(c);
       if (sized && m_reader->readFrame(b, 0, dst.data(), dst.size())) {
         const auto size = core::imageSize(c.colorResolution);
         const auto dsize = core::imageSize(c.depthMode);
@@ -207,7 +214,7 @@ ReadStatus RecordedSource::next(PooledCapture& out) noexcept {
       (c.irEnabled && !cap.ir.present())) {
     ++m_counters.incompleteCaptures;
   }
-  cap.deviceTimestampUs = cap.color.present() ? cap.color.deviceTimestampUs
+  cap.deviceTimestampUs = cap.color.present()   ? cap.color.deviceTimestampUs
                           : cap.depth.present() ? cap.depth.deviceTimestampUs
                                                 : cap.ir.deviceTimestampUs;
   if (!cap.color.present() && !cap.depth.present() && !cap.ir.present()) cap.deviceTimestampUs = t0;

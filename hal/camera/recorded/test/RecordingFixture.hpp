@@ -15,7 +15,9 @@
 
 namespace nasion::hal::test {
 
-inline std::string tempPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+inline std::string tempPath(const std::string& name) {
+  return ::testing::TempDir() + "/" + name;
+}
 
 inline constexpr std::int64_t kStartUs = 1'234'567;  // device time of the first capture
 
@@ -35,7 +37,8 @@ inline std::vector<std::uint8_t> mjpegFrame(int width, int height, int k) {
   if (bw != width || bh != height) {
     std::vector<std::uint8_t> gray(static_cast<std::size_t>(width) * height);
     for (int y = 0; y < height; ++y) {
-      for (int x = 0; x < width; ++x) gray[static_cast<std::size_t>(y) * width + x] = static_cast<std::uint8_t>((x ^ y) & 0xFF);
+      for (int x = 0; x < width; ++x)
+        gray[static_cast<std::size_t>(y) * width + x] = static_cast<std::uint8_t>((x ^ y) & 0xFF);
     }
     base = jpeg::encode(gray.data(), width, height, width, jpeg::PixelFormat::Gray8, 70);
     bw = width;
@@ -48,7 +51,8 @@ inline std::vector<std::uint8_t> mjpegFrame(int width, int height, int k) {
 
 inline std::vector<std::uint8_t> rawColorFrame(const DeviceConfig& c, int k) {
   std::vector<std::uint8_t> f(rawColorBytes(c));
-  for (std::size_t i = 0; i < f.size(); ++i) f[i] = static_cast<std::uint8_t>(i * 13 + static_cast<std::size_t>(k));
+  for (std::size_t i = 0; i < f.size(); ++i)
+    f[i] = static_cast<std::uint8_t>(i * 13 + static_cast<std::size_t>(k));
   return f;
 }
 
@@ -61,7 +65,8 @@ inline Frames framesFor(const DeviceConfig& c, int k) {
   Frames f;
   if (c.colorEnabled) {
     const auto s = core::imageSize(c.colorResolution);
-    f.color = c.colorFormat == ColorFormat::Mjpg ? mjpegFrame(s.width, s.height, k) : rawColorFrame(c, k);
+    f.color =
+        c.colorFormat == ColorFormat::Mjpg ? mjpegFrame(s.width, s.height, k) : rawColorFrame(c, k);
   }
   const auto d = core::imageSize(c.depthMode);
   if (c.depthEnabled || c.irEnabled) {
@@ -92,7 +97,8 @@ inline std::int64_t captureTimeUs(const DeviceConfig& c, int k) {
 // A real device calibration (the fixture in tests/data/calibration).
 inline const std::string& calibrationJson() {
   static const std::string text = [] {
-    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/calibration/k4a-device-a.json", std::ios::binary);
+    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/calibration/k4a-device-a.json",
+                     std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }();
   return text;
@@ -108,8 +114,8 @@ inline mkv::RecordingSpec specFor(const DeviceConfig& c, const WriteOptions& o) 
 }
 
 // Writes o.captures captures (and IMU samples, custom blocks) and closes the file.
-inline void writeRecording(const std::string& path, const DeviceConfig& c, const WriteOptions& o = {},
-                           bool close = true) {
+inline void writeRecording(const std::string& path, const DeviceConfig& c,
+                           const WriteOptions& o = {}, bool close = true) {
   auto w = mkv::MkvWriter::create(path, specFor(c, o));
   ASSERT_TRUE(w.ok()) << w.error().message;
   for (int k = 0; k < o.captures; ++k) {
@@ -118,7 +124,11 @@ inline void writeRecording(const std::string& path, const DeviceConfig& c, const
     const std::int64_t t = captureTimeUs(c, k);
     Capture cap;
     cap.color = {f.color.data(), f.color.size(), 0, 0, 0, t};
-    cap.depth = {reinterpret_cast<const std::uint8_t*>(f.depth.data()), f.depth.size() * 2, 0, 0, 0,
+    cap.depth = {reinterpret_cast<const std::uint8_t*>(f.depth.data()),
+                 f.depth.size() * 2,
+                 0,
+                 0,
+                 0,
                  t + c.depthDelayOffColorUs};
     cap.ir = cap.depth;
     cap.ir.data = reinterpret_cast<const std::uint8_t*>(f.ir.data());

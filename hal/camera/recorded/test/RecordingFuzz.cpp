@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace nasion::hal;  // NOLINT(google-build-using-namespace)
   static const int fd = memfd_create("nasion-fuzz.mkv", 0);
   if (fd < 0) std::abort();
-  if (ftruncate(fd, 0) != 0 || pwrite(fd, data, size, 0) != static_cast<ssize_t>(size)) std::abort();
+  if (ftruncate(fd, 0) != 0 || pwrite(fd, data, size, 0) != static_cast<ssize_t>(size))
+    std::abort();
   const std::string path = "/proc/self/fd/" + std::to_string(fd);
 
   if (auto reader = mkv::MkvReader::open(path); reader.ok()) {
@@ -30,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   }
-  if (auto src = RecordedSource::open(path, {.poolDepth = 2, .eventCapacity = 16, .requireCalibration = false});
+  if (auto src = RecordedSource::open(
+          path, {.poolDepth = 2, .eventCapacity = 16, .requireCalibration = false});
       src.ok()) {
     PooledCapture pc;
     DataEvent events[8];

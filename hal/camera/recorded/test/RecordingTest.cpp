@@ -47,7 +47,8 @@ std::vector<std::uint8_t> readAll(const std::string& path) {
 
 void writeAll(const std::string& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
 }
 
 // Plays a recording and checks every capture against what writeRecording wrote.
@@ -132,7 +133,8 @@ void expectPlaysBack(const std::string& path, const DeviceConfig& c, const Write
 }
 
 TEST(Recording, RoundTripEveryColorFormat) {
-  for (ColorFormat f : {ColorFormat::Mjpg, ColorFormat::Nv12, ColorFormat::Yuy2, ColorFormat::Bgra}) {
+  for (ColorFormat f :
+       {ColorFormat::Mjpg, ColorFormat::Nv12, ColorFormat::Yuy2, ColorFormat::Bgra}) {
     SCOPED_TRACE(toString(f));
     const DeviceConfig c = config720(f);
     const std::string path = tempPath(std::string("fmt-") + toString(f) + ".mkv");
@@ -215,12 +217,14 @@ TEST(Recording, WrittenFilesPassEveryReaderCheck) {
   EXPECT_EQ(tagValue(mkv::tag::kDepthDelayNs), "-80000");
   EXPECT_EQ(tagValue(mkv::tag::kSubordinateDelayNs), "160000");
   EXPECT_EQ(tagValue(mkv::tag::kCalibrationFile), "calibration.json");
-  EXPECT_EQ(tagValue(mkv::tag::kColorTrack), std::to_string(in.tracks[static_cast<std::size_t>(in.colorTrack)].uid));
+  EXPECT_EQ(tagValue(mkv::tag::kColorTrack),
+            std::to_string(in.tracks[static_cast<std::size_t>(in.colorTrack)].uid));
   EXPECT_EQ(in.findTag(mkv::tag::kColorTrack)->targetType, "TRACK");
   EXPECT_EQ(in.findTag(mkv::tag::kCalibrationFile)->targetType, "ATTACHMENT");
   // Device time = block time + start offset; the first cluster starts at the first sample.
   EXPECT_EQ(in.startOffsetUs, test::kStartUs - 80);  // the depth image is the earliest sample
-  EXPECT_NEAR(in.durationUs, static_cast<double>(captureTimeUs(c, 4) + 6000 - in.startOffsetUs), 1.0);
+  EXPECT_NEAR(in.durationUs, static_cast<double>(captureTimeUs(c, 4) + 6000 - in.startOffsetUs),
+              1.0);
   ASSERT_EQ(in.customTracks.size(), 1u);
   EXPECT_EQ(in.customTracks[0].first, "TMS_TRIGGER");
   ASSERT_EQ(in.attachments.size(), 1u);
@@ -312,7 +316,8 @@ TEST(Damaged, TruncatedHeaderNamesTheOffset) {
   const std::string path = tempPath("trunc-src.mkv");
   writeRecording(path, config720());
   const auto bytes = readAll(path);
-  for (std::size_t cut : {std::size_t{0}, std::size_t{3}, std::size_t{40}, std::size_t{200}, std::size_t{900}}) {
+  for (std::size_t cut :
+       {std::size_t{0}, std::size_t{3}, std::size_t{40}, std::size_t{200}, std::size_t{900}}) {
     const std::string p = tempPath("trunc.mkv");
     writeAll(p, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + static_cast<long>(cut)));
     auto r = mkv::MkvReader::open(p);
@@ -328,7 +333,8 @@ TEST(Damaged, FileCutMidClusterPlaysUpToTheCut) {
   writeRecording(path, c, {.captures = 8});
   const auto bytes = readAll(path);
   const std::string p = tempPath("cut.mkv");
-  writeAll(p, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + static_cast<long>(bytes.size() * 6 / 10)));
+  writeAll(p, std::vector<std::uint8_t>(bytes.begin(),
+                                        bytes.begin() + static_cast<long>(bytes.size() * 6 / 10)));
   auto src = RecordedSource::open(p);
   ASSERT_TRUE(src.ok()) << src.error().message;
   PooledCapture pc;
@@ -344,7 +350,8 @@ TEST(Damaged, FileCutMidClusterPlaysUpToTheCut) {
   EXPECT_EQ(st, ReadStatus::EndOfStream);
   EXPECT_GE(n, 3);
   EXPECT_LT(n, 8);
-  EXPECT_NE((*src)->lastError().find("ends inside a cluster"), std::string::npos) << (*src)->lastError();
+  EXPECT_NE((*src)->lastError().find("ends inside a cluster"), std::string::npos)
+      << (*src)->lastError();
 }
 
 std::size_t find(const std::vector<std::uint8_t>& hay, std::string_view needle) {
@@ -363,7 +370,8 @@ TEST(Damaged, WrongFourccIsRejectedByName) {
   writeAll(p, bytes);
   auto r = mkv::MkvReader::open(p);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("COLOR track: unsupported FOURCC"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("COLOR track: unsupported FOURCC"), std::string::npos)
+      << r.error().message;
 }
 
 TEST(Damaged, MissingCalibrationAttachment) {
@@ -371,7 +379,8 @@ TEST(Damaged, MissingCalibrationAttachment) {
   writeRecording(path, config720(), {.calibration = false});
   auto src = RecordedSource::open(path);
   ASSERT_FALSE(src.ok());
-  EXPECT_NE(src.error().message.find("no calibration attachment"), std::string::npos) << src.error().message;
+  EXPECT_NE(src.error().message.find("no calibration attachment"), std::string::npos)
+      << src.error().message;
   auto lenient = RecordedSource::open(path, {.requireCalibration = false});
   EXPECT_TRUE(lenient.ok());
 }
@@ -386,7 +395,8 @@ TEST(Damaged, RandomCorruptionNeverCrashes) {
   for (int trial = 0; trial < 150; ++trial) {
     auto b = bytes;
     const int flips = 1 + trial % 20;
-    for (int i = 0; i < flips; ++i) b[rng() % b.size()] ^= static_cast<std::uint8_t>(1 + rng() % 255);
+    for (int i = 0; i < flips; ++i)
+      b[rng() % b.size()] ^= static_cast<std::uint8_t>(1 + rng() % 255);
     const std::string p = tempPath("rand.mkv");
     writeAll(p, b);
     auto src = RecordedSource::open(p, {.requireCalibration = false});
@@ -417,8 +427,14 @@ TEST(Damaged, KilledWriterLeavesCompleteClustersReadable) {
       Capture cap;
       const std::int64_t t = captureTimeUs(c, k);
       cap.color = {f.color.data(), f.color.size(), 0, 0, 0, t};
-      cap.depth = {reinterpret_cast<const std::uint8_t*>(f.depth.data()), f.depth.size() * 2, 0, 0, 0, t - 80};
-      cap.ir = {reinterpret_cast<const std::uint8_t*>(f.ir.data()), f.ir.size() * 2, 0, 0, 0, t - 80};
+      cap.depth = {reinterpret_cast<const std::uint8_t*>(f.depth.data()),
+                   f.depth.size() * 2,
+                   0,
+                   0,
+                   0,
+                   t - 80};
+      cap.ir = {
+          reinterpret_cast<const std::uint8_t*>(f.ir.data()), f.ir.size() * 2, 0, 0, 0, t - 80};
       if (!(*w)->writeCapture(cap).ok()) _exit(4);
     }
     kill(getpid(), SIGKILL);

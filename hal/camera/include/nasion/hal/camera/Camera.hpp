@@ -66,7 +66,9 @@ struct Capture {
 };
 
 // The frame period in microseconds.
-inline std::int64_t framePeriodUs(int fps) noexcept { return fps > 0 ? 1'000'000 / fps : 0; }
+inline std::int64_t framePeriodUs(int fps) noexcept {
+  return fps > 0 ? 1'000'000 / fps : 0;
+}
 
 // Upper bound of one color frame's bytes, used to size pool buffers. MJPEG frames have no fixed
 // size; the bound used is the uncompressed BGRA size, which a camera's JPEG never exceeds.

@@ -21,6 +21,7 @@
 
 namespace nasion::core {
 
+// Both enums follow the SDK's k4a_depth_mode_t / k4a_color_resolution_t order (without OFF).
 enum class DepthMode { Nfov2x2Binned, NfovUnbinned, Wfov2x2Binned, WfovUnbinned, PassiveIr };
 enum class ColorResolution { R720p, R1080p, R1440p, R1536p, R2160p, R3072p };
 

@@ -22,7 +22,9 @@ namespace nasion::hal::jpeg {
 
 enum class PixelFormat : std::uint8_t { Gray8, Rgb24 };
 
-inline int bytesPerPixel(PixelFormat f) noexcept { return f == PixelFormat::Gray8 ? 1 : 3; }
+inline int bytesPerPixel(PixelFormat f) noexcept {
+  return f == PixelFormat::Gray8 ? 1 : 3;
+}
 
 struct Rect {
   int x = 0, y = 0, width = 0, height = 0;
@@ -33,9 +35,9 @@ const char* toString(DecodeStatus s) noexcept;
 
 struct DecodeResult {
   DecodeStatus status = DecodeStatus::BadData;
-  int width = 0;   // of the decoded image
+  int width = 0;  // of the decoded image
   int height = 0;
-  Rect region;     // the part of the source frame (full-resolution pixels) it covers
+  Rect region;              // the part of the source frame (full-resolution pixels) it covers
   bool restartCut = false;  // decodeRegion decoded only the needed MCU rows (restart markers)
 };
 
@@ -59,9 +61,8 @@ class Decoder {
   DecodeResult decode(std::span<const std::uint8_t> jpeg, PixelFormat format, std::uint8_t* dst,
                       std::size_t dstBytes, int strideBytes) noexcept;
   // Scaled by 1/denominator, denominator in {1, 2, 4, 8}.
-  DecodeResult decodeScaled(std::span<const std::uint8_t> jpeg, int denominator,
-                            PixelFormat format, std::uint8_t* dst, std::size_t dstBytes,
-                            int strideBytes) noexcept;
+  DecodeResult decodeScaled(std::span<const std::uint8_t> jpeg, int denominator, PixelFormat format,
+                            std::uint8_t* dst, std::size_t dstBytes, int strideBytes) noexcept;
   // A region of interest at full resolution. The region is widened on the left to the JPEG's
   // iMCU boundary (8 or 16 px) as libjpeg requires; the result's `region` says what was decoded.
   // Rows are written from dst with strideBytes; the region is clipped to the image.

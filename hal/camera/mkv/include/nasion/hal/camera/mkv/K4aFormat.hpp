@@ -13,9 +13,9 @@
 
 namespace nasion::hal::mkv {
 
-inline constexpr std::uint64_t kTimecodeScaleNs = 1000;  // block times are in microseconds
+inline constexpr std::uint64_t kTimecodeScaleNs = 1000;      // block times are in microseconds
 inline constexpr std::int64_t kMaxClusterLengthUs = 32'000;  // MAX_CLUSTER_LENGTH_NS
-inline constexpr std::int64_t kCueGapUs = 1'000'000;       // CUE_ENTRY_GAP_NS
+inline constexpr std::int64_t kCueGapUs = 1'000'000;         // CUE_ENTRY_GAP_NS
 
 inline constexpr std::string_view kCodecVfw = "V_MS/VFW/FOURCC";
 inline constexpr std::string_view kCodecImu = "S_K4A/IMU";
@@ -102,8 +102,8 @@ ImuSample decodeImuSample(const std::uint8_t* data) noexcept;
 
 // EBML / Matroska element IDs used by the reader (with their marker bits, as written).
 namespace id {
-inline constexpr std::uint32_t kEbml = 0x1A45DFA3, kDocType = 0x4282,
-                               kDocTypeReadVersion = 0x4285, kVoid = 0xEC, kCrc32 = 0xBF;
+inline constexpr std::uint32_t kEbml = 0x1A45DFA3, kDocType = 0x4282, kDocTypeReadVersion = 0x4285,
+                               kVoid = 0xEC, kCrc32 = 0xBF;
 inline constexpr std::uint32_t kSegment = 0x18538067, kSeekHead = 0x114D9B74, kInfo = 0x1549A966,
                                kTracks = 0x1654AE6B, kCluster = 0x1F43B675, kCues = 0x1C53BB6B,
                                kAttachments = 0x1941A469, kTags = 0x1254C367,
@@ -111,8 +111,8 @@ inline constexpr std::uint32_t kSegment = 0x18538067, kSeekHead = 0x114D9B74, kI
 inline constexpr std::uint32_t kTimecodeScale = 0x2AD7B1, kDuration = 0x4489;
 inline constexpr std::uint32_t kTrackEntry = 0xAE, kTrackNumber = 0xD7, kTrackUid = 0x73C5,
                                kTrackType = 0x83, kTrackName = 0x536E, kCodecId = 0x86,
-                               kCodecPrivate = 0x63A2, kDefaultDuration = 0x23E383,
-                               kVideo = 0xE0, kPixelWidth = 0xB0, kPixelHeight = 0xBA;
+                               kCodecPrivate = 0x63A2, kDefaultDuration = 0x23E383, kVideo = 0xE0,
+                               kPixelWidth = 0xB0, kPixelHeight = 0xBA;
 inline constexpr std::uint32_t kClusterTimecode = 0xE7, kSimpleBlock = 0xA3, kBlockGroup = 0xA0,
                                kBlock = 0xA1, kBlockDuration = 0x9B;
 inline constexpr std::uint32_t kAttachedFile = 0x61A7, kFileName = 0x466E, kFileMime = 0x4660,

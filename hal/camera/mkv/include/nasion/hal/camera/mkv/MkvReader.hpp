@@ -55,7 +55,7 @@ struct RecordingInfo {
   std::string path;
   DeviceConfig config;
   DeviceInfo device;
-  std::string calibrationJson;  // empty when the file has no calibration attachment
+  std::string calibrationJson;     // empty when the file has no calibration attachment
   std::int64_t startOffsetUs = 0;  // K4A_START_OFFSET_NS / 1000
   double durationUs = 0.0;         // Info.Duration (0 if absent, e.g. the writer died)
   std::vector<TrackInfo> tracks;

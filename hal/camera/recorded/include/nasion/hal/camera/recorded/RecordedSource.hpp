@@ -18,15 +18,15 @@
 namespace nasion::hal {
 
 struct RecordedSourceOptions {
-  std::size_t poolDepth = 4;       // capture buffers
+  std::size_t poolDepth = 4;         // capture buffers
   std::size_t eventCapacity = 8192;  // IMU/custom events held until drained
-  bool requireCalibration = true;  // fail open() when the calibration attachment is missing
+  bool requireCalibration = true;    // fail open() when the calibration attachment is missing
 };
 
 class RecordedSource final : public CaptureSource {
  public:
-  static core::Expected<std::unique_ptr<RecordedSource>> open(const std::string& path,
-                                                              const RecordedSourceOptions& options = {});
+  static core::Expected<std::unique_ptr<RecordedSource>> open(
+      const std::string& path, const RecordedSourceOptions& options = {});
 
   const SourceInfo& info() const noexcept override { return m_info; }
   ReadStatus next(PooledCapture& out) noexcept override;
@@ -59,7 +59,8 @@ class RecordedSource final : public CaptureSource {
   std::vector<DataEvent> m_events;  // ring, sized at open
   std::size_t m_eventHead = 0, m_eventCount = 0;
   std::uint64_t m_eventsLost = 0;
-  std::vector<std::int32_t> m_trackRole;  // per track index: 0 color, 1 depth, 2 ir, -2 imu, k>=0 custom+10
+  std::vector<std::int32_t>
+      m_trackRole;  // per track index: 0 color, 1 depth, 2 ir, -2 imu, k>=0 custom+10
 };
 
 }  // namespace nasion::hal
