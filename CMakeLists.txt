@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(nasion VERSION 0.1.0 LANGUAGES CXX)
+project(nasion VERSION 0.1.0 LANGUAGES C CXX)
 
 # nasion: markerless head tracking appliance. Layers (see ARCHITECTURE.md, section 2):
 #   tracking/  pure algorithms          hal/   devices and recordings

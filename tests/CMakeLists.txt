@@ -19,3 +19,14 @@ add_test(NAME unit.layering COMMAND ${PROJECT_SOURCE_DIR}/toolchain/check-layers
 add_test(NAME unit.layering_detects_violations
          COMMAND ${PROJECT_SOURCE_DIR}/toolchain/test-check-layers.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(unit.layering unit.layering_detects_violations PROPERTIES LABELS unit)
+
+# integration: processes over real Cyclone DDS on loopback.
+if(NOT NASION_FUZZ)
+  add_executable(test_publisher integration/TestPublisher.cpp)
+  target_link_libraries(test_publisher PRIVATE nasion::comms_dds)
+  target_compile_options(test_publisher PRIVATE ${NASION_WARNINGS})
+  nasion_add_unit_test(dds LABEL integration TIMEOUT 200 SOURCES integration/DdsTest.cpp
+    LIBS nlohmann_json::nlohmann_json
+    ARGS $<TARGET_FILE:nasion> $<TARGET_FILE:test_publisher>
+         ${PROJECT_SOURCE_DIR}/board/loopback/cyclonedds.xml)
+endif()

@@ -2,7 +2,7 @@
 # same everywhere.
 
 set(NASION_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-                    -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+                    $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual>)
 if(NASION_WERROR)
   list(APPEND NASION_WARNINGS -Werror)
 endif()

@@ -1,0 +1,107 @@
+// The box on DDS (Eclipse Cyclone DDS, C API): one Publisher for the box's topics and their
+// ROS 2 mirrors, and a Subscriber for `nasion echo`, tests and integrators. Topics and QoS are
+// documented in comms/README.md. No DDS header leaks out of comms/.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "nasion/comms/Messages.hpp"
+#include "nasion/tracking/core/Expected.hpp"
+
+namespace nasion::comms {
+
+struct DdsConfig {
+  std::uint32_t domainId = 0;
+  // Cyclone DDS configuration: XML text, or file://PATH (e.g. board/loopback/cyclonedds.xml).
+  // Empty: Cyclone's defaults (and CYCLONEDDS_URI).
+  std::string cycloneConfig;
+  int fps = 30;           // HeadPose deadline = 2 frame periods
+  bool rosMirror = true;  // also publish rt/nasion/head_pose and rt/tf
+  std::string rosFrameId = "nasion_ref";
+  std::string rosChildFrameId = "nasion_head";
+};
+
+enum class Topic : std::uint8_t {
+  HeadPose,
+  TriggerEvent,
+  DeviceStatus,
+  HeadModel,
+  RosHeadPose,
+  RosTf
+};
+inline constexpr Topic kAllTopics[] = {Topic::HeadPose,  Topic::TriggerEvent, Topic::DeviceStatus,
+                                       Topic::HeadModel, Topic::RosHeadPose,  Topic::RosTf};
+const char* topicName(Topic t) noexcept;  // the DDS topic name, e.g. "nasion/head_pose", "rt/tf"
+const char* topicKey(Topic t) noexcept;   // the short name `nasion echo` takes: "head_pose", ...
+
+class Publisher {
+ public:
+  static core::Expected<std::unique_ptr<Publisher>> create(const DdsConfig& config);
+  ~Publisher();
+  Publisher(const Publisher&) = delete;
+  Publisher& operator=(const Publisher&) = delete;
+
+  // Each sets the message's seq and publish time, then writes it (and its ROS mirror) from a
+  // preallocated sample. No heap allocation on success.
+  core::Status publish(HeadPoseMsg& m) noexcept;
+  core::Status publish(TriggerEventMsg& m) noexcept;
+  core::Status publish(DeviceStatusMsg& m) noexcept;
+  core::Status publish(HeadModelMsg& m) noexcept;
+
+  std::uint64_t writeFailures() const noexcept;
+  // Number of readers matched on a topic (for tests and the status page).
+  int matchedReaders(Topic t) const noexcept;
+
+  struct Impl;
+
+ private:
+  explicit Publisher(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+struct RosPoseSample {
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  char frameId[32] = {};
+  char childFrameId[32] = {};  // TF only
+  double position[3] = {};     // metres
+  double orientationXyzw[4] = {};
+  double covariance[36] = {};  // PoseWithCovarianceStamped only
+};
+
+struct Sample {
+  Topic topic = Topic::HeadPose;
+  HeadPoseMsg pose;
+  TriggerEventMsg trigger;
+  DeviceStatusMsg status;
+  HeadModelMsg model;
+  RosPoseSample ros;
+};
+
+class Subscriber {
+ public:
+  static core::Expected<std::unique_ptr<Subscriber>> create(const DdsConfig& config,
+                                                            std::span<const Topic> topics);
+  ~Subscriber();
+  Subscriber(const Subscriber&) = delete;
+  Subscriber& operator=(const Subscriber&) = delete;
+
+  // Waits up to timeoutNs for data, then takes what is there (at most out.size() samples).
+  core::Expected<std::size_t> take(std::span<Sample> out, std::int64_t timeoutNs);
+  // Writers currently alive on a topic (liveliness), and how many were lost so far.
+  int aliveWriters(Topic t) const noexcept;
+  int lostWriters(Topic t) const noexcept;
+  // Wakes a take() blocked in another thread (shutdown).
+  void wake() noexcept;
+
+  struct Impl;
+
+ private:
+  explicit Subscriber(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace nasion::comms

@@ -1,0 +1,567 @@
+// Publisher and Subscriber on the Cyclone DDS C API: prepare (participant, topics, QoS built
+// explicitly and deleted right after use), run (write preallocated samples; take through a
+// waitset woken by a guard condition for shutdown), finalize (delete the participant).
+#include "nasion/comms/Bus.hpp"
+
+#include <dds/dds.h>
+#include <time.h>
+
+#include <cstring>
+
+#include "Nasion.h"
+#include "Ros2.h"
+
+namespace nasion::comms {
+
+using core::makeError;
+using core::Ok;
+using core::Status;
+
+namespace {
+
+constexpr std::size_t kTopicCount = 6;
+std::size_t idx(Topic t) {
+  return static_cast<std::size_t>(t);
+}
+
+std::int64_t nowNs(clockid_t clock) noexcept {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::string ddsError(const char* what, dds_return_t rc) {
+  return std::string("dds: ") + what + ": " + dds_strretcode(rc);
+}
+
+const dds_topic_descriptor_t* descriptor(Topic t) {
+  switch (t) {
+    case Topic::HeadPose:
+      return &nasion_msg_HeadPose_desc;
+    case Topic::TriggerEvent:
+      return &nasion_msg_TriggerEvent_desc;
+    case Topic::DeviceStatus:
+      return &nasion_msg_DeviceStatus_desc;
+    case Topic::HeadModel:
+      return &nasion_msg_HeadModel_desc;
+    case Topic::RosHeadPose:
+      return &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc;
+    case Topic::RosTf:
+      return &tf2_msgs_msg_dds__TFMessage__desc;
+  }
+  return nullptr;
+}
+
+// The QoS of each topic (comms/README.md). Readers and writers use the same.
+dds_qos_t* topicQos(Topic t, int fps) {
+  dds_qos_t* q = dds_create_qos();
+  // A writer that stops asserting is reported to readers within 0.5 s (participant lease is set
+  // to 1 s in the box's Cyclone profile, for a killed process).
+  dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(500));
+  switch (t) {
+    case Topic::HeadPose:
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_deadline(q, DDS_SECS(2) / (fps > 0 ? fps : 30));
+      break;
+    case Topic::TriggerEvent:  // no pulse may be lost
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(q, 8192, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
+    case Topic::DeviceStatus:
+    case Topic::HeadModel:  // late joiners get the last one
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      break;
+    case Topic::RosHeadPose:  // reliable writer: matches ROS readers of either reliability
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
+    case Topic::RosTf:  // tf2's listener QoS: reliable, volatile, keep last 100
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
+  }
+  return q;
+}
+
+struct Participant {
+  dds_entity_t domain = 0;
+  dds_entity_t participant = 0;
+  dds_entity_t topics[kTopicCount] = {};
+
+  ~Participant() {
+    if (participant > 0) dds_delete(participant);
+    if (domain > 0) dds_delete(domain);
+  }
+
+  Status open(const DdsConfig& c) {
+    if (!c.cycloneConfig.empty()) {
+      domain = dds_create_domain(c.domainId, c.cycloneConfig.c_str());
+      if (domain == DDS_RETCODE_PRECONDITION_NOT_MET) {
+        domain = 0;  // already created in this process (e.g. a publisher and a subscriber): shared
+      } else if (domain < 0) {
+        return makeError(ddsError("create domain (check the Cyclone configuration)", domain));
+      }
+    }
+    participant = dds_create_participant(c.domainId, nullptr, nullptr);
+    if (participant < 0) return makeError(ddsError("create participant", participant));
+    return Ok{};
+  }
+
+  core::Expected<dds_entity_t> topic(Topic t, int fps) {
+    if (topics[idx(t)] > 0) return topics[idx(t)];
+    dds_qos_t* q = topicQos(t, fps);
+    const dds_entity_t e = dds_create_topic(participant, descriptor(t), topicName(t), q, nullptr);
+    dds_delete_qos(q);
+    if (e < 0) return makeError(ddsError((std::string("create topic ") + topicName(t)).c_str(), e));
+    topics[idx(t)] = e;
+    return e;
+  }
+};
+
+void copyPose(const core::Se3& T, double (&q)[4], double (&t)[3]) {
+  const core::Quat& r = T.rotation();
+  q[0] = r.w(), q[1] = r.x(), q[2] = r.y(), q[3] = r.z();
+  for (int i = 0; i < 3; ++i) t[i] = T.translation()(i);
+}
+
+core::Se3 poseFrom(const double (&q)[4], const double (&t)[3]) {
+  return {core::Quat(q[0], q[1], q[2], q[3]), core::Vec3(t[0], t[1], t[2])};
+}
+
+template <std::size_t N, std::size_t M>
+void copyText(char (&dst)[N], const char (&src)[M]) {
+  static_assert(N >= M);
+  std::memcpy(dst, src, M);
+  dst[M - 1] = '\0';
+}
+
+}  // namespace
+
+const char* topicName(Topic t) noexcept {
+  switch (t) {
+    case Topic::HeadPose:
+      return "nasion/head_pose";
+    case Topic::TriggerEvent:
+      return "nasion/trigger_event";
+    case Topic::DeviceStatus:
+      return "nasion/device_status";
+    case Topic::HeadModel:
+      return "nasion/head_model";
+    case Topic::RosHeadPose:
+      return "rt/nasion/head_pose";
+    case Topic::RosTf:
+      return "rt/tf";
+  }
+  return "?";
+}
+
+const char* topicKey(Topic t) noexcept {
+  switch (t) {
+    case Topic::HeadPose:
+      return "head_pose";
+    case Topic::TriggerEvent:
+      return "trigger_event";
+    case Topic::DeviceStatus:
+      return "device_status";
+    case Topic::HeadModel:
+      return "head_model";
+    case Topic::RosHeadPose:
+      return "ros_head_pose";
+    case Topic::RosTf:
+      return "ros_tf";
+  }
+  return "?";
+}
+
+// ---- Publisher ----------------------------------------------------------------------------
+
+struct Publisher::Impl {
+  DdsConfig config;
+  Participant dds;
+  dds_entity_t writers[kTopicCount] = {};
+  std::uint64_t seq[4] = {};
+  std::uint64_t failures = 0;
+  // Preallocated samples.
+  nasion_msg_HeadPose pose{};
+  nasion_msg_TriggerEvent trigger{};
+  nasion_msg_DeviceStatus status{};
+  nasion_msg_HeadModel model{};
+  geometry_msgs_msg_dds__PoseWithCovarianceStamped_ rosPose{};
+  tf2_msgs_msg_dds__TFMessage_ tf{};
+  geometry_msgs_msg_dds__TransformStamped_ tfEntry{};
+
+  Status write(Topic t, const void* sample) noexcept {
+    const dds_return_t rc = dds_write(writers[idx(t)], sample);
+    if (rc != DDS_RETCODE_OK) {
+      ++failures;
+      return makeError(ddsError((std::string("write ") + topicName(t)).c_str(), rc));
+    }
+    return Ok{};
+  }
+};
+
+Publisher::Publisher(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
+Publisher::~Publisher() = default;
+
+core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& config) {
+  auto impl = std::make_unique<Impl>();
+  impl->config = config;
+  if (Status s = impl->dds.open(config); !s.ok()) return s.error();
+  for (Topic t : kAllTopics) {
+    if (!config.rosMirror && (t == Topic::RosHeadPose || t == Topic::RosTf)) continue;
+    auto topic = impl->dds.topic(t, config.fps);
+    if (!topic.ok()) return topic.error();
+    dds_qos_t* q = topicQos(t, config.fps);
+    const dds_entity_t w = dds_create_writer(impl->dds.participant, *topic, q, nullptr);
+    dds_delete_qos(q);
+    if (w < 0)
+      return makeError(ddsError((std::string("create writer ") + topicName(t)).c_str(), w));
+    impl->writers[idx(t)] = w;
+  }
+  // The ROS samples' strings point at the configured frame names; the TF sequence at one entry.
+  impl->rosPose.header.frame_id = impl->config.rosFrameId.data();
+  impl->tfEntry.header.frame_id = impl->config.rosFrameId.data();
+  impl->tfEntry.child_frame_id = impl->config.rosChildFrameId.data();
+  impl->tf.transforms._buffer = &impl->tfEntry;
+  impl->tf.transforms._length = 1;
+  impl->tf.transforms._maximum = 1;
+  impl->tf.transforms._release = false;
+  return std::unique_ptr<Publisher>(new Publisher(std::move(impl)));
+}
+
+std::uint64_t Publisher::writeFailures() const noexcept {
+  return m_impl->failures;
+}
+
+int Publisher::matchedReaders(Topic t) const noexcept {
+  dds_publication_matched_status_t st{};
+  if (m_impl->writers[idx(t)] <= 0 ||
+      dds_get_publication_matched_status(m_impl->writers[idx(t)], &st) != DDS_RETCODE_OK) {
+    return 0;
+  }
+  return static_cast<int>(st.current_count);
+}
+
+Status Publisher::publish(HeadPoseMsg& m) noexcept {
+  Impl& p = *m_impl;
+  m.seq = ++p.seq[0];
+  m.publishMonotonicNs = nowNs(CLOCK_MONOTONIC);
+  nasion_msg_HeadPose& s = p.pose;
+  s.seq = m.seq;
+  s.capture_sequence = m.captureSequence;
+  s.device_time_us = m.deviceTimeUs;
+  s.host_monotonic_ns = m.hostMonotonicNs;
+  s.host_wall_ns = m.hostWallNs;
+  s.publish_monotonic_ns = m.publishMonotonicNs;
+  s.valid = m.valid;
+  s.status = static_cast<nasion_msg_TrackingStatus>(m.status);
+  s.method = static_cast<nasion_msg_TrackingMethod>(m.method);
+  copyPose(m.ref_T_head, s.q_wxyz, s.t_mm);
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) s.covariance[r * 6 + c] = m.covariance(r, c);
+  }
+  s.quality = {m.landmarkRmsPx, m.icpRmsMm, m.inlierRatio};
+  s.latency_ms = m.latencyMs;
+  Status st = p.write(Topic::HeadPose, &s);
+  if (!p.config.rosMirror || !m.valid) return st;  // ROS tools get valid poses only
+  // ROS mirror: metres, ROS covariance order, stamped with the capture's wall time.
+  auto& r = p.rosPose;
+  r.header.stamp.sec = static_cast<std::int32_t>(m.hostWallNs / 1'000'000'000);
+  r.header.stamp.nanosec = static_cast<std::uint32_t>(m.hostWallNs % 1'000'000'000);
+  const core::Vec3 t = m.ref_T_head.translation() / 1000.0;
+  const core::Quat& q = m.ref_T_head.rotation();
+  r.pose.pose.position = {t.x(), t.y(), t.z()};
+  r.pose.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  const auto cov = rosCovariance(m.ref_T_head, m.covariance);
+  std::memcpy(r.pose.covariance, cov.data(), sizeof r.pose.covariance);
+  Status rs = p.write(Topic::RosHeadPose, &r);
+  auto& e = p.tfEntry;
+  e.header.stamp = r.header.stamp;
+  e.transform.translation = {t.x(), t.y(), t.z()};
+  e.transform.rotation = {q.x(), q.y(), q.z(), q.w()};
+  Status ts = p.write(Topic::RosTf, &p.tf);
+  if (!st.ok()) return st;
+  if (!rs.ok()) return rs;
+  return ts;
+}
+
+Status Publisher::publish(TriggerEventMsg& m) noexcept {
+  Impl& p = *m_impl;
+  ++p.seq[1];
+  m.publishMonotonicNs = nowNs(CLOCK_MONOTONIC);
+  nasion_msg_TriggerEvent& s = p.trigger;
+  s.seq = m.seq;
+  s.kernel_monotonic_ns = m.kernelMonotonicNs;
+  s.device_time_us = m.deviceTimeUs;
+  s.publish_monotonic_ns = m.publishMonotonicNs;
+  s.pose_valid = m.poseValid;
+  s.pose_age_ms = m.poseAgeMs;
+  s.status = static_cast<nasion_msg_TrackingStatus>(m.status);
+  copyPose(m.ref_T_head, s.q_wxyz, s.t_mm);
+  return p.write(Topic::TriggerEvent, &s);
+}
+
+Status Publisher::publish(DeviceStatusMsg& m) noexcept {
+  Impl& p = *m_impl;
+  m.seq = ++p.seq[2];
+  m.publishMonotonicNs = nowNs(CLOCK_MONOTONIC);
+  nasion_msg_DeviceStatus& s = p.status;
+  s.seq = m.seq;
+  s.device_time_us = m.deviceTimeUs;
+  s.publish_monotonic_ns = m.publishMonotonicNs;
+  for (int i = 0; i < 2; ++i) {
+    const CameraStatusMsg& c = m.cameras[i];
+    nasion_msg_CameraStatus& d = s.cameras[i];
+    copyText(d.serial, c.serial);
+    d.role = static_cast<nasion_msg_CameraRole>(c.role);
+    d.connected = c.connected;
+    d.usb_speed_mbps = c.usbSpeedMbps;
+    d.fps = c.fps;
+    d.drops = c.drops;
+  }
+  s.sync = static_cast<nasion_msg_SyncState>(m.sync);
+  s.state = static_cast<nasion_msg_PipelineState>(m.state);
+  copyText(s.reason, m.reason);
+  s.cpu_percent = m.cpuPercent;
+  s.latency_p50_ms = m.latencyP50Ms;
+  s.latency_p99_ms = m.latencyP99Ms;
+  s.poses_published = m.posesPublished;
+  s.triggers_published = m.triggersPublished;
+  return p.write(Topic::DeviceStatus, &s);
+}
+
+Status Publisher::publish(HeadModelMsg& m) noexcept {
+  Impl& p = *m_impl;
+  m.seq = ++p.seq[3];
+  m.publishMonotonicNs = nowNs(CLOCK_MONOTONIC);
+  nasion_msg_HeadModel& s = p.model;
+  s.seq = m.seq;
+  s.device_time_us = m.deviceTimeUs;
+  s.publish_monotonic_ns = m.publishMonotonicNs;
+  copyText(s.subject_id, m.subjectId);
+  s.point_count = std::min(m.pointCount, HeadModelMsg::kMaxPoints);
+  for (std::uint32_t i = 0; i < s.point_count; ++i) {
+    copyText(s.points[i].name, m.points[i].name);
+    for (int k = 0; k < 3; ++k) s.points[i].p_mm[k] = m.points[i].pMm(k);
+  }
+  return p.write(Topic::HeadModel, &s);
+}
+
+// ---- Subscriber ---------------------------------------------------------------------------
+
+struct Subscriber::Impl {
+  Participant dds;
+  dds_entity_t readers[kTopicCount] = {};
+  dds_entity_t waitset = 0;
+  dds_entity_t guard = 0;
+  mutable int alive[kTopicCount] = {};
+  mutable int lost[kTopicCount] = {};
+
+  void updateLiveliness(std::size_t i) const noexcept {
+    dds_liveliness_changed_status_t st{};
+    if (readers[i] > 0 && dds_get_liveliness_changed_status(readers[i], &st) == DDS_RETCODE_OK) {
+      alive[i] = static_cast<int>(st.alive_count);
+      lost[i] += static_cast<int>(st.not_alive_count_change > 0 ? st.not_alive_count_change : 0);
+    }
+  }
+};
+
+Subscriber::Subscriber(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
+Subscriber::~Subscriber() = default;
+
+core::Expected<std::unique_ptr<Subscriber>> Subscriber::create(const DdsConfig& config,
+                                                               std::span<const Topic> topics) {
+  auto impl = std::make_unique<Impl>();
+  if (Status s = impl->dds.open(config); !s.ok()) return s.error();
+  impl->waitset = dds_create_waitset(impl->dds.participant);
+  impl->guard = dds_create_guardcondition(impl->dds.participant);
+  if (impl->waitset < 0 || impl->guard < 0) return makeError("dds: cannot create the waitset");
+  dds_waitset_attach(impl->waitset, impl->guard, 0);
+  for (Topic t : topics) {
+    if (impl->readers[idx(t)] > 0) continue;
+    auto topic = impl->dds.topic(t, config.fps);
+    if (!topic.ok()) return topic.error();
+    dds_qos_t* q = topicQos(t, config.fps);
+    const dds_entity_t r = dds_create_reader(impl->dds.participant, *topic, q, nullptr);
+    dds_delete_qos(q);
+    if (r < 0)
+      return makeError(ddsError((std::string("create reader ") + topicName(t)).c_str(), r));
+    dds_set_status_mask(r, DDS_DATA_AVAILABLE_STATUS | DDS_LIVELINESS_CHANGED_STATUS);
+    impl->readers[idx(t)] = r;
+    const dds_return_t rc =
+        dds_waitset_attach(impl->waitset, r, static_cast<dds_attach_t>(idx(t) + 1));
+    if (rc != DDS_RETCODE_OK) return makeError(ddsError("attach reader", rc));
+  }
+  return std::unique_ptr<Subscriber>(new Subscriber(std::move(impl)));
+}
+
+void Subscriber::wake() noexcept {
+  dds_set_guardcondition(m_impl->guard, true);
+}
+
+int Subscriber::aliveWriters(Topic t) const noexcept {
+  m_impl->updateLiveliness(idx(t));
+  return m_impl->alive[idx(t)];
+}
+
+int Subscriber::lostWriters(Topic t) const noexcept {
+  m_impl->updateLiveliness(idx(t));
+  return m_impl->lost[idx(t)];
+}
+
+namespace {
+
+void fromDds(const nasion_msg_HeadPose& s, HeadPoseMsg& m) {
+  m.seq = s.seq;
+  m.captureSequence = s.capture_sequence;
+  m.deviceTimeUs = s.device_time_us;
+  m.hostMonotonicNs = s.host_monotonic_ns;
+  m.hostWallNs = s.host_wall_ns;
+  m.publishMonotonicNs = s.publish_monotonic_ns;
+  m.valid = s.valid;
+  m.status = static_cast<TrackingStatus>(s.status);
+  m.method = static_cast<TrackingMethod>(s.method);
+  m.ref_T_head = poseFrom(s.q_wxyz, s.t_mm);
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) m.covariance(r, c) = s.covariance[r * 6 + c];
+  }
+  m.landmarkRmsPx = s.quality.landmark_rms_px;
+  m.icpRmsMm = s.quality.icp_rms_mm;
+  m.inlierRatio = s.quality.inlier_ratio;
+  m.latencyMs = s.latency_ms;
+}
+
+void fromDds(const nasion_msg_TriggerEvent& s, TriggerEventMsg& m) {
+  m.seq = s.seq;
+  m.kernelMonotonicNs = s.kernel_monotonic_ns;
+  m.deviceTimeUs = s.device_time_us;
+  m.publishMonotonicNs = s.publish_monotonic_ns;
+  m.poseValid = s.pose_valid;
+  m.poseAgeMs = s.pose_age_ms;
+  m.status = static_cast<TrackingStatus>(s.status);
+  m.ref_T_head = poseFrom(s.q_wxyz, s.t_mm);
+}
+
+void fromDds(const nasion_msg_DeviceStatus& s, DeviceStatusMsg& m) {
+  m.seq = s.seq;
+  m.deviceTimeUs = s.device_time_us;
+  m.publishMonotonicNs = s.publish_monotonic_ns;
+  for (int i = 0; i < 2; ++i) {
+    copyText(m.cameras[i].serial, s.cameras[i].serial);
+    m.cameras[i].role = static_cast<CameraRole>(s.cameras[i].role);
+    m.cameras[i].connected = s.cameras[i].connected;
+    m.cameras[i].usbSpeedMbps = s.cameras[i].usb_speed_mbps;
+    m.cameras[i].fps = s.cameras[i].fps;
+    m.cameras[i].drops = s.cameras[i].drops;
+  }
+  m.sync = static_cast<SyncState>(s.sync);
+  m.state = static_cast<PipelineState>(s.state);
+  copyText(m.reason, s.reason);
+  m.cpuPercent = s.cpu_percent;
+  m.latencyP50Ms = s.latency_p50_ms;
+  m.latencyP99Ms = s.latency_p99_ms;
+  m.posesPublished = s.poses_published;
+  m.triggersPublished = s.triggers_published;
+}
+
+void fromDds(const nasion_msg_HeadModel& s, HeadModelMsg& m) {
+  m.seq = s.seq;
+  m.deviceTimeUs = s.device_time_us;
+  m.publishMonotonicNs = s.publish_monotonic_ns;
+  copyText(m.subjectId, s.subject_id);
+  m.pointCount = std::min(s.point_count, HeadModelMsg::kMaxPoints);
+  for (std::uint32_t i = 0; i < m.pointCount; ++i) {
+    copyText(m.points[i].name, s.points[i].name);
+    m.points[i].pMm = core::Vec3(s.points[i].p_mm[0], s.points[i].p_mm[1], s.points[i].p_mm[2]);
+  }
+}
+
+void rosHeader(const std_msgs_msg_dds__Header_& h, RosPoseSample& r) {
+  r.sec = h.stamp.sec;
+  r.nanosec = h.stamp.nanosec;
+  setText(r.frameId, h.frame_id);
+}
+
+}  // namespace
+
+core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t timeoutNs) {
+  Impl& s = *m_impl;
+  dds_attach_t triggered[kTopicCount + 1];
+  const dds_return_t n = dds_waitset_wait(s.waitset, triggered, kTopicCount + 1, timeoutNs);
+  if (n < 0) return makeError(ddsError("wait", n));
+  dds_set_guardcondition(s.guard, false);
+  std::size_t got = 0;
+  for (std::size_t i = 0; i < kTopicCount && got < out.size(); ++i) {
+    if (s.readers[i] <= 0) continue;
+    s.updateLiveliness(i);
+    constexpr std::uint32_t kBatch = 16;
+    void* buffers[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const auto want = static_cast<std::uint32_t>(std::min<std::size_t>(kBatch, out.size() - got));
+    const dds_return_t k = dds_take(s.readers[i], buffers, infos, want, want);  // loans
+    if (k < 0) return makeError(ddsError("take", k));
+    for (dds_return_t j = 0; j < k; ++j) {
+      if (!infos[j].valid_data) continue;
+      Sample& o = out[got++];
+      o.topic = static_cast<Topic>(i);
+      switch (o.topic) {
+        case Topic::HeadPose:
+          fromDds(*static_cast<nasion_msg_HeadPose*>(buffers[j]), o.pose);
+          break;
+        case Topic::TriggerEvent:
+          fromDds(*static_cast<nasion_msg_TriggerEvent*>(buffers[j]), o.trigger);
+          break;
+        case Topic::DeviceStatus:
+          fromDds(*static_cast<nasion_msg_DeviceStatus*>(buffers[j]), o.status);
+          break;
+        case Topic::HeadModel:
+          fromDds(*static_cast<nasion_msg_HeadModel*>(buffers[j]), o.model);
+          break;
+        case Topic::RosHeadPose: {
+          const auto& p =
+              *static_cast<geometry_msgs_msg_dds__PoseWithCovarianceStamped_*>(buffers[j]);
+          rosHeader(p.header, o.ros);
+          o.ros.position[0] = p.pose.pose.position.x;
+          o.ros.position[1] = p.pose.pose.position.y;
+          o.ros.position[2] = p.pose.pose.position.z;
+          o.ros.orientationXyzw[0] = p.pose.pose.orientation.x;
+          o.ros.orientationXyzw[1] = p.pose.pose.orientation.y;
+          o.ros.orientationXyzw[2] = p.pose.pose.orientation.z;
+          o.ros.orientationXyzw[3] = p.pose.pose.orientation.w;
+          std::memcpy(o.ros.covariance, p.pose.covariance, sizeof o.ros.covariance);
+          break;
+        }
+        case Topic::RosTf: {
+          const auto& m = *static_cast<tf2_msgs_msg_dds__TFMessage_*>(buffers[j]);
+          if (m.transforms._length == 0) {
+            --got;
+            break;
+          }
+          const auto& e = m.transforms._buffer[0];
+          rosHeader(e.header, o.ros);
+          setText(o.ros.childFrameId, e.child_frame_id);
+          o.ros.position[0] = e.transform.translation.x;
+          o.ros.position[1] = e.transform.translation.y;
+          o.ros.position[2] = e.transform.translation.z;
+          o.ros.orientationXyzw[0] = e.transform.rotation.x;
+          o.ros.orientationXyzw[1] = e.transform.rotation.y;
+          o.ros.orientationXyzw[2] = e.transform.rotation.z;
+          o.ros.orientationXyzw[3] = e.transform.rotation.w;
+          break;
+        }
+      }
+    }
+    if (k > 0) dds_return_loan(s.readers[i], buffers, k);
+  }
+  return got;
+}
+
+}  // namespace nasion::comms

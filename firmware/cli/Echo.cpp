@@ -1,0 +1,263 @@
+// nasion echo [TOPIC] [--json] [--count N] [--timeout-s T] [--domain D] [--config FILE]
+//             [--watch-liveliness]
+// Subscribes to the box's topics and prints the samples, like `ros2 topic echo`. Exit code 0
+// when N samples arrived, 1 on timeout, 2 on bad usage. JSON keys: comms/README.md.
+#include <time.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "Commands.hpp"
+#include "nasion/comms/Bus.hpp"
+
+namespace nasion::cli {
+
+namespace {
+
+using namespace nasion::comms;  // NOLINT(google-build-using-namespace)
+
+std::int64_t monotonicNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void printPose(const char* prefix, const core::Se3& T) {
+  const core::Quat& q = T.rotation();
+  const core::Vec3& t = T.translation();
+  std::printf("%s\"q_wxyz\":[%.9f,%.9f,%.9f,%.9f],\"t_mm\":[%.4f,%.4f,%.4f]", prefix, q.w(), q.x(),
+              q.y(), q.z(), t.x(), t.y(), t.z());
+}
+
+void printJson(const Sample& s, std::int64_t receiveNs) {
+  std::printf("{\"topic\":\"%s\",\"receive_monotonic_ns\":%lld,", topicKey(s.topic),
+              static_cast<long long>(receiveNs));
+  switch (s.topic) {
+    case Topic::HeadPose: {
+      const HeadPoseMsg& m = s.pose;
+      std::printf(
+          "\"seq\":%llu,\"capture_sequence\":%llu,\"device_time_us\":%lld,\"host_monotonic_ns\":%"
+          "lld,"
+          "\"host_wall_ns\":%lld,\"publish_monotonic_ns\":%lld,\"valid\":%s,\"status\":\"%s\","
+          "\"method\":\"%s\"",
+          static_cast<unsigned long long>(m.seq),
+          static_cast<unsigned long long>(m.captureSequence),
+          static_cast<long long>(m.deviceTimeUs), static_cast<long long>(m.hostMonotonicNs),
+          static_cast<long long>(m.hostWallNs), static_cast<long long>(m.publishMonotonicNs),
+          m.valid ? "true" : "false", toString(m.status), toString(m.method));
+      printPose(",", m.ref_T_head);
+      std::printf(",\"covariance\":[");
+      for (int i = 0; i < 36; ++i) std::printf("%s%.6g", i ? "," : "", m.covariance(i / 6, i % 6));
+      std::printf(
+          "],\"landmark_rms_px\":%.4f,\"icp_rms_mm\":%.4f,\"inlier_ratio\":%.4f,\"latency_ms\":%."
+          "4f}\n",
+          m.landmarkRmsPx, m.icpRmsMm, m.inlierRatio, m.latencyMs);
+      break;
+    }
+    case Topic::TriggerEvent: {
+      const TriggerEventMsg& m = s.trigger;
+      std::printf(
+          "\"seq\":%llu,\"kernel_monotonic_ns\":%lld,\"device_time_us\":%lld,\"publish_monotonic_"
+          "ns\":%lld,"
+          "\"pose_valid\":%s,\"pose_age_ms\":%.4f,\"status\":\"%s\"",
+          static_cast<unsigned long long>(m.seq), static_cast<long long>(m.kernelMonotonicNs),
+          static_cast<long long>(m.deviceTimeUs), static_cast<long long>(m.publishMonotonicNs),
+          m.poseValid ? "true" : "false", m.poseAgeMs, toString(m.status));
+      printPose(",", m.ref_T_head);
+      std::printf("}\n");
+      break;
+    }
+    case Topic::DeviceStatus: {
+      const DeviceStatusMsg& m = s.status;
+      std::printf(
+          "\"seq\":%llu,\"device_time_us\":%lld,\"publish_monotonic_ns\":%lld,\"state\":\"%s\","
+          "\"sync\":\"%s\","
+          "\"reason\":\"%s\",\"cpu_percent\":%.2f,\"latency_p50_ms\":%.3f,\"latency_p99_ms\":%.3f,"
+          "\"poses_published\":%llu,\"triggers_published\":%llu,\"cameras\":[",
+          static_cast<unsigned long long>(m.seq), static_cast<long long>(m.deviceTimeUs),
+          static_cast<long long>(m.publishMonotonicNs), toString(m.state), toString(m.sync),
+          m.reason, m.cpuPercent, m.latencyP50Ms, m.latencyP99Ms,
+          static_cast<unsigned long long>(m.posesPublished),
+          static_cast<unsigned long long>(m.triggersPublished));
+      for (int i = 0; i < 2; ++i) {
+        const CameraStatusMsg& c = m.cameras[i];
+        std::printf(
+            "%s{\"serial\":\"%s\",\"role\":\"%s\",\"connected\":%s,\"usb_speed_mbps\":%u,\"fps\":%."
+            "2f,\"drops\":%llu}",
+            i ? "," : "", c.serial, c.role == CameraRole::Master ? "MASTER" : "SUBORDINATE",
+            c.connected ? "true" : "false", c.usbSpeedMbps, c.fps,
+            static_cast<unsigned long long>(c.drops));
+      }
+      std::printf("]}\n");
+      break;
+    }
+    case Topic::HeadModel: {
+      const HeadModelMsg& m = s.model;
+      std::printf(
+          "\"seq\":%llu,\"device_time_us\":%lld,\"publish_monotonic_ns\":%lld,\"subject_id\":\"%"
+          "s\",\"points\":[",
+          static_cast<unsigned long long>(m.seq), static_cast<long long>(m.deviceTimeUs),
+          static_cast<long long>(m.publishMonotonicNs), m.subjectId);
+      for (std::uint32_t i = 0; i < m.pointCount; ++i) {
+        std::printf("%s{\"name\":\"%s\",\"p_mm\":[%.4f,%.4f,%.4f]}", i ? "," : "", m.points[i].name,
+                    m.points[i].pMm.x(), m.points[i].pMm.y(), m.points[i].pMm.z());
+      }
+      std::printf("]}\n");
+      break;
+    }
+    case Topic::RosHeadPose:
+    case Topic::RosTf: {
+      const RosPoseSample& r = s.ros;
+      std::printf("\"stamp\":{\"sec\":%d,\"nanosec\":%u},\"frame_id\":\"%s\",", r.sec, r.nanosec,
+                  r.frameId);
+      if (s.topic == Topic::RosTf) std::printf("\"child_frame_id\":\"%s\",", r.childFrameId);
+      std::printf("\"position_m\":[%.7f,%.7f,%.7f],\"orientation_xyzw\":[%.9f,%.9f,%.9f,%.9f]",
+                  r.position[0], r.position[1], r.position[2], r.orientationXyzw[0],
+                  r.orientationXyzw[1], r.orientationXyzw[2], r.orientationXyzw[3]);
+      if (s.topic == Topic::RosHeadPose) {
+        std::printf(",\"covariance\":[");
+        for (int i = 0; i < 36; ++i) std::printf("%s%.6g", i ? "," : "", r.covariance[i]);
+        std::printf("]");
+      }
+      std::printf("}\n");
+      break;
+    }
+  }
+}
+
+void printText(const Sample& s) {
+  switch (s.topic) {
+    case Topic::HeadPose: {
+      const HeadPoseMsg& m = s.pose;
+      const core::Vec3& t = m.ref_T_head.translation();
+      const double angle = core::logSo3(m.ref_T_head.rotation()).norm() * 180.0 / M_PI;
+      std::printf(
+          "head_pose #%llu %-22s %s t=[%8.2f %8.2f %8.2f] mm rot %6.2f deg latency %.2f ms\n",
+          static_cast<unsigned long long>(m.seq), toString(m.status),
+          m.valid ? "valid  " : "INVALID", t.x(), t.y(), t.z(), angle, m.latencyMs);
+      break;
+    }
+    case Topic::TriggerEvent:
+      std::printf("trigger_event #%llu pose %s age %.2f ms\n",
+                  static_cast<unsigned long long>(s.trigger.seq),
+                  s.trigger.poseValid ? "valid" : "INVALID", s.trigger.poseAgeMs);
+      break;
+    case Topic::DeviceStatus:
+      std::printf("device_status #%llu state %s sync %s %s\n",
+                  static_cast<unsigned long long>(s.status.seq), toString(s.status.state),
+                  toString(s.status.sync), s.status.reason);
+      break;
+    case Topic::HeadModel:
+      std::printf("head_model subject %s, %u points\n", s.model.subjectId, s.model.pointCount);
+      break;
+    default:
+      printJson(s, monotonicNs());
+      break;
+  }
+}
+
+}  // namespace
+
+int echoMain(int argc, char** argv) {
+  std::vector<Topic> topics;
+  bool json = false, watch = false;
+  long count = -1;
+  double timeoutS = -1;
+  DdsConfig config;
+  if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: nasion echo [TOPIC] [--json] [--count N] [--timeout-s T] [--domain D] [--config "
+          "FILE]\n"
+          "                   [--watch-liveliness]\n"
+          "  TOPIC  head_pose (default), trigger_event, device_status, head_model, ros_head_pose,\n"
+          "         ros_tf, or all\n"
+          "  exit 0 once N samples arrived; 1 when --timeout-s passes first\n"
+          "  --watch-liveliness prints {\"event\":\"writer_lost\",...} when a publisher dies\n");
+      return 0;
+    }
+    if (a == "--json") {
+      json = true;
+    } else if (a == "--watch-liveliness") {
+      watch = true;
+    } else if (a == "--count") {
+      const char* v = value();
+      count = v ? std::strtol(v, nullptr, 10) : 0;
+      if (count <= 0)
+        return std::fprintf(stderr, "nasion echo: --count needs a positive number\n"), 2;
+    } else if (a == "--timeout-s") {
+      const char* v = value();
+      timeoutS = v ? std::strtod(v, nullptr) : 0;
+      if (timeoutS <= 0)
+        return std::fprintf(stderr, "nasion echo: --timeout-s needs a positive number\n"), 2;
+    } else if (a == "--domain") {
+      const char* v = value();
+      if (v == nullptr) return std::fprintf(stderr, "nasion echo: --domain needs a number\n"), 2;
+      config.domainId = static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10));
+    } else if (a == "--config") {
+      const char* v = value();
+      if (v == nullptr) return std::fprintf(stderr, "nasion echo: --config needs a file\n"), 2;
+      config.cycloneConfig = std::string("file://") + v;
+    } else if (a == "all") {
+      topics.assign(std::begin(kAllTopics), std::end(kAllTopics));
+    } else {
+      bool found = false;
+      for (Topic t : kAllTopics) {
+        if (a == topicKey(t)) topics.push_back(t), found = true;
+      }
+      if (!found)
+        return std::fprintf(stderr, "nasion echo: unknown topic or option '%s'\n", a.c_str()), 2;
+    }
+  }
+  if (topics.empty()) topics.push_back(Topic::HeadPose);
+  auto sub = Subscriber::create(config, topics);
+  if (!sub.ok()) {
+    std::fprintf(stderr, "nasion echo: %s\n", sub.error().message.c_str());
+    return 1;
+  }
+  std::vector<Sample> samples(32);
+  std::vector<int> alive(topics.size(), 0);
+  const std::int64_t start = monotonicNs();
+  const std::int64_t deadline =
+      timeoutS > 0 ? start + static_cast<std::int64_t>(timeoutS * 1e9) : INT64_MAX;
+  long received = 0;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // one line per sample, even into a pipe
+  while (count < 0 || received < count) {
+    const std::int64_t now = monotonicNs();
+    if (now >= deadline) {
+      std::fprintf(stderr, "nasion echo: timeout after %.1f s with %ld of %ld samples\n", timeoutS,
+                   received, count);
+      return 1;
+    }
+    const std::int64_t wait =
+        std::min<std::int64_t>(deadline - now, 50'000'000);  // liveliness polls
+    auto n = (*sub)->take(samples, wait);
+    if (!n.ok()) {
+      std::fprintf(stderr, "nasion echo: %s\n", n.error().message.c_str());
+      return 1;
+    }
+    const std::int64_t at = monotonicNs();
+    for (std::size_t i = 0; i < *n && (count < 0 || received < count); ++i, ++received) {
+      json ? printJson(samples[i], at) : printText(samples[i]);
+    }
+    if (watch) {
+      for (std::size_t k = 0; k < topics.size(); ++k) {
+        const int a = (*sub)->aliveWriters(topics[k]);
+        if (a < alive[k]) {
+          std::printf(
+              "{\"event\":\"writer_lost\",\"topic\":\"%s\",\"alive\":%d,\"monotonic_ns\":%lld}\n",
+              topicKey(topics[k]), a, static_cast<long long>(monotonicNs()));
+        }
+        alive[k] = a;
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace nasion::cli
