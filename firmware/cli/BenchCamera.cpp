@@ -52,7 +52,9 @@ int benchJpeg(long repetitions) {
       "nasion bench jpeg: libjpeg-turbo %s decode, one thread, %ld repetitions per figure\n",
       "(libjpeg API)", repetitions);
   std::printf("%-10s %-34s %10s %10s\n", "frame", "decode", "ms", "x full");
-  for (const auto& [w, h] : {std::pair{3840, 2160}, std::pair{1280, 720}}) {
+  for (const auto& dims : {std::pair{3840, 2160}, std::pair{1280, 720}}) {
+    const int w = dims.first;
+    const int h = dims.second;
     const auto rgb = cameraLikeImage(w, h);
     const auto jpg = jpeg::encode(rgb.data(), w, h, w * 3, jpeg::PixelFormat::Rgb24, 90);
     std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
