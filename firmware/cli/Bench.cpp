@@ -58,14 +58,18 @@ int benchMain(int argc, char** argv) {
   long n = 0;
   std::string what;
   std::string dir = "/tmp";
+  std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: nasion bench core|jpeg|playback [--iterations N] [--dir DIR]\n"
+          "usage: nasion bench core|jpeg|playback|dds [--iterations N] [--dir DIR] [--config XML]\n"
           "  core      camera model and SE(3) operations of tracking/core (ns per call)\n"
           "  jpeg      MJPEG decode, full / DCT-scaled / 512x512 ROI, 2160p and 720p frames\n"
-          "  playback  captures/s reading a 2160p MJPEG + NFOV depth recording (written to DIR)\n");
+          "  playback  captures/s reading a 2160p MJPEG + NFOV depth recording (written to DIR)\n"
+          "  dds       HeadPose latency p50/p99 and highest rate between two processes on "
+          "loopback\n"
+          "            (Cyclone profile --config, default board/loopback/cyclonedds.xml)\n");
       return 0;
     }
     if (a == "--iterations" && i + 1 < argc) {
@@ -76,7 +80,9 @@ int benchMain(int argc, char** argv) {
       }
     } else if (a == "--dir" && i + 1 < argc) {
       dir = argv[++i];
-    } else if (what.empty() && (a == "core" || a == "jpeg" || a == "playback")) {
+    } else if (a == "--config" && i + 1 < argc) {
+      config = argv[++i];
+    } else if (what.empty() && (a == "core" || a == "jpeg" || a == "playback" || a == "dds")) {
       what = a;
     } else {
       std::fprintf(stderr, "nasion bench: unexpected argument '%s'\n", a.c_str());
@@ -89,6 +95,7 @@ int benchMain(int argc, char** argv) {
   }
   if (what == "jpeg") return benchJpeg(n > 0 ? n : 20);
   if (what == "playback") return benchPlayback(n > 0 ? n : 300, dir);
+  if (what == "dds") return benchDds(n > 0 ? n : 2000, config);
   return benchCore(n > 0 ? n : 200000);
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <chrono>
+#include <string>
 
 namespace nasion::cli {
 
@@ -16,5 +17,6 @@ double msPerCall(long n, F&& f) {
 int benchCore(long iterations);
 int benchJpeg(long repetitions);
 int benchPlayback(long captures, const std::string& dir);
+int benchDds(long samples, const std::string& configPath);
 
 }  // namespace nasion::cli

@@ -118,6 +118,9 @@ TEST(Cli, BenchPrintsFigures) {
   const CmdResult playback = run("bench playback --iterations 10 --dir " + ::testing::TempDir());
   ASSERT_EQ(playback.exitCode, 0) << playback.out;
   EXPECT_NE(playback.out.find("captures/s"), std::string::npos);
+  const CmdResult dds = run("bench dds --iterations 100");
+  ASSERT_EQ(dds.exitCode, 0) << dds.out;
+  EXPECT_NE(dds.out.find("publish -> receive latency"), std::string::npos) << dds.out;
 }
 
 }  // namespace
