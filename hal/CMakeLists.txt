@@ -2,3 +2,4 @@
 # May use tracking/core types only.
 find_package(PkgConfig REQUIRED)
 add_subdirectory(camera)
+add_subdirectory(clock)
