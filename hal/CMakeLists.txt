@@ -3,3 +3,4 @@
 find_package(PkgConfig REQUIRED)
 add_subdirectory(camera)
 add_subdirectory(clock)
+add_subdirectory(gpio)

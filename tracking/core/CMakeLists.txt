@@ -1,11 +1,12 @@
 # tracking/core: rigid transforms, the Azure Kinect camera model, device and rig calibration.
 # Pure: no threads, no I/O beyond the explicit load/save helpers, no allocation in hot functions.
 nasion_add_library(tracking_core
-  SOURCES src/Lie.cpp src/Interpolation.cpp src/CameraModel.cpp src/Calibration.cpp src/Rig.cpp
+  SOURCES src/Lie.cpp src/Interpolation.cpp src/PoseHistory.cpp src/CameraModel.cpp
+          src/Calibration.cpp src/Rig.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
-nasion_add_unit_test(core.lie SOURCES test/LieTest.cpp test/InterpolationTest.cpp
+nasion_add_unit_test(core.lie SOURCES test/LieTest.cpp test/InterpolationTest.cpp test/PoseHistoryTest.cpp
   LIBS nasion::tracking_core)
 nasion_add_unit_test(core.camera_model SOURCES test/CameraModelTest.cpp
   LIBS nasion::tracking_core OpenCV::calib3d OpenCV::core)

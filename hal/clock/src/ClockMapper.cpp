@@ -40,8 +40,12 @@ void ClockMapper::add(std::int64_t deviceUs, std::int64_t hostNs) noexcept {
 
 void ClockMapper::refit() noexcept {
   if (m_count < m_min) return;
-  auto x = [&](std::size_t i) { return static_cast<double>(m_device[(m_head + i) % m_window] - m_refDevice); };
-  auto y = [&](std::size_t i) { return static_cast<double>(m_host[(m_head + i) % m_window] - m_refHost); };
+  auto x = [&](std::size_t i) {
+    return static_cast<double>(m_device[(m_head + i) % m_window] - m_refDevice);
+  };
+  auto y = [&](std::size_t i) {
+    return static_cast<double>(m_host[(m_head + i) % m_window] - m_refHost);
+  };
   auto leastSquares = [&](bool inliersOnly, double& a, double& b) {
     double n = 0, sx = 0, sy = 0;
     for (std::size_t i = 0; i < m_count; ++i) {
@@ -96,11 +100,13 @@ void ClockMapper::refit() noexcept {
 }
 
 std::int64_t ClockMapper::toHostNs(std::int64_t deviceUs) const noexcept {
-  return m_refHost + static_cast<std::int64_t>(std::llround(m_a + m_b * static_cast<double>(deviceUs - m_refDevice)));
+  return m_refHost + static_cast<std::int64_t>(
+                         std::llround(m_a + m_b * static_cast<double>(deviceUs - m_refDevice)));
 }
 
 std::int64_t ClockMapper::toDeviceUs(std::int64_t hostNs) const noexcept {
-  return m_refDevice + static_cast<std::int64_t>(std::llround((static_cast<double>(hostNs - m_refHost) - m_a) / m_b));
+  return m_refDevice + static_cast<std::int64_t>(
+                           std::llround((static_cast<double>(hostNs - m_refHost) - m_a) / m_b));
 }
 
 }  // namespace nasion::hal

@@ -18,7 +18,8 @@ struct SimulatedCamera {
 
   // True host time of device instant d (µs).
   std::int64_t trueHostNs(std::int64_t d) const {
-    return hostAtZeroNs + static_cast<std::int64_t>(static_cast<double>(d) * 1000.0 / (1.0 + driftPpm * 1e-6));
+    return hostAtZeroNs +
+           static_cast<std::int64_t>(static_cast<double>(d) * 1000.0 / (1.0 + driftPpm * 1e-6));
   }
   std::int64_t arrivalNs(std::int64_t d) {
     double lateUs = 1000.0 + jitterUs(rng);
@@ -38,7 +39,8 @@ TEST(ClockMapper, FindsTheEnvelopeAndTheDriftDespiteOutliers) {
   EXPECT_NEAR(m.fit().driftPpm, -cam.driftPpm / (1 + cam.driftPpm * 1e-6), 3.0);
   // The mapping is the fastest-arrival envelope: true host time + the 1 ms floor, within 100 µs.
   for (std::int64_t d : {10'000'000LL, 25'000'000LL, 30'900'000LL}) {
-    const double errUs = static_cast<double>(m.toHostNs(d) - (cam.trueHostNs(d) + 1'000'000)) / 1000.0;
+    const double errUs =
+        static_cast<double>(m.toHostNs(d) - (cam.trueHostNs(d) + 1'000'000)) / 1000.0;
     EXPECT_LT(std::abs(errUs), 100.0) << d;
     EXPECT_NEAR(static_cast<double>(m.toDeviceUs(m.toHostNs(d))), static_cast<double>(d), 1.0);
   }
@@ -65,7 +67,8 @@ TEST(ClockMapper, FollowsADriftChangeWithinAWindow) {
   std::int64_t d = 0;
   for (int k = 0; k < 400; ++k, d += 33'333) m.add(d, cam.arrivalNs(d));
   cam.driftPpm = -20.0;  // e.g. the device warmed up
-  cam.hostAtZeroNs = cam.hostAtZeroNs + static_cast<std::int64_t>(static_cast<double>(d) * 1000.0 / (1 + 50e-6)) -
+  cam.hostAtZeroNs = cam.hostAtZeroNs +
+                     static_cast<std::int64_t>(static_cast<double>(d) * 1000.0 / (1 + 50e-6)) -
                      static_cast<std::int64_t>(static_cast<double>(d) * 1000.0 / (1 - 20e-6));
   for (int k = 0; k < 400; ++k, d += 33'333) m.add(d, cam.arrivalNs(d));
   // 200 samples over 6.7 s with ~30 us of envelope noise: the slope is known to ~2 ppm (1 sigma).

@@ -15,9 +15,9 @@
 namespace nasion::hal {
 
 struct ClockFit {
-  bool valid = false;       // enough samples for a fit
-  double driftPpm = 0.0;    // device clock rate relative to the host, minus one, in ppm
-  double jitterUs = 0.0;    // spread of the inlier residuals
+  bool valid = false;               // enough samples for a fit
+  double driftPpm = 0.0;            // device clock rate relative to the host, minus one, in ppm
+  double jitterUs = 0.0;            // spread of the inlier residuals
   std::int64_t latencyFloorUs = 0;  // not observable; 0 (the envelope is the mapping)
   std::uint64_t samples = 0;
   std::uint64_t outliers = 0;  // arrivals more than 5 ms above the envelope

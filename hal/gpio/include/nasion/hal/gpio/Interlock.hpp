@@ -1,0 +1,77 @@
+// The interlock line: high only while the pose is valid, fresh, and the head has moved less
+// than a threshold since the last target check; the stimulator can be wired to refuse pulses
+// otherwise. Fail-safe: it goes low within one frame period of the last valid pose (a stalled
+// tracker counts as lost), on every fault (latched until cleared), and when its output is
+// destroyed (the libgpiod backend drives the line low before releasing it). Pure logic.
+#pragma once
+
+#include <cstdint>
+
+#include "nasion/hal/gpio/Gpio.hpp"
+#include "nasion/tracking/core/Lie.hpp"
+
+namespace nasion::hal::gpio {
+
+struct InterlockConfig {
+  std::int64_t framePeriodNs = 33'333'333;  // low at most this long after the last valid pose
+  double maxMotionMm = 3.0;                 // since the last target check, at the target point
+  double maxMotionDeg = 2.0;
+  core::Vec3 targetInHeadMm = core::Vec3::Zero();  // where the coil aims, in S_head
+};
+
+enum class InterlockReason : std::uint8_t {
+  Ok,
+  NoTargetCheck,
+  PoseInvalid,
+  PoseStale,
+  Moved,
+  Fault
+};
+const char* toString(InterlockReason r) noexcept;
+
+class Interlock {
+ public:
+  explicit Interlock(const InterlockConfig& c) : m_c(c) {}
+
+  // A new pose from the tracker (host time of the capture).
+  void onPose(std::int64_t nowNs, const core::Se3& ref_T_head, bool valid) noexcept;
+  // The operator confirmed the coil on target with the head at the current pose.
+  void targetCheck() noexcept;
+  void fault() noexcept { m_fault = true; }
+  void clearFault() noexcept { m_fault = false; }
+
+  // The level the line must have now, and why.
+  bool allowed(std::int64_t nowNs) const noexcept { return reason(nowNs) == InterlockReason::Ok; }
+  InterlockReason reason(std::int64_t nowNs) const noexcept;
+  // Drives an output line to allowed(nowNs); a failed write latches a fault.
+  bool apply(OutputLine& line, std::int64_t nowNs) noexcept;
+  // Motion of the target point since the last target check (mm, deg).
+  double motionMm() const noexcept { return m_motionMm; }
+  double motionDeg() const noexcept { return m_motionDeg; }
+
+ private:
+  InterlockConfig m_c;
+  bool m_fault = false;
+  bool m_haveCheck = false;
+  bool m_valid = false;
+  std::int64_t m_lastValidNs = 0;
+  core::Se3 m_current, m_atCheck;
+  double m_motionMm = 0, m_motionDeg = 0;
+};
+
+// Status LED patterns: tracking = on, degraded = 1 Hz blink, lost = 4 Hz blink, fault = two
+// short flashes every second. Pure function of state and time.
+enum class LedState : std::uint8_t { Tracking, Degraded, Lost, Fault };
+bool ledLevel(LedState s, std::int64_t nowNs) noexcept;
+
+// The optional sync output driving the master Kinect's Sync In: a 30 Hz train of active-high
+// pulses longer than 8 us (the Kinect's minimum). Level at time t, phase-locked to t0.
+struct SyncPulseTrain {
+  std::int64_t periodNs = 33'333'333;
+  std::int64_t widthNs = 100'000;  // 100 us, well above the 8 us minimum
+  std::int64_t t0Ns = 0;
+  bool levelAt(std::int64_t tNs) const noexcept;
+  std::int64_t nextEdgeAfter(std::int64_t tNs) const noexcept;
+};
+
+}  // namespace nasion::hal::gpio

@@ -1,0 +1,65 @@
+// The simulated GPIO backend, for tests and replays: lines exist by name; tests inject edges
+// into inputs and read the level history of outputs.
+#pragma once
+
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "nasion/hal/gpio/Gpio.hpp"
+
+namespace nasion::hal::gpio {
+
+class SimInput final : public InputLine {
+ public:
+  explicit SimInput(std::size_t capacity = 4096) : m_events(capacity) {}
+  // Queues an edge as the kernel would; beyond the capacity the newest are dropped and counted
+  // (the kernel's line event FIFO behaves the same way).
+  void inject(const EdgeEvent& e) noexcept;
+  std::size_t read(std::span<EdgeEvent> out) noexcept override;
+  int fd() const noexcept override { return -1; }
+  std::uint64_t overflowed() const noexcept { return m_overflow; }
+
+ private:
+  std::mutex m_mutex;
+  std::vector<EdgeEvent> m_events;  // ring, sized at construction
+  std::size_t m_head = 0, m_count = 0;
+  std::uint64_t m_overflow = 0;
+};
+
+class SimOutput final : public OutputLine {
+ public:
+  bool set(bool high) noexcept override {
+    m_level = high;
+    ++m_writes;
+    return !m_failWrites;
+  }
+  bool level() const noexcept override { return m_level; }
+  std::uint64_t writes() const noexcept { return m_writes; }
+  void failWrites(bool fail) noexcept { m_failWrites = fail; }
+
+ private:
+  bool m_level = false;
+  bool m_failWrites = false;
+  std::uint64_t m_writes = 0;
+};
+
+// Hands out lines with the given names; keeps non-owning pointers so tests can drive them.
+class SimBackend final : public Backend {
+ public:
+  explicit SimBackend(std::vector<std::string> lines) : m_names(std::move(lines)) {}
+  core::Expected<std::unique_ptr<InputLine>> requestInput(const std::string& line,
+                                                          Edge edge) override;
+  core::Expected<std::unique_ptr<OutputLine>> requestOutput(const std::string& line) override;
+  SimInput* input(const std::string& line) const;
+  SimOutput* output(const std::string& line) const;
+
+ private:
+  bool exists(const std::string& line) const;
+  std::vector<std::string> m_names;
+  std::map<std::string, SimInput*> m_inputs;
+  std::map<std::string, SimOutput*> m_outputs;
+};
+
+}  // namespace nasion::hal::gpio

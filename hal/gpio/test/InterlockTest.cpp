@@ -1,0 +1,108 @@
+#include "nasion/hal/gpio/Interlock.hpp"
+
+#include <gtest/gtest.h>
+
+#include "nasion/hal/gpio/Sim.hpp"
+
+namespace nasion::hal::gpio {
+namespace {
+
+using core::Se3;
+using core::Vec3;
+
+constexpr std::int64_t kPeriod = 33'333'333;
+
+Se3 head(double xMm, double yawDeg = 0) {
+  return {core::expSo3(Vec3(0, yawDeg * M_PI / 180.0, 0)), Vec3(xMm, 0, 700)};
+}
+
+InterlockConfig config() {
+  InterlockConfig c;
+  c.targetInHeadMm = Vec3(0, 0, 90);  // a scalp point 9 cm from the nasion
+  return c;
+}
+
+TEST(Interlock, HighOnlyWithAValidFreshPoseAndATargetCheck) {
+  Interlock il(config());
+  EXPECT_EQ(il.reason(0), InterlockReason::PoseInvalid);  // fails low from the start
+  il.onPose(1'000'000'000, head(0), true);
+  EXPECT_EQ(il.reason(1'000'000'000), InterlockReason::NoTargetCheck);
+  il.targetCheck();
+  EXPECT_TRUE(il.allowed(1'000'000'000));
+  il.onPose(1'000'000'000 + kPeriod, head(0.5), true);
+  EXPECT_TRUE(il.allowed(1'000'000'000 + kPeriod));
+  il.onPose(1'000'000'000 + 2 * kPeriod, head(0.5), false);  // tracking lost
+  EXPECT_EQ(il.reason(1'000'000'000 + 2 * kPeriod), InterlockReason::PoseInvalid);
+}
+
+TEST(Interlock, LowWithinOneFramePeriodWhenPosesStop) {
+  Interlock il(config());
+  const std::int64_t t = 5'000'000'000;
+  il.onPose(t, head(0), true);
+  il.targetCheck();
+  EXPECT_TRUE(il.allowed(t + kPeriod));       // still within one frame period
+  EXPECT_FALSE(il.allowed(t + kPeriod + 1));  // a stalled tracker: low
+  EXPECT_EQ(il.reason(t + kPeriod + 1), InterlockReason::PoseStale);
+}
+
+TEST(Interlock, LowWhenTheHeadMovesPastTheThreshold) {
+  Interlock il(config());
+  il.onPose(0, head(0), true);
+  il.targetCheck();
+  il.onPose(kPeriod, head(2.9), true);
+  EXPECT_TRUE(il.allowed(kPeriod));
+  il.onPose(2 * kPeriod, head(3.1), true);  // 3.1 mm at the target
+  EXPECT_EQ(il.reason(2 * kPeriod), InterlockReason::Moved);
+  EXPECT_NEAR(il.motionMm(), 3.1, 1e-9);
+  il.targetCheck();  // the operator re-checks the target
+  EXPECT_TRUE(il.allowed(2 * kPeriod));
+  il.onPose(3 * kPeriod, head(3.1, 2.5), true);  // 2.5 degrees of yaw
+  EXPECT_EQ(il.reason(3 * kPeriod), InterlockReason::Moved);
+}
+
+TEST(Interlock, FaultsLatchLowAndAFailedWriteIsAFault) {
+  Interlock il(config());
+  il.onPose(0, head(0), true);
+  il.targetCheck();
+  SimOutput line;
+  ASSERT_TRUE(il.apply(line, 0));
+  EXPECT_TRUE(line.level());
+  il.fault();
+  ASSERT_TRUE(il.apply(line, 1));
+  EXPECT_FALSE(line.level());
+  il.onPose(2, head(0), true);
+  EXPECT_EQ(il.reason(2), InterlockReason::Fault);  // latched
+  il.clearFault();
+  EXPECT_TRUE(il.allowed(2));
+  line.failWrites(true);
+  EXPECT_FALSE(il.apply(line, 3));
+  EXPECT_EQ(il.reason(3), InterlockReason::Fault);
+  EXPECT_FALSE(line.level());
+}
+
+TEST(StatusLed, PatternsDifferPerState) {
+  auto duty = [](LedState s) {
+    int on = 0;
+    for (std::int64_t ms = 0; ms < 1000; ++ms) on += ledLevel(s, ms * 1'000'000);
+    return on;
+  };
+  EXPECT_EQ(duty(LedState::Tracking), 1000);
+  EXPECT_EQ(duty(LedState::Degraded), 500);
+  EXPECT_EQ(duty(LedState::Lost), 500);
+  EXPECT_EQ(duty(LedState::Fault), 200);
+  EXPECT_NE(ledLevel(LedState::Degraded, 150'000'000), ledLevel(LedState::Lost, 150'000'000));
+}
+
+TEST(SyncPulseTrain, ThirtyHertzActiveHighLongerThanEightMicroseconds) {
+  const SyncPulseTrain s{33'333'333, 100'000, 1'000};
+  EXPECT_GT(s.widthNs, 8'000);
+  EXPECT_TRUE(s.levelAt(1'000));
+  EXPECT_TRUE(s.levelAt(1'000 + 99'999));
+  EXPECT_FALSE(s.levelAt(1'000 + 100'000));
+  EXPECT_TRUE(s.levelAt(1'000 + 33'333'333));
+  EXPECT_EQ(s.nextEdgeAfter(1'000 + 50), 1'000 + 100'000);
+  EXPECT_EQ(s.nextEdgeAfter(1'000 + 200'000), 1'000 + 33'333'333);
+}
+
+}  // namespace
+}  // namespace nasion::hal::gpio

@@ -1,0 +1,50 @@
+// The recent poses of a stream, for asking "where was the head at time t" (a TMS pulse, a
+// slower consumer). Fixed capacity ring; no heap allocation after construction.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "nasion/tracking/core/Interpolation.hpp"
+
+namespace nasion::core {
+
+struct PoseQuery {
+  enum class Kind : std::uint8_t {
+    Interpolated,  // between two valid poses that bracket t
+    Extrapolated,  // beyond the newest valid pose, by at most maxExtrapolationUs
+    Stale,         // newer than the newest valid pose by more than the limit: not usable
+    TooOld,        // older than the history holds
+    NoPose,        // no valid pose at all
+  };
+  Kind kind = Kind::NoPose;
+  Se3 pose;                // the best estimate (meaningful for Interpolated/Extrapolated/Stale)
+  std::int64_t ageUs = 0;  // t minus the newest valid pose used (<= 0 when interpolated)
+  bool usable() const noexcept { return kind == Kind::Interpolated || kind == Kind::Extrapolated; }
+};
+
+class PoseHistory {
+ public:
+  explicit PoseHistory(std::size_t capacity = 64);
+
+  // Poses must come in time order; older or equal times are ignored. Invalid poses break
+  // interpolation across them (a gap is never bridged through an invalid pose).
+  void add(std::int64_t tUs, const Se3& pose, bool valid) noexcept;
+  // The pose at tUs: slerp between the bracketing valid poses, or extrapolation from the two
+  // newest valid poses by at most maxExtrapolationUs (constant velocity).
+  PoseQuery at(std::int64_t tUs, std::int64_t maxExtrapolationUs) const noexcept;
+  std::size_t size() const noexcept { return m_count; }
+  void clear() noexcept { m_head = m_count = 0; }
+
+ private:
+  struct Entry {
+    TimedPose p;
+    bool valid = false;
+  };
+  const Entry& get(std::size_t i) const noexcept { return m_items[(m_head + i) % m_capacity]; }
+  std::size_t m_capacity;
+  std::unique_ptr<Entry[]> m_items;
+  std::size_t m_head = 0, m_count = 0;
+};
+
+}  // namespace nasion::core
