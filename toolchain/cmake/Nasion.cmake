@@ -31,13 +31,15 @@ function(nasion_add_library name)
   add_library(nasion::${name} ALIAS ${target})
 endfunction()
 
-# nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...])
-# Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>'.
+# nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...]
+#                      [WRAPPER program])
+# Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>' (run
+# through WRAPPER when given, e.g. umockdev-wrapper).
 function(nasion_add_unit_test name)
   if(NASION_FUZZ OR NOT NASION_TESTS)
     return()
   endif()
-  cmake_parse_arguments(A "" "LABEL;TIMEOUT" "SOURCES;LIBS;ARGS" ${ARGN})
+  cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER" "SOURCES;LIBS;ARGS" ${ARGN})
   if(NOT A_LABEL)
     set(A_LABEL unit)
   endif()
@@ -49,7 +51,7 @@ function(nasion_add_unit_test name)
   target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
   target_compile_definitions(${target} PRIVATE NASION_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
-  add_test(NAME ${A_LABEL}.${name} COMMAND ${target} ${A_ARGS})
+  add_test(NAME ${A_LABEL}.${name} COMMAND ${A_WRAPPER} $<TARGET_FILE:${target}> ${A_ARGS})
   set_tests_properties(${A_LABEL}.${name} PROPERTIES LABELS ${A_LABEL} TIMEOUT ${A_TIMEOUT})
 endfunction()
 
