@@ -1,0 +1,26 @@
+// A generic x86-64 mini PC (4+ cores, two USB 3 controllers), with a USB GPIO adapter for the
+// trigger, interlock and LED (an FT232H in MPSSE GPIO mode: the gpio-mpsse / ftdi driver names
+// its lines ADBUS0.. / ACBUS0..). Line names are this board's; check them with `gpioinfo`.
+#pragma once
+
+#include "nasion/board/Board.hpp"
+
+namespace nasion::board {
+
+inline constexpr BoardSpec kGenericX86_64{
+    .name = "generic-x86-64",
+    .description = "x86-64 mini PC with an FT232H USB GPIO adapter",
+    .cpuCount = 4,
+    .gpioChip = "ftdi-mpsse",
+    .triggerLine = "ADBUS4",
+    .interlockLine = "ADBUS5",
+    .ledLine = "ADBUS6",
+    .syncLine = "ADBUS7",
+    .threads = {{{"capture.master", 0, 40}, {"capture.sub", 1, 40}, {"track", 2, 30}, {"publish", 3, 20},
+                 {"gpio", 3, 50}, {"usb", -1, 0}}},
+    .ddsProfile = "generic-x86-64/cyclonedds.xml",
+    .notes = "Sync out needs a 5 V level shifter (the FT232H drives 3.3 V) to meet the Kinect's Sync In.",
+};
+static_assert(validate(kGenericX86_64));
+
+}  // namespace nasion::board

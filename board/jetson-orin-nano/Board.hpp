@@ -1,0 +1,27 @@
+// NVIDIA Jetson Orin Nano developer kit (6x Cortex-A78AE). GPIO through the main Tegra234
+// controller (libgpiod chip label "tegra234-gpio"); lines use the SoC port names of the 40-pin
+// header (pin 7 = PAC.06, pin 15 = PN.01, pin 29 = PQ.05, pin 31 = PQ.06).
+#pragma once
+
+#include "nasion/board/Board.hpp"
+
+namespace nasion::board {
+
+inline constexpr BoardSpec kJetsonOrinNano{
+    .name = "jetson-orin-nano",
+    .description = "NVIDIA Jetson Orin Nano developer kit",
+    .cpuCount = 6,
+    .gpioChip = "tegra234-gpio",
+    .triggerLine = "PQ.05",
+    .interlockLine = "PQ.06",
+    .ledLine = "PN.01",
+    .syncLine = "PAC.06",
+    .threads = {{{"capture.master", 1, 40}, {"capture.sub", 2, 40}, {"track", 3, 30}, {"publish", 4, 20},
+                 {"gpio", 5, 50}, {"usb", 0, 0}}},
+    .ddsProfile = "jetson-orin-nano/cyclonedds.xml",
+    .notes = "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "
+             "(one controller): set usbfs_memory_mb for two Kinects.",
+};
+static_assert(validate(kJetsonOrinNano));
+
+}  // namespace nasion::board

@@ -1,0 +1,26 @@
+// Raspberry Pi 5 (4x Cortex-A76). GPIO through the RP1 (libgpiod chip label "pinctrl-rp1";
+// gpiochip4 on kernels before 6.6.45, gpiochip0 after). Lines use the 40-pin header names.
+#pragma once
+
+#include "nasion/board/Board.hpp"
+
+namespace nasion::board {
+
+inline constexpr BoardSpec kRaspberryPi5{
+    .name = "raspberry-pi-5",
+    .description = "Raspberry Pi 5, 8 GB",
+    .cpuCount = 4,
+    .gpioChip = "pinctrl-rp1",
+    .triggerLine = "GPIO17",    // header pin 11, through an opto-isolator from the stimulator
+    .interlockLine = "GPIO27",  // header pin 13, to the stimulator's enable input
+    .ledLine = "GPIO22",        // header pin 15
+    .syncLine = "GPIO23",       // header pin 16, to the master Kinect's Sync In
+    .threads = {{{"capture.master", 1, 40}, {"capture.sub", 1, 40}, {"track", 2, 30}, {"publish", 3, 20},
+                 {"gpio", 3, 50}, {"usb", 0, 0}}},
+    .ddsProfile = "raspberry-pi-5/cyclonedds.xml",
+    .notes = "GPIO is 3.3 V: the Kinect's Sync In needs a 5 V level shifter; the trigger input an "
+             "opto-isolator. Both Kinects on the two USB 3 ports (separate controllers on RP1).",
+};
+static_assert(validate(kRaspberryPi5));
+
+}  // namespace nasion::board

@@ -1,0 +1,23 @@
+#include <array>
+
+#include "generic-x86-64/Board.hpp"
+#include "jetson-orin-nano/Board.hpp"
+#include "raspberry-pi-5/Board.hpp"
+
+namespace nasion::board {
+
+namespace {
+constexpr std::array<const BoardSpec*, 3> kBoards = {&kGenericX86_64, &kRaspberryPi5, &kJetsonOrinNano};
+}
+
+const BoardSpec* findBoard(std::string_view name) noexcept {
+  for (const BoardSpec* b : kBoards) {
+    if (b->name == name) return b;
+  }
+  return nullptr;
+}
+
+std::size_t boardCount() noexcept { return kBoards.size(); }
+const BoardSpec& boardAt(std::size_t i) noexcept { return *kBoards[i]; }
+
+}  // namespace nasion::board

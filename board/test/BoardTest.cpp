@@ -1,0 +1,49 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "nasion/board/Board.hpp"
+
+namespace nasion::board {
+namespace {
+
+TEST(Boards, EveryBoardValidatesAndItsProfileExists) {
+  ASSERT_EQ(boardCount(), 3u);
+  std::set<std::string_view> names;
+  for (std::size_t i = 0; i < boardCount(); ++i) {
+    const BoardSpec& b = boardAt(i);
+    EXPECT_TRUE(validate(b)) << b.name;
+    EXPECT_TRUE(names.insert(b.name).second) << "duplicate board " << b.name;
+    EXPECT_EQ(findBoard(b.name), &b);
+    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/../../board/" + std::string(b.ddsProfile));
+    ASSERT_TRUE(in) << b.ddsProfile;
+    std::stringstream s;
+    s << in.rdbuf();
+    EXPECT_NE(s.str().find("<CycloneDDS"), std::string::npos) << b.ddsProfile;
+    EXPECT_NE(s.str().find("<LeaseDuration>1s</LeaseDuration>"), std::string::npos) << b.ddsProfile;
+  }
+  EXPECT_EQ(findBoard("no-such-board"), nullptr);
+}
+
+TEST(Boards, ValidateRejectsBrokenTables) {
+  BoardSpec b = *findBoard("raspberry-pi-5");
+  ASSERT_TRUE(validate(b));
+  BoardSpec sameLine = b;
+  sameLine.ledLine = sameLine.interlockLine;  // one line, two roles
+  EXPECT_FALSE(validate(sameLine));
+  BoardSpec badCpu = b;
+  badCpu.threads[2].cpu = 4;  // a Pi 5 has CPUs 0-3
+  EXPECT_FALSE(validate(badCpu));
+  BoardSpec wrongOrder = b;
+  std::swap(wrongOrder.threads[0], wrongOrder.threads[1]);
+  EXPECT_FALSE(validate(wrongOrder));
+  BoardSpec noTrigger = b;
+  noTrigger.triggerLine = "";
+  EXPECT_FALSE(validate(noTrigger));
+}
+
+}  // namespace
+}  // namespace nasion::board
