@@ -16,10 +16,16 @@ inline constexpr BoardSpec kGenericX86_64{
     .interlockLine = "ADBUS5",
     .ledLine = "ADBUS6",
     .syncLine = "ADBUS7",
-    .threads = {{{"capture.master", 0, 40}, {"capture.sub", 1, 40}, {"track", 2, 30}, {"publish", 3, 20},
-                 {"gpio", 3, 50}, {"usb", -1, 0}}},
+    .threads = {{{"capture.master", 0, 40},
+                 {"capture.sub", 1, 40},
+                 {"track", 2, 30},
+                 {"publish", 3, 20},
+                 {"gpio", 3, 50},
+                 {"usb", -1, 0}}},
     .ddsProfile = "generic-x86-64/cyclonedds.xml",
-    .notes = "Sync out needs a 5 V level shifter (the FT232H drives 3.3 V) to meet the Kinect's Sync In.",
+    .notes =
+        "Sync out needs a 5 V level shifter (the FT232H drives 3.3 V) to meet the Kinect's Sync "
+        "In.",
 };
 static_assert(validate(kGenericX86_64));
 

@@ -16,11 +16,16 @@ inline constexpr BoardSpec kJetsonOrinNano{
     .interlockLine = "PQ.06",
     .ledLine = "PN.01",
     .syncLine = "PAC.06",
-    .threads = {{{"capture.master", 1, 40}, {"capture.sub", 2, 40}, {"track", 3, 30}, {"publish", 4, 20},
-                 {"gpio", 5, 50}, {"usb", 0, 0}}},
+    .threads = {{{"capture.master", 1, 40},
+                 {"capture.sub", 2, 40},
+                 {"track", 3, 30},
+                 {"publish", 4, 20},
+                 {"gpio", 5, 50},
+                 {"usb", 0, 0}}},
     .ddsProfile = "jetson-orin-nano/cyclonedds.xml",
-    .notes = "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "
-             "(one controller): set usbfs_memory_mb for two Kinects.",
+    .notes =
+        "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "
+        "(one controller): set usbfs_memory_mb for two Kinects.",
 };
 static_assert(validate(kJetsonOrinNano));
 

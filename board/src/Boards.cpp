@@ -7,7 +7,8 @@
 namespace nasion::board {
 
 namespace {
-constexpr std::array<const BoardSpec*, 3> kBoards = {&kGenericX86_64, &kRaspberryPi5, &kJetsonOrinNano};
+constexpr std::array<const BoardSpec*, 3> kBoards = {&kGenericX86_64, &kRaspberryPi5,
+                                                     &kJetsonOrinNano};
 }
 
 const BoardSpec* findBoard(std::string_view name) noexcept {
@@ -17,7 +18,11 @@ const BoardSpec* findBoard(std::string_view name) noexcept {
   return nullptr;
 }
 
-std::size_t boardCount() noexcept { return kBoards.size(); }
-const BoardSpec& boardAt(std::size_t i) noexcept { return *kBoards[i]; }
+std::size_t boardCount() noexcept {
+  return kBoards.size();
+}
+const BoardSpec& boardAt(std::size_t i) noexcept {
+  return *kBoards[i];
+}
 
 }  // namespace nasion::board

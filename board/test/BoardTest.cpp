@@ -18,7 +18,8 @@ TEST(Boards, EveryBoardValidatesAndItsProfileExists) {
     EXPECT_TRUE(validate(b)) << b.name;
     EXPECT_TRUE(names.insert(b.name).second) << "duplicate board " << b.name;
     EXPECT_EQ(findBoard(b.name), &b);
-    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/../../board/" + std::string(b.ddsProfile));
+    std::ifstream in(std::string(NASION_TEST_DATA_DIR) + "/../../board/" +
+                     std::string(b.ddsProfile));
     ASSERT_TRUE(in) << b.ddsProfile;
     std::stringstream s;
     s << in.rdbuf();

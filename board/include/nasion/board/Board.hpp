@@ -30,8 +30,8 @@ struct BoardSpec {
 };
 
 // The pipeline's threads (firmware's table must list exactly these).
-inline constexpr std::array<std::string_view, 6> kThreadNames = {"capture.master", "capture.sub", "track",
-                                                                 "publish", "gpio", "usb"};
+inline constexpr std::array<std::string_view, 6> kThreadNames = {
+    "capture.master", "capture.sub", "track", "publish", "gpio", "usb"};
 
 constexpr bool validate(const BoardSpec& b) {
   if (b.name.empty() || b.gpioChip.empty() || b.triggerLine.empty() || b.interlockLine.empty() ||

@@ -1,0 +1,36 @@
+// Drives the optional sync output: a 30 Hz train of active-high pulses (SyncPulseTrain) on a
+// GPIO line, from its own real-time thread (firmware owns threads), with absolute-time sleeps so
+// that the period does not drift. The line is left low when the driver stops.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <thread>
+
+#include "nasion/hal/gpio/Gpio.hpp"
+#include "nasion/hal/gpio/Interlock.hpp"
+
+namespace nasion::firmware {
+
+class SyncOutput {
+ public:
+  SyncOutput(hal::gpio::OutputLine& line, const hal::gpio::SyncPulseTrain& train)
+      : m_line(line), m_train(train) {}
+  ~SyncOutput() { stop(); }
+  void start();
+  void stop();
+  std::uint64_t pulses() const noexcept { return m_pulses.load(); }
+  // Largest lateness of an edge behind its schedule, in ns (a figure for the status page).
+  std::int64_t worstLatenessNs() const noexcept { return m_worstLateNs.load(); }
+
+ private:
+  void loop();
+  hal::gpio::OutputLine& m_line;
+  hal::gpio::SyncPulseTrain m_train;
+  std::atomic<bool> m_run{false};
+  std::atomic<std::uint64_t> m_pulses{0};
+  std::atomic<std::int64_t> m_worstLateNs{0};
+  std::thread m_thread;
+};
+
+}  // namespace nasion::firmware
