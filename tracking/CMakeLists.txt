@@ -1,3 +1,4 @@
 # tracking/: pure algorithms. Includes nothing of ours outside tracking/ (checked by
 # toolchain/check-layers.sh), starts no threads, touches no devices.
 add_subdirectory(core)
+add_subdirectory(phm)
