@@ -2,3 +2,4 @@
 # toolchain/check-layers.sh), starts no threads, touches no devices.
 add_subdirectory(core)
 add_subdirectory(phm)
+add_subdirectory(landmarks)

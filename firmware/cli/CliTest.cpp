@@ -106,6 +106,25 @@ TEST(Cli, InspectRecording) {
   EXPECT_NE(bad.out.find(cut + ": offset"), std::string::npos) << bad.out;
 }
 
+TEST(Cli, LandmarksJson) {
+  const std::string face = std::string(NASION_TEST_DATA_DIR) + "/faces/astronaut.png";
+  const CmdResult r = run("landmarks " + face + " --json");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const auto doc = nlohmann::json::parse(r.out);
+  ASSERT_EQ(doc["images"].size(), 1u);
+  const auto& img = doc["images"][0];
+  EXPECT_EQ(img["width"], 512);
+  ASSERT_EQ(img["faces"].size(), 1u);
+  EXPECT_EQ(img["faces"][0]["points"].size(), 68u);
+  EXPECT_GT(img["faces"][0]["score"].get<double>(), 0.5);
+  const double noseX = img["faces"][0]["points"][30][0];
+  EXPECT_GT(noseX, img["faces"][0]["box"]["x"].get<double>());
+  const CmdResult missing = run("landmarks /nonexistent.png");
+  EXPECT_EQ(missing.exitCode, 1);
+  EXPECT_NE(missing.out.find("/nonexistent.png"), std::string::npos);
+  EXPECT_EQ(run("landmarks").exitCode, 2);
+}
+
 TEST(Cli, BenchPrintsFigures) {
   const CmdResult r = run("bench core --iterations 1000");
   ASSERT_EQ(r.exitCode, 0) << r.out;

@@ -7,5 +7,6 @@ namespace nasion::cli {
 int inspectMain(int argc, char** argv);
 int benchMain(int argc, char** argv);
 int echoMain(int argc, char** argv);
+int landmarksMain(int argc, char** argv);
 
 }  // namespace nasion::cli

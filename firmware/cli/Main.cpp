@@ -16,6 +16,8 @@ struct Command {
 constexpr Command kCommands[] = {
     {"inspect", "describe a device calibration (calibration.json): per-mode intrinsics",
      nasion::cli::inspectMain},
+    {"landmarks", "68-point face landmarks (dlib) in images: boxes and points, text or JSON",
+     nasion::cli::landmarksMain},
     {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::echoMain},
     {"bench", "benchmarks: core (camera model, SE(3)), jpeg (MJPEG decode), playback",
      nasion::cli::benchMain},

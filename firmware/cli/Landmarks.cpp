@@ -1,0 +1,94 @@
+// nasion landmarks IMAGE... [--json]: every detected face's box and its 68 points, per image.
+// JSON keys are stable: firmware/cli/README.md.
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "Commands.hpp"
+#include "nasion/tracking/landmarks/Landmarks.hpp"
+
+namespace nasion::cli {
+
+int landmarksMain(int argc, char** argv) {
+  std::vector<std::string> images;
+  bool json = false;
+  std::string model = landmarks::kDefaultModel;
+  int upsample = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: nasion landmarks IMAGE... [--json] [--upsample N] [--model FILE]\n"
+          "  Detects faces (dlib HOG) and their 68 Multi-PIE landmarks (dlib shape predictor) in\n"
+          "  PNG or JPEG images. Points are pixels, 0-based, (0,0) = centre of the top-left "
+          "pixel.\n"
+          "  --upsample N  double the image N times first, to find faces smaller than ~80 px\n"
+          "  --model FILE  shape predictor (default %s)\n",
+          landmarks::kDefaultModel);
+      return 0;
+    }
+    if (a == "--json") {
+      json = true;
+    } else if (a == "--upsample" && i + 1 < argc) {
+      upsample = std::atoi(argv[++i]);
+    } else if (a == "--model" && i + 1 < argc) {
+      model = argv[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "nasion landmarks: unknown option '%s'\n", a.c_str());
+      return 2;
+    } else {
+      images.push_back(a);
+    }
+  }
+  if (images.empty()) {
+    std::fprintf(stderr, "usage: nasion landmarks IMAGE... [--json]\n");
+    return 2;
+  }
+  auto det = landmarks::Detector::create(model);
+  if (!det.ok()) {
+    std::fprintf(stderr, "nasion landmarks: %s\n", det.error().message.c_str());
+    return 1;
+  }
+  int rc = 0;
+  if (json) std::printf("{\"images\":[");
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    const auto img = landmarks::loadGray(images[k]);
+    if (!img.ok()) {
+      std::fprintf(stderr, "nasion landmarks: %s\n", img.error().message.c_str());
+      rc = 1;
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto faces = (*det)->detect(img->view(), upsample);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (json) {
+      std::printf("%s{\"file\":\"%s\",\"width\":%d,\"height\":%d,\"detect_ms\":%.2f,\"faces\":[",
+                  k ? "," : "", images[k].c_str(), img->width, img->height, ms);
+      for (std::size_t f = 0; f < faces.size(); ++f) {
+        const auto& b = faces[f].box;
+        std::printf(
+            "%s{\"box\":{\"x\":%.1f,\"y\":%.1f,\"width\":%.1f,\"height\":%.1f},\"score\":%.4f,"
+            "\"points\":[",
+            f ? "," : "", b.x, b.y, b.width, b.height, faces[f].score);
+        for (std::size_t i = 0; i < landmarks::kPointCount; ++i) {
+          std::printf("%s[%.1f,%.1f]", i ? "," : "", faces[f].points[i].x, faces[f].points[i].y);
+        }
+        std::printf("]}");
+      }
+      std::printf("]}");
+    } else {
+      std::printf("%s: %dx%d, %zu face(s), %.1f ms\n", images[k].c_str(), img->width, img->height,
+                  faces.size(), ms);
+      for (const auto& f : faces) {
+        std::printf("  box %.0f,%.0f %.0fx%.0f score %.2f; nose tip %.1f,%.1f\n", f.box.x, f.box.y,
+                    f.box.width, f.box.height, f.score, f.points[30].x, f.points[30].y);
+      }
+    }
+  }
+  if (json) std::printf("]}\n");
+  return rc;
+}
+
+}  // namespace nasion::cli

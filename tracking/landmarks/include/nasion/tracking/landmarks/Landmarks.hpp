@@ -1,0 +1,79 @@
+// 68-point Multi-PIE face landmarks with dlib (Debian libdlib-data's
+// shape_predictor_68_face_landmarks.dat). Detection (dlib's HOG frontal face detector) runs only
+// to acquire or re-acquire a face; while tracking, fit() places the 68 points inside a box
+// predicted from the head pose. dlib's headers are confined to src/DlibLandmarks.cpp.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "nasion/tracking/core/Expected.hpp"
+
+namespace nasion::landmarks {
+
+inline constexpr std::size_t kPointCount = 68;
+inline constexpr const char* kDefaultModel =
+    "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+
+struct Point {
+  float x = 0, y = 0;  // pixels, (0, 0) = centre of the top-left pixel
+};
+
+struct Box {
+  float x = 0, y = 0, width = 0, height = 0;  // pixels
+};
+
+struct Face {
+  Box box;
+  double score = 0.0;                       // detector confidence (0 for fit())
+  std::array<Point, kPointCount> points{};  // dlib's 0-based Multi-PIE order
+};
+
+struct GrayView {
+  const std::uint8_t* data = nullptr;
+  int width = 0, height = 0, stride = 0;  // stride in bytes
+};
+
+struct GrayImage {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> pixels;  // stride = width
+  GrayView view() const noexcept { return {pixels.data(), width, height, width}; }
+};
+
+// The study's ablation subsets (Multi-PIE indices: jaw 0-16, brows 17-26, nose 27-35,
+// eyes 36-47, mouth 48-67).
+enum class Subset : std::uint8_t { EyesNose, EyesNoseBrows, EyesNoseBrowsMouth, All };
+std::span<const std::uint8_t> subsetIndices(Subset s) noexcept;
+
+class Detector {
+ public:
+  // Loads the shape predictor (about 1 s for dlib's 100 MB model).
+  static core::Expected<std::unique_ptr<Detector>> create(
+      const std::string& modelPath = kDefaultModel);
+  ~Detector();
+  Detector(const Detector&) = delete;
+  Detector& operator=(const Detector&) = delete;
+
+  // Finds faces in the whole image, strongest first; upsample doubles the image that many times
+  // first (finds faces down to ~40 px instead of ~80 px). Detections scoring below minScore are
+  // dropped: dlib's HOG detector reports weak hits on clothing and background down to 0, real
+  // faces score well above 0.5.
+  std::vector<Face> detect(const GrayView& image, int upsample = 0, double minScore = 0.3);
+  // The 68 points inside a known box (no detection).
+  Face fit(const GrayView& image, const Box& box);
+
+  struct Impl;
+
+ private:
+  explicit Detector(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+// Reads a PNG or JPEG file as 8-bit gray (through dlib's loaders). Errors name the file.
+core::Expected<GrayImage> loadGray(const std::string& path);
+
+}  // namespace nasion::landmarks

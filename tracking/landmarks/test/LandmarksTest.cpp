@@ -1,0 +1,86 @@
+#include "nasion/tracking/landmarks/Landmarks.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace nasion::landmarks {
+namespace {
+
+const std::string kFace = std::string(NASION_TEST_DATA_DIR) + "/faces/astronaut.png";
+
+Detector& detector() {
+  static auto d = Detector::create();
+  EXPECT_TRUE(d.ok()) << (d.ok() ? "" : d.error().message);
+  return **d;
+}
+
+TEST(Landmarks, FindsTheFaceAndItsSixtyEightPoints) {
+  const auto img = loadGray(kFace);
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  EXPECT_EQ(img->width, 512);
+  const auto faces = detector().detect(img->view());
+  ASSERT_EQ(faces.size(), 1u);
+  const Face& f = faces[0];
+  EXPECT_GT(f.score, 0.5);
+  EXPECT_FALSE(
+      detector().detect(img->view(), 0, 0.0).empty());  // permissive threshold: weak hits too
+  // The face is in the upper middle of the portrait (about x 170-280, y 60-180).
+  EXPECT_GT(f.box.x, 140);
+  EXPECT_LT(f.box.x + f.box.width, 310);
+  EXPECT_GT(f.box.y, 40);
+  EXPECT_LT(f.box.y + f.box.height, 220);
+  // Anatomy: the nose tip (30) between the eyes' outer corners (36, 45) and above the mouth (51,
+  // 57).
+  const Point l = f.points[36], r = f.points[45], nose = f.points[30], upperLip = f.points[51],
+              chin = f.points[8];
+  EXPECT_LT(l.x, nose.x);
+  EXPECT_LT(nose.x, r.x);
+  EXPECT_LT((l.y + r.y) / 2, nose.y);
+  EXPECT_LT(nose.y, upperLip.y);
+  EXPECT_LT(upperLip.y, chin.y);
+  const double eyeDistance = std::hypot(r.x - l.x, r.y - l.y);
+  EXPECT_GT(eyeDistance, 30);
+  EXPECT_LT(eyeDistance, 80);
+}
+
+TEST(Landmarks, FitInAKnownBoxAgreesWithDetection) {
+  const auto img = loadGray(kFace);
+  ASSERT_TRUE(img.ok());
+  const auto faces = detector().detect(img->view());
+  ASSERT_FALSE(faces.empty());
+  const Face fit = detector().fit(img->view(), faces[0].box);
+  double worst = 0;
+  for (std::size_t i = 0; i < kPointCount; ++i) {
+    worst =
+        std::max(worst, static_cast<double>(std::hypot(fit.points[i].x - faces[0].points[i].x,
+                                                       fit.points[i].y - faces[0].points[i].y)));
+  }
+  EXPECT_LT(worst, 1.5);  // same box, same predictor: the same points up to box rounding
+}
+
+TEST(Landmarks, NoFaceInAFlatImageAndClearErrors) {
+  GrayImage flat;
+  flat.width = 320;
+  flat.height = 240;
+  flat.pixels.assign(320 * 240, 128);
+  EXPECT_TRUE(detector().detect(flat.view()).empty());
+  const auto bad = loadGray("/nonexistent/face.png");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("/nonexistent/face.png"), std::string::npos);
+  const auto model = Detector::create("/nonexistent/model.dat");
+  ASSERT_FALSE(model.ok());
+  EXPECT_NE(model.error().message.find("cannot load the 68-point shape predictor"),
+            std::string::npos);
+}
+
+TEST(Landmarks, SubsetsFollowTheStudysAblation) {
+  EXPECT_EQ(subsetIndices(Subset::EyesNose).size(), 21u);
+  EXPECT_EQ(subsetIndices(Subset::EyesNoseBrows).size(), 31u);
+  EXPECT_EQ(subsetIndices(Subset::EyesNoseBrowsMouth).size(), 51u);
+  EXPECT_EQ(subsetIndices(Subset::All).size(), 68u);
+  EXPECT_EQ(subsetIndices(Subset::EyesNose)[0], 27);  // nose bridge first
+}
+
+}  // namespace
+}  // namespace nasion::landmarks
