@@ -6,6 +6,7 @@
 #   board/     data and tables only: includes nothing of ours outside board/
 #   firmware/  wires layers together; tests/ may include anything
 # plus: only firmware/ starts threads (unit tests excepted), only comms/ includes DDS headers,
+# dlib's headers appear in one translation unit,
 # no relative include climbs out of its folder, and CMake link lines follow the same rules.
 # Usage: check-layers.sh [ROOT]. Prints one line per violation; exits 1 if there is any.
 set -uo pipefail
@@ -70,6 +71,13 @@ for layer in tracking hal comms board firmware; do
     done < <(find "$layer" -name CMakeLists.txt -print0)
   fi
 done
+
+# dlib's headers are heavy: they stay in one translation unit.
+mapfile -t dlib_users < <(grep -rlE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]dlib/' \
+  --include='*.cpp' --include='*.hpp' --include='*.h' tracking hal comms board firmware 2>/dev/null | sort)
+if [ "${#dlib_users[@]}" -gt 1 ]; then
+  for f in "${dlib_users[@]}"; do report "$f" "dlib headers are included in ${#dlib_users[@]} files; keep them in one translation unit"; done
+fi
 
 if [ "$violations" -ne 0 ]; then
   echo "check-layers: $violations violation(s)"

@@ -23,6 +23,8 @@ echo '#include "../../tracking/core/src/Private.hpp"' >"$tmp/hal/camera/Rel.cpp"
 echo 'void f() { std::thread t([] {}); }' >"$tmp/tracking/core/src/C.cpp"
 echo '#include "nasion/tracking/core/Lie.hpp"' >"$tmp/board/x/Bad.hpp"
 echo 'target_link_libraries(x PRIVATE nasion::hal_camera)' >"$tmp/tracking/core/CMakeLists.txt"
+echo '#include <dlib/image_processing.h>' >"$tmp/tracking/core/src/D1.cpp"
+echo '#include <dlib/image_io.h>' >"$tmp/hal/camera/D2.cpp"
 
 out=$("$here/check-layers.sh" "$tmp")
 rc=$?
@@ -36,7 +38,8 @@ for want in "tracking/core/src/B.cpp:1: tracking/ may not include" \
             "tracking/core/src/C.cpp:1: only firmware/ starts threads" \
             "board/x/Bad.hpp:1: board/ may not include" \
             "tracking/core/CMakeLists.txt:1: tracking/ may not link nasion::hal" \
-            "check-layers: 8 violation(s)"; do
+            "hal/camera/D2.cpp: dlib headers are included in 2 files" \
+            "check-layers: 10 violation(s)"; do
   grep -qF "$want" <<<"$out" || { echo "FAIL: missing report: $want"; status=1; }
 done
 [ $status -eq 0 ] && echo "test-check-layers: ok" || echo "$out"
