@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+
 #include <nlohmann/json.hpp>
+#include "ReadFile.hpp"
 
 namespace nasion::phm {
 
@@ -198,14 +200,9 @@ core::Expected<TriangleMesh> parseGlb(std::span<const std::uint8_t> b, std::stri
 }
 
 core::Expected<TriangleMesh> loadGlb(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return makeError(path + ": cannot open");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(in.tellg()));
-  in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
-    return makeError(path + ": read failed");
-  }
-  return parseGlb(bytes, path);
+  auto bytes = detail::readFile(path);
+  if (!bytes.ok()) return bytes.error();
+  return parseGlb(*bytes, path);
 }
 
 }  // namespace nasion::phm

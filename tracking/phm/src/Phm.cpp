@@ -11,6 +11,8 @@
 #include <cstring>
 #include <fstream>
 
+#include "ReadFile.hpp"
+
 namespace nasion::phm {
 
 using core::makeError;
@@ -294,14 +296,9 @@ core::Expected<HeadModel> parsePhm(std::span<const std::uint8_t> b, std::string_
 }
 
 core::Expected<HeadModel> loadPhm(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return makeError(path + ": cannot open");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(in.tellg()));
-  in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
-    return makeError(path + ": read failed");
-  }
-  return parsePhm(bytes, path);
+  auto bytes = detail::readFile(path);
+  if (!bytes.ok()) return bytes.error();
+  return parsePhm(*bytes, path);
 }
 
 core::Status savePhm(const HeadModel& model, const std::string& path) {
