@@ -20,7 +20,7 @@ main_job() {
   stage "bootstrap"; toolchain/bootstrap.sh; stage_done
   stage "build (release)"; build release; stage_done
   local nasion=build/release/firmware/cli/nasion
-  # The pipeline (recorded session -> tracker -> DDS) lands with issues 4-8. Until then the main
+  # The pipeline (recorded session -> tracker -> DDS) lands with issues 4, 5 and 8. Until then the main
   # job runs the most complete slice that exists: a device calibration through the Kinect camera
   # model in every mode, a recording through the playback source, and the speed of both. It
   # prints no pose: none is computed yet.
@@ -30,6 +30,9 @@ main_job() {
   stage "nasion inspect: an Azure Kinect recording"
   "$nasion" inspect tests/data/mkv/color-imu-trigger.mkv
   stage_done
+  stage "nasion landmarks: 68-point face landmarks on a portrait"
+  "$nasion" landmarks tests/data/faces/astronaut.png
+  stage_done
   stage "nasion bench core"
   "$nasion" bench core
   stage_done
@@ -38,6 +41,9 @@ main_job() {
   stage_done
   stage "nasion bench jpeg"
   "$nasion" bench jpeg --iterations 5
+  stage_done
+  stage "nasion bench dds (HeadPose between two processes on loopback)"
+  "$nasion" bench dds --iterations 500
   stage_done
 }
 
