@@ -12,6 +12,8 @@ option(NASION_WERROR "Treat warnings as errors" OFF)
 option(NASION_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(NASION_SANITIZE "Build with ASan+UBSan" OFF)
 option(NASION_TESTS "Build the tests (needs toolchain/packages-test.txt)" ON)
+# The project's shared material (the head scan), laid beside the repository.
+set(NASION_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder beside the repository")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
