@@ -100,7 +100,7 @@ std::int64_t monotonicNs() {
 }
 
 TEST(Dds, EveryTopicReachesEcho) {
-  // 3 valid of the 10 poses mirror to ROS as 8 poses + 8 TF; 10 native poses, 5 triggers,
+  // 8 of the 10 poses are valid and mirror to ROS as 8 poses + 8 TF; 10 native poses, 5 triggers,
   // 1 status, 1 model: 33 samples.
   Proc e = spawn(echo("61", {"all", "--count", "33", "--timeout-s", "20"}));
   Proc p = spawn({g_publisher, "topics", g_config, "61"});
