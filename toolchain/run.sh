@@ -54,6 +54,7 @@ test_job() {
   stage "format check"; toolchain/check-format.sh; stage_done
   stage "build (ci: -O2, assertions, -Werror)"; build ci; stage_done
   stage "tests: unit, hil, integration, fuzz corpus replay"; ctest --preset ci; stage_done
+  stage "clang-tidy (focused, toolchain/.clang-tidy)"; toolchain/run-clang-tidy.sh build/ci; stage_done
   stage "build (asan: ASan+UBSan)"; build asan; stage_done
   stage "unit tests under ASan+UBSan"; ctest --preset asan; stage_done
   stage "build (fuzz: clang libFuzzer)"; build fuzz; stage_done

@@ -114,7 +114,7 @@ int benchPlayback(long captures, const std::string& dir) {
   const auto rgb = cameraLikeImage(size.width, size.height);
   const auto jpg = jpeg::encode(rgb.data(), size.width, size.height, size.width * 3,
                                 jpeg::PixelFormat::Rgb24, 90);
-  std::vector<std::uint16_t> depth(640 * 576);
+  std::vector<std::uint16_t> depth(std::size_t{640} * 576);
   for (std::size_t i = 0; i < depth.size(); ++i)
     depth[i] = static_cast<std::uint16_t>(500 + i % 700);
 
@@ -138,7 +138,7 @@ int benchPlayback(long captures, const std::string& dir) {
     }
     for (int i = 0; i < 53; ++i) {  // the IMU runs at 1.6 kHz
       mkv::ImuSample s;
-      s.accTimestampNs = static_cast<std::uint64_t>(t + i * 625) * 1000;
+      s.accTimestampNs = static_cast<std::uint64_t>(t + std::int64_t{i} * 625) * 1000;
       (void)(*w)->writeImu(s);
     }
   }

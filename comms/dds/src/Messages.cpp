@@ -89,7 +89,8 @@ std::array<double, 36> rosCovariance(const core::Se3& T, const core::Mat6& sigma
   S = scale * S * scale;
   std::array<double, 36> out{};
   for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) out[static_cast<std::size_t>(r * 6 + c)] = S(r, c);
+    for (int c = 0; c < 6; ++c)
+      out[static_cast<std::size_t>(r) * 6 + static_cast<std::size_t>(c)] = S(r, c);
   }
   return out;
 }

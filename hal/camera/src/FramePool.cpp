@@ -18,8 +18,9 @@ FramePool::FramePool(const FrameSizes& sizes, std::size_t count)
   const std::size_t i = roundUp(sizes.irBytes);
   const std::size_t per = c + d + i;
   m_memory.reset(new std::uint8_t[per * m_count + kAlign]);
-  auto base = reinterpret_cast<std::uintptr_t>(m_memory.get());
-  auto* p = reinterpret_cast<std::uint8_t*>((base + kAlign - 1) / kAlign * kAlign);
+  void* raw = m_memory.get();
+  std::size_t space = per * m_count + kAlign;
+  auto* p = static_cast<std::uint8_t*>(std::align(kAlign, per * m_count, raw, space));
   for (std::size_t k = 0; k < kMaxBuffers; ++k) m_used[k].store(k >= m_count);
   for (std::size_t k = 0; k < m_count; ++k) {
     std::uint8_t* b = p + k * per;

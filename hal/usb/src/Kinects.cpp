@@ -277,7 +277,7 @@ std::vector<KinectUnit> KinectMonitor::scan() {
 std::vector<UnitChange> KinectMonitor::poll(int timeoutMs, int periodMs) {
   Impl& m = *m_impl;
   if (m.hotplug) {
-    timeval tv{timeoutMs / 1000, (timeoutMs % 1000) * 1000};
+    timeval tv{timeoutMs / 1000, static_cast<suseconds_t>(timeoutMs % 1000) * 1000};
     libusb_handle_events_timeout_completed(m.ctx, &tv, nullptr);
   }
   const bool periodic = !m.hotplug && std::chrono::steady_clock::now() - m.lastScan >=

@@ -150,8 +150,8 @@ core::Expected<std::vector<std::uint8_t>> serializePhm(const HeadModel& m) {
     if (p.name.empty() || p.name.size() > kMaxNameLength) {
       return makeError("phm: named point '" + p.name + "': names are 1 to 15 bytes");
     }
-    char name[16] = {};
-    std::memcpy(name, p.name.data(), p.name.size());
+    char name[16] = {};  // zero-filled: the copy below leaves it NUL-terminated
+    std::copy(p.name.begin(), p.name.end(), name);
     w.bytes(name, 16);
     w.f64(p.pMm.x()), w.f64(p.pMm.y()), w.f64(p.pMm.z());
   }

@@ -176,7 +176,7 @@ bool parseLayout(std::span<const std::uint8_t> j, Layout& out) noexcept {
       out.height = seg[1] << 8 | seg[2];
       out.width = seg[3] << 8 | seg[4];
       const int n = seg[5];
-      if (len < static_cast<std::size_t>(8 + 3 * n) || n < 1) return false;
+      if (n < 1 || len < 8 + 3 * static_cast<std::size_t>(n)) return false;
       int hMax = 1, vMax = 1;
       for (int c = 0; c < n; ++c) {
         hMax = std::max(hMax, seg[6 + 3 * c + 1] >> 4);

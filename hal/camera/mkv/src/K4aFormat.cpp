@@ -160,9 +160,9 @@ std::array<std::uint8_t, kImuSampleSize> encode(const ImuSample& s) noexcept {
 ImuSample decodeImuSample(const std::uint8_t* d) noexcept {
   ImuSample s;
   s.accTimestampNs = get64(d);
-  for (int i = 0; i < 3; ++i) s.acc[i] = getFloat(d + 8 + 4 * i);
+  for (std::size_t i = 0; i < 3; ++i) s.acc[i] = getFloat(d + 8 + 4 * i);
   s.gyroTimestampNs = get64(d + 20);
-  for (int i = 0; i < 3; ++i) s.gyro[i] = getFloat(d + 28 + 4 * i);
+  for (std::size_t i = 0; i < 3; ++i) s.gyro[i] = getFloat(d + 28 + 4 * i);
   return s;
 }
 

@@ -20,7 +20,7 @@ using core::Status;
 
 namespace {
 
-constexpr std::size_t kCacheBytes = 64 * 1024;
+constexpr std::size_t kCacheBytes = std::size_t{64} * 1024;
 constexpr std::uint64_t kMaxMetadataElement = 64ull << 20;  // Tracks, Tags, ...: 64 MiB at most
 constexpr std::uint64_t kMaxFrameBytes = 256ull << 20;
 
@@ -122,7 +122,8 @@ MkvReader::HeaderStatus MkvReader::readElement(std::uint64_t pos, std::uint64_t 
     }
   }
   if (sizeLen == 0) return HeaderStatus::Bad;
-  if (static_cast<std::size_t>(idLen + sizeLen) > avail) return HeaderStatus::Eof;
+  if (static_cast<std::size_t>(idLen) + static_cast<std::size_t>(sizeLen) > avail)
+    return HeaderStatus::Eof;
   std::uint64_t size = first & (0xFFu >> sizeLen);
   bool allOnes = size == (0xFFu >> sizeLen);
   for (int i = 1; i < sizeLen; ++i) {
@@ -733,10 +734,8 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
       if (st == HeaderStatus::Bad && e.id != id::kCluster) {
         // An element that overruns the file: the recording was cut here.
         m_ended = true;
-        return corrupt(m_pos, "top-level element runs past the end of the file") ==
-                       BlockStatus::Corrupt
-                   ? BlockStatus::Truncated
-                   : BlockStatus::Truncated;
+        (void)corrupt(m_pos, "top-level element runs past the end of the file");  // the message
+        return BlockStatus::Truncated;
       }
       if (e.id == id::kCluster || st == HeaderStatus::Bad) {
         m_inCluster = true;
