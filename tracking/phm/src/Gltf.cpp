@@ -27,6 +27,21 @@ std::uint32_t u32(std::span<const std::uint8_t> b, std::size_t at) {
          static_cast<std::uint32_t>(b[at + 2]) << 16 | static_cast<std::uint32_t>(b[at + 3]) << 24;
 }
 
+constexpr std::uint64_t kBadField = ~std::uint64_t{0};
+
+// An unsigned integer field, `def` when absent, kBadField when present with another type (never
+// converts: nlohmann's value() would convert -51.6 to unsigned, which is undefined behaviour).
+std::uint64_t uintField(const json& o, const char* key, std::uint64_t def) {
+  const auto it = o.find(key);
+  if (it == o.end()) return def;
+  return it->is_number_unsigned() ? it->get<std::uint64_t>() : kBadField;
+}
+
+std::string stringField(const json& o, const char* key) {
+  const auto it = o.find(key);
+  return it != o.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 struct Context {
   std::string where;
   const json& doc;
@@ -45,13 +60,13 @@ struct Context {
       return fail(f, "no such accessor");
     }
     const json& a = doc["accessors"][static_cast<std::size_t>(index)];
-    if (!a.is_object() || a.value("type", "") != type)
+    if (!a.is_object() || stringField(a, "type") != type)
       return fail(f + ".type", std::string("expected ") + type);
     if (!a.contains("count") || !a["count"].is_number_unsigned())
       return fail(f + ".count", "missing");
     const std::uint64_t count = a["count"];
     if (count > 50'000'000) return fail(f + ".count", "too large");
-    const std::uint32_t ct = a.value("componentType", 0u);
+    const std::uint64_t ct = uintField(a, "componentType", 0);
     std::size_t size = 0;
     if (ct == kFloat && !integer) size = 4;
     if (integer && ct == kUnsignedInt) size = 4;
@@ -65,14 +80,17 @@ struct Context {
       return fail(f + ".bufferView", "no such bufferView");
     const json& bv = doc["bufferViews"][bvi];
     const std::string bf = "bufferViews[" + std::to_string(bvi) + "]";
-    if (!bv.is_object() || bv.value("buffer", 1u) != 0u)
+    if (!bv.is_object() || uintField(bv, "buffer", 1) != 0)
       return fail(bf + ".buffer", "only the GLB's own buffer 0 is read");
-    const std::uint64_t bvOffset = bv.value("byteOffset", std::uint64_t{0});
-    const std::uint64_t bvLength = bv.value("byteLength", std::uint64_t{0});
+    const std::uint64_t bvOffset = uintField(bv, "byteOffset", 0);
+    const std::uint64_t bvLength = uintField(bv, "byteLength", 0);
     const std::uint64_t element = size * components;
-    const std::uint64_t stride = bv.value("byteStride", element);
-    const std::uint64_t offset = a.value("byteOffset", std::uint64_t{0});
-    if (stride < element) return fail(bf + ".byteStride", "smaller than an element");
+    const std::uint64_t stride = uintField(bv, "byteStride", element);
+    const std::uint64_t offset = uintField(a, "byteOffset", 0);
+    if (offset == kBadField) return fail(f + ".byteOffset", "not an unsigned integer");
+    if (stride < element || stride > 252) {  // glTF 2.0: byteStride in [4, 252]
+      return fail(bf + ".byteStride", "out of range (" + std::to_string(stride) + ")");
+    }
     if (bvOffset > bin.size() || bvLength > bin.size() - bvOffset)
       return fail(bf, "runs past the BIN chunk");
     if (count > 0 && (offset > bvLength || (count - 1) * stride + element > bvLength - offset)) {
@@ -105,8 +123,25 @@ struct Context {
 
 }  // namespace
 
+namespace {
+core::Expected<TriangleMesh> parseDocument(std::span<const std::uint8_t> b,
+                                           const std::string& where);
+}  // namespace
+
 core::Expected<TriangleMesh> parseGlb(std::span<const std::uint8_t> b, std::string_view source) {
   const std::string where(source);
+  try {
+    return parseDocument(b, where);
+  } catch (const json::exception& e) {
+    // A field of the wrong JSON type (nlohmann throws type_error from value()): found by the
+    // fuzzer.
+    return makeError(where + ": JSON chunk: a field has the wrong type: " + e.what());
+  }
+}
+
+namespace {
+core::Expected<TriangleMesh> parseDocument(std::span<const std::uint8_t> b,
+                                           const std::string& where) {
   if (b.size() < 20 || u32(b, 0) != kMagic)
     return makeError(where + ": not a binary glTF file (magic)");
   if (u32(b, 4) != 2)
@@ -139,10 +174,10 @@ core::Expected<TriangleMesh> parseGlb(std::span<const std::uint8_t> b, std::stri
     return makeError(where + ": meshes[0].primitives[0]: missing");
   }
   const json& prim = doc["meshes"][0]["primitives"][0];
-  if (!prim.is_object() || prim.value("mode", 4) != 4)
+  if (!prim.is_object() || uintField(prim, "mode", 4) != 4)
     return makeError(where + ": meshes[0].primitives[0].mode: only triangles are read");
   const Context ctx{where, doc, bin};
-  const json attrs = prim.value("attributes", json::object());
+  const json attrs = prim.contains("attributes") ? prim["attributes"] : json::object();
   auto index = [&](const json& o, const char* key) -> std::int64_t {
     return o.is_object() && o.contains(key) && o[key].is_number_integer()
                ? o[key].get<std::int64_t>()
@@ -198,6 +233,7 @@ core::Expected<TriangleMesh> parseGlb(std::span<const std::uint8_t> b, std::stri
   }
   return m;
 }
+}  // namespace
 
 core::Expected<TriangleMesh> loadGlb(const std::string& path) {
   auto bytes = detail::readFile(path);
