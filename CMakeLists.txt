@@ -30,6 +30,7 @@ include(Nasion)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)  # the appliance configuration (firmware/pipeline)
 
 enable_testing()
 if(NASION_TESTS AND NOT NASION_FUZZ)

@@ -2,13 +2,14 @@
 
 #include "generic-x86-64/Board.hpp"
 #include "jetson-orin-nano/Board.hpp"
+#include "loopback/Board.hpp"
 #include "raspberry-pi-5/Board.hpp"
 
 namespace nasion::board {
 
 namespace {
-constexpr std::array<const BoardSpec*, 3> kBoards = {&kGenericX86_64, &kRaspberryPi5,
-                                                     &kJetsonOrinNano};
+constexpr std::array<const BoardSpec*, 4> kBoards = {&kGenericX86_64, &kRaspberryPi5,
+                                                     &kJetsonOrinNano, &kLoopback};
 }
 
 const BoardSpec* findBoard(std::string_view name) noexcept {

@@ -11,7 +11,7 @@ namespace nasion::board {
 namespace {
 
 TEST(Boards, EveryBoardValidatesAndItsProfileExists) {
-  ASSERT_EQ(boardCount(), 3u);
+  ASSERT_EQ(boardCount(), 4u);
   std::set<std::string_view> names;
   for (std::size_t i = 0; i < boardCount(); ++i) {
     const BoardSpec& b = boardAt(i);

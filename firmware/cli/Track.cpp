@@ -39,15 +39,7 @@ int trackMain(int argc, char** argv) {
       o.phmPath = argv[++i];
     } else if (a == "--subset" && i + 1 < argc) {
       const std::string s = argv[++i];
-      if (s == "eyes-nose")
-        o.config.subset = landmarks::Subset::EyesNose;
-      else if (s == "eyes-nose-brows")
-        o.config.subset = landmarks::Subset::EyesNoseBrows;
-      else if (s == "eyes-nose-brows-mouth")
-        o.config.subset = landmarks::Subset::EyesNoseBrowsMouth;
-      else if (s == "all")
-        o.config.subset = landmarks::Subset::All;
-      else {
+      if (!landmarks::parseSubset(s, o.config.subset)) {
         std::fprintf(stderr, "nasion track: --subset: unknown subset '%s'\n", s.c_str());
         return 2;
       }

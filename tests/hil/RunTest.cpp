@@ -134,8 +134,9 @@ TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
 
 TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
   const std::string dir = session();
+  const std::string out = ::testing::TempDir() + "/nasion-hil-sigterm.txt";
   const pid_t run = spawn(g_nasion + " run --replay " + dir + " --quiet --domain 67 --dds-config " +
-                          kConfig + " > /dev/null 2>&1");
+                          kConfig + " > " + out + " 2>&1");
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // running: mid-session
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(kill(run, SIGTERM), 0);
@@ -144,6 +145,13 @@ TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
   std::printf("[ figure ] SIGTERM to exit: %.3f s\n", s);
   EXPECT_EQ(rc, 0);
   EXPECT_LT(s, 1.0);
+  std::FILE* f = std::fopen(out.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  std::string text(4096, '\0');
+  text.resize(std::fread(text.data(), 1, text.size(), f));
+  std::fclose(f);
+  EXPECT_NE(text.find("low at exit"), std::string::npos) << "the interlock is low when it stops:\n"
+                                                         << text;
 }
 
 }  // namespace

@@ -39,5 +39,17 @@ TEST(SimBackend, LinesExistByName) {
   EXPECT_NE(missing.error().message.find("'LED'"), std::string::npos);
 }
 
+TEST(SimBackend, AReleasedOutputIsDrivenLowAndStaysInspectable) {
+  SimBackend sim({"INTERLOCK"});
+  {
+    auto out = sim.requestOutput("INTERLOCK");
+    ASSERT_TRUE(out.ok());
+    ASSERT_TRUE((*out)->set(true));
+    EXPECT_TRUE(sim.output("INTERLOCK")->level());
+  }
+  ASSERT_NE(sim.output("INTERLOCK"), nullptr);
+  EXPECT_FALSE(sim.output("INTERLOCK")->level());
+}
+
 }  // namespace
 }  // namespace nasion::hal::gpio

@@ -45,7 +45,9 @@ class SimOutput final : public OutputLine {
   std::uint64_t m_writes = 0;
 };
 
-// Hands out lines with the given names; keeps non-owning pointers so tests can drive them.
+// Hands out lines with the given names. The backend owns each line's state, so tests can drive
+// and inspect a line before, while and after it is requested; releasing an output drives it low,
+// as the libgpiod backend does.
 class SimBackend final : public Backend {
  public:
   explicit SimBackend(std::vector<std::string> lines) : m_names(std::move(lines)) {}
@@ -58,8 +60,8 @@ class SimBackend final : public Backend {
  private:
   bool exists(const std::string& line) const;
   std::vector<std::string> m_names;
-  std::map<std::string, SimInput*> m_inputs;
-  std::map<std::string, SimOutput*> m_outputs;
+  std::map<std::string, std::unique_ptr<SimInput>> m_inputs;
+  std::map<std::string, std::unique_ptr<SimOutput>> m_outputs;
 };
 
 }  // namespace nasion::hal::gpio

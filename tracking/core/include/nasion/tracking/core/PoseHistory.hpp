@@ -34,6 +34,8 @@ class PoseHistory {
   // newest valid poses by at most maxExtrapolationUs (constant velocity).
   PoseQuery at(std::int64_t tUs, std::int64_t maxExtrapolationUs) const noexcept;
   std::size_t size() const noexcept { return m_count; }
+  // Time of the newest entry, valid or not (meaningless when size() == 0).
+  std::int64_t newestUs() const noexcept { return m_count ? get(m_count - 1).p.tUs : 0; }
   void clear() noexcept { m_head = m_count = 0; }
 
  private:

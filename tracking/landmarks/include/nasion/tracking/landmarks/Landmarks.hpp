@@ -9,6 +9,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "nasion/tracking/core/Expected.hpp"
@@ -54,6 +55,22 @@ struct RgbImage {
 // eyes 36-47, mouth 48-67).
 enum class Subset : std::uint8_t { EyesNose, EyesNoseBrows, EyesNoseBrowsMouth, All };
 std::span<const std::uint8_t> subsetIndices(Subset s) noexcept;
+// Names as on the command line and in the config: eyes-nose, eyes-nose-brows,
+// eyes-nose-brows-mouth, all. parseSubset returns false for any other text.
+inline constexpr const char* kSubsetNames[] = {"eyes-nose", "eyes-nose-brows",
+                                               "eyes-nose-brows-mouth", "all"};
+inline const char* toString(Subset s) noexcept {
+  return kSubsetNames[static_cast<std::size_t>(s)];
+}
+inline bool parseSubset(std::string_view text, Subset& out) noexcept {
+  for (std::size_t i = 0; i < std::size(kSubsetNames); ++i) {
+    if (text == kSubsetNames[i]) {
+      out = static_cast<Subset>(i);
+      return true;
+    }
+  }
+  return false;
+}
 
 class Detector {
  public:

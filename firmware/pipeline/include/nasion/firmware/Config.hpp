@@ -1,0 +1,74 @@
+// The appliance's configuration: everything `nasion run` needs, from a YAML file
+// (`nasion run --config FILE`, documented in firmware/README.md and board/*/nasion.yaml) or from
+// the command line's defaults (`nasion run --replay DIR`). Parsing and validation name the file,
+// the key and its line; nothing here touches a device.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "nasion/firmware/StateMachine.hpp"
+#include "nasion/hal/gpio/Interlock.hpp"
+#include "nasion/hal/gpio/Trigger.hpp"
+#include "nasion/tracking/core/Expected.hpp"
+#include "nasion/tracking/track/Tracker.hpp"
+
+namespace nasion::firmware {
+
+enum class GpioBackendKind : std::uint8_t {
+  Sim,       // simulated lines; a replay's TMS_TRIGGER track drives the trigger input
+  Libgpiod,  // the board's GPIO chip through libgpiod
+  None,      // no GPIO at all (no trigger, no interlock: the interlock is then absent, not high)
+};
+
+// When the interlock may first go high: the coil has been placed on target with the head at the
+// current pose. `Operator`: only on the operator's confirmation (a clinical box); `OnTracking`:
+// at the first valid pose after (re)acquisition (replays, demos, tests).
+enum class TargetCheck : std::uint8_t { Operator, OnTracking };
+
+struct SourceConfig {
+  std::string replayDir;  // a recorded session; empty: live devices
+  bool fast = false;      // replay as fast as possible instead of at the recorded timing
+  double durationS = 0;   // stop after this much device time (0: the whole recording)
+  std::string masterSerial, subordinateSerial;  // live: the devices and their roles
+};
+
+struct GpioConfig {
+  GpioBackendKind backend = GpioBackendKind::Sim;
+  std::string chip;                                 // empty: the board's
+  std::string triggerLine, interlockLine, ledLine;  // empty: the board's
+  hal::gpio::TriggerConfig trigger;
+  hal::gpio::InterlockConfig interlock;
+  TargetCheck targetCheck = TargetCheck::Operator;
+  std::string pulseLog;  // CSV of every pulse's pose, flushed per pulse; empty: none
+};
+
+struct ApplianceConfig {
+  std::string source;  // where the configuration came from (file name or "defaults")
+  std::string board = "loopback";
+  SourceConfig input;
+  std::string rigPath;  // empty: <replay>/rig.json
+  std::string phmPath;  // empty: <replay>/subject.phm
+  track::TrackerConfig tracker;
+  StateConfig state;
+  std::uint32_t ddsDomain = 0;
+  std::string ddsProfile;  // Cyclone XML file; empty: the board's
+  GpioConfig gpio;
+  std::string posesCsv;  // every published pose; empty: none
+  bool liveView = true;  // the one-line terminal view
+  double stallS = 2.0;   // a stage silent this long is stalled: FAULT
+};
+
+// Defaults for a replay of DIR on the loopback board: the simulated trigger, the interlock
+// checked on tracking (there is no operator in a replay).
+ApplianceConfig replayDefaults(const std::string& dir);
+
+// Parses YAML text. `name` is used in messages ("FILE:LINE:COL: key 'a.b': why").
+core::Expected<ApplianceConfig> parseConfig(std::string_view yaml, const std::string& name);
+core::Expected<ApplianceConfig> loadConfig(const std::string& path);
+
+// Checks ranges and combinations (a source, a known board, lines named for libgpiod, ...).
+core::Status validate(const ApplianceConfig& c);
+
+}  // namespace nasion::firmware

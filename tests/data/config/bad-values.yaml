@@ -1,0 +1,3 @@
+tracker:
+  gates: {max_jump_mm: 1e999}
+  iterations: "8"

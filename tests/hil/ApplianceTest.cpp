@@ -1,0 +1,190 @@
+// hil: the appliance in-process (firmware::runAppliance, every thread of the table, real Cyclone
+// DDS on loopback, the simulated GPIO lines) on synthetic sessions: no heap allocation in steady
+// state over a 60 s replay, an occlusion walks TRACKING -> COASTING -> LOST -> TRACKING, corrupted
+// frames are skipped and counted, the trigger track's pulses all come out, and a stalled stage is
+// a FAULT with the interlock low.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "AllocationCounter.hpp"
+#include "nasion/firmware/Appliance.hpp"
+#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/hal/gpio/Sim.hpp"
+#include "nasion/tracking/core/Random.hpp"
+
+namespace nasion {
+namespace {
+
+using comms::PipelineState;
+
+landmarks::Detector& detector() {
+  static auto det = landmarks::Detector::create();
+  return **det;
+}
+
+// A 720p session (the allocation behaviour does not depend on the resolution; 720p renders
+// twice as fast as 1080p) with the subject's PHM beside it.
+std::string makeSession(const std::string& name, hal::synth::SessionOptions o) {
+  auto subject = synth::makeSubject(synth::defaultAssets(), 4, detector());
+  EXPECT_TRUE(subject.ok());
+  o.outDir = ::testing::TempDir() + "/nasion-hil-appliance-" + name;
+  o.color = core::ColorResolution::R720p;
+  EXPECT_TRUE(hal::synth::writeSession(o, subject->head).ok());
+  EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
+  return o.outDir;
+}
+
+firmware::ApplianceConfig configFor(const std::string& dir, std::uint32_t domain) {
+  firmware::ApplianceConfig c = firmware::replayDefaults(dir);
+  c.ddsDomain = domain;
+  c.liveView = false;
+  return c;
+}
+
+TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
+  hal::synth::SessionOptions o;
+  o.preset = hal::synth::Preset::Random;
+  o.durationS = 60.0;
+  for (double t = 5; t < 60; t += 5) o.triggerTimesS.push_back(t);
+  const std::string dir = makeSession("60s", o);
+  firmware::ApplianceConfig c = configFor(dir, 73);
+  c.input.fast = true;  // the same code paths, 60 s of recording in about half the time
+  firmware::ApplianceHooks hooks;
+  // Steady state: from the 90th pose (3 s, the pools, DDS and the trigger path warmed up) to the
+  // last. Counted in every thread of the process through the global operator new.
+  std::atomic<std::uint64_t> atStart{0}, atEnd{0};
+  std::atomic<std::size_t> n{0};
+  hooks.onPose = [&](const comms::HeadPoseMsg&, PipelineState) {
+    const std::size_t k = n.fetch_add(1);
+    if (k == 90) atStart.store(test::allocationCount());
+    atEnd.store(test::allocationCount());
+  };
+  auto r = firmware::runAppliance(c, hooks);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const std::uint64_t steady = atEnd.load() - atStart.load();
+  std::printf(
+      "[ figure ] 60 s replay: %zu poses, %.2f %% valid, %llu pulses, heap allocations in "
+      "steady state (poses 90..%zu, all threads): %llu\n",
+      r->poses, 100.0 * static_cast<double>(r->valid) / static_cast<double>(r->poses),
+      static_cast<unsigned long long>(r->pulses), r->poses,
+      static_cast<unsigned long long>(steady));
+  EXPECT_GE(r->poses, 1790u);
+  EXPECT_EQ(steady, 0u);
+  EXPECT_EQ(r->pulses, o.triggerTimesS.size()) << "every pulse of the trigger track comes out";
+  EXPECT_EQ(r->pulsesInvalid, 0u);
+  EXPECT_GT(static_cast<double>(r->valid), 0.99 * static_cast<double>(r->poses));
+  EXPECT_LT(r->rmsdMm, 1.0);
+}
+
+TEST(HilAppliance, AnOcclusionGoesCoastingThenLostThenTrackingAgain) {
+  hal::synth::SessionOptions o;
+  o.preset = hal::synth::Preset::Random;
+  o.durationS = 6.0;
+  o.occlusions = {{2.0, 1.5, hal::synth::Occlusion::Kind::Operator}};
+  const std::string dir = makeSession("occlusion", o);
+  firmware::ApplianceConfig c = configFor(dir, 74);
+  std::mutex m;
+  std::vector<PipelineState> states;  // each distinct state in order (reserved: no allocation)
+  states.reserve(64);
+  firmware::ApplianceHooks hooks;
+  hooks.onPose = [&](const comms::HeadPoseMsg&, PipelineState s) {
+    std::lock_guard<std::mutex> l(m);
+    if ((states.empty() || states.back() != s) && states.size() < states.capacity())
+      states.push_back(s);
+  };
+  auto r = firmware::runAppliance(c, hooks);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  std::string seen;
+  for (PipelineState s : states) seen += std::string(comms::toString(s)) + " ";
+  std::printf("[ figure ] occlusion 2.0-3.5 s: states %s\n", seen.c_str());
+  const auto find = [&](PipelineState s, std::size_t from) {
+    for (std::size_t i = from; i < states.size(); ++i)
+      if (states[i] == s) return i;
+    return states.size();
+  };
+  const std::size_t tracking = find(PipelineState::Tracking, 0);
+  const std::size_t coasting = find(PipelineState::Coasting, tracking);
+  const std::size_t lost = find(PipelineState::Lost, coasting);
+  const std::size_t again = find(PipelineState::Tracking, lost);
+  EXPECT_LT(tracking, states.size()) << seen;
+  EXPECT_LT(coasting, states.size()) << seen;
+  EXPECT_LT(lost, states.size()) << seen;
+  EXPECT_LT(again, states.size()) << seen;
+  EXPECT_EQ(r->finalState, PipelineState::Tracking);
+  EXPECT_LT(r->rmsdMm, 2.0) << "no wrong pose published as valid during the occlusion";
+}
+
+// Overwrites `count` spans of `len` bytes at seeded positions past the first 10 % of the file
+// (the headers, calibration and the first captures stay intact).
+void corrupt(const std::string& path, int count, std::size_t len, std::uint64_t seed) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  ASSERT_TRUE(f);
+  const auto size = static_cast<std::size_t>(std::filesystem::file_size(path));
+  core::SplitMix64 rng(seed);
+  for (int i = 0; i < count; ++i) {
+    const auto at =
+        size / 10 + static_cast<std::size_t>(rng.uniform() * static_cast<double>(size * 8 / 10));
+    f.seekp(static_cast<std::streamoff>(at));
+    for (std::size_t k = 0; k < len; ++k) f.put(static_cast<char>(rng.next() & 0xff));
+  }
+}
+
+TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
+  hal::synth::SessionOptions o;
+  o.preset = hal::synth::Preset::Random;
+  o.durationS = 5.0;
+  o.triggerTimesS = {1.0, 2.5, 4.0};
+  const std::string dir = makeSession("corrupt", o);
+  corrupt(dir + "/master.mkv", 12, 48, 7);
+  corrupt(dir + "/subordinate.mkv", 12, 48, 8);
+  auto r = firmware::runAppliance(configFor(dir, 75));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const std::uint64_t damaged = r->corruptBlocks[0] + r->corruptBlocks[1] + r->decodeErrors;
+  std::printf(
+      "[ figure ] 24 damaged spans: %zu poses, %zu valid, corrupt blocks %llu/%llu, "
+      "decode errors %llu, rmsd %.2f mm\n",
+      r->poses, r->valid, static_cast<unsigned long long>(r->corruptBlocks[0]),
+      static_cast<unsigned long long>(r->corruptBlocks[1]),
+      static_cast<unsigned long long>(r->decodeErrors), r->rmsdMm);
+  EXPECT_GT(damaged, 0u) << "the damage is seen and counted";
+  EXPECT_GT(r->poses, 100u) << "the rest of the session is tracked";
+  EXPECT_EQ(r->exitCode, 0);
+  EXPECT_LT(r->rmsdMm, 2.0) << "a damaged frame never becomes a wrong valid pose";
+}
+
+TEST(HilAppliance, AStalledStageIsAFaultWithTheInterlockLow) {
+  hal::synth::SessionOptions o;
+  o.preset = hal::synth::Preset::Still;
+  o.durationS = 4.0;
+  const std::string dir = makeSession("stall", o);
+  firmware::ApplianceConfig c = configFor(dir, 76);
+  c.stallS = 0.5;
+  hal::gpio::SimBackend gpio({"TMS_TRIGGER", "INTERLOCK", "LED"});
+  firmware::ApplianceHooks hooks;
+  hooks.gpio = &gpio;
+  hooks.stallTrackAfter = 45;  // the track stage's heartbeat stops after 1.5 s
+  std::atomic<bool> wasHigh{false};
+  hooks.onPose = [&](const comms::HeadPoseMsg&, PipelineState) {
+    if (gpio.output("INTERLOCK") != nullptr && gpio.output("INTERLOCK")->level())
+      wasHigh.store(true);
+  };
+  auto r = firmware::runAppliance(c, hooks);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  std::printf("[ figure ] stall: exit %d, %s, interlock high %.2f s before\n", r->exitCode,
+              r->faultReason.c_str(), r->interlockHighS);
+  EXPECT_TRUE(wasHigh.load()) << "tracking a still head on target, the interlock was high";
+  EXPECT_EQ(r->exitCode, 3);
+  EXPECT_EQ(r->faultReason, "track stage stalled");
+  EXPECT_TRUE(r->interlockLowAtExit);
+  EXPECT_FALSE(gpio.output("INTERLOCK")->level());
+}
+
+}  // namespace
+}  // namespace nasion
