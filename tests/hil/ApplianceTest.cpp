@@ -7,8 +7,8 @@
 
 #include <atomic>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -121,19 +121,33 @@ TEST(HilAppliance, AnOcclusionGoesCoastingThenLostThenTrackingAgain) {
   EXPECT_LT(r->rmsdMm, 2.0) << "no wrong pose published as valid during the occlusion";
 }
 
-// Overwrites `count` spans of `len` bytes at seeded positions past the first 10 % of the file
-// (the headers, calibration and the first captures stay intact).
-void corrupt(const std::string& path, int count, std::size_t len, std::uint64_t seed) {
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  ASSERT_TRUE(f);
-  const auto size = static_cast<std::size_t>(std::filesystem::file_size(path));
-  core::SplitMix64 rng(seed);
-  for (int i = 0; i < count; ++i) {
-    const auto at =
-        size / 10 + static_cast<std::size_t>(rng.uniform() * static_cast<double>(size * 8 / 10));
-    f.seekp(static_cast<std::streamoff>(at));
-    for (std::size_t k = 0; k < len; ++k) f.put(static_cast<char>(rng.next() & 0xff));
+// Damages a recording the two ways a disk or a copy does: `spans` runs of random bytes at seeded
+// positions, and the start-of-image marker of every `everyJpeg`-th color frame (its image then
+// cannot be decoded at all). The first 10 % of the file (headers, calibration) stays intact.
+// Returns the number of frames whose marker was destroyed.
+int corrupt(const std::string& path, int spans, int everyJpeg, std::uint64_t seed) {
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const std::size_t from = bytes.size() / 10;
+  int destroyed = 0, seen = 0;
+  for (std::size_t at = bytes.find("\xFF\xD8\xFF", from); at != std::string::npos;
+       at = bytes.find("\xFF\xD8\xFF", at + 3)) {
+    if (++seen % everyJpeg == 0) {
+      bytes[at] = bytes[at + 1] = '\0';
+      ++destroyed;
+    }
   }
+  core::SplitMix64 rng(seed);
+  for (int i = 0; i < spans; ++i) {
+    const auto at =
+        from + static_cast<std::size_t>(rng.uniform() * static_cast<double>(bytes.size() * 8 / 10));
+    for (std::size_t k = 0; k < 48 && at + k < bytes.size(); ++k)
+      bytes[at + k] = static_cast<char>(rng.next() & 0xff);
+  }
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  return destroyed;
 }
 
 TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
@@ -142,18 +156,20 @@ TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
   o.durationS = 5.0;
   o.triggerTimesS = {1.0, 2.5, 4.0};
   const std::string dir = makeSession("corrupt", o);
-  corrupt(dir + "/master.mkv", 12, 48, 7);
-  corrupt(dir + "/subordinate.mkv", 12, 48, 8);
+  const int destroyed =
+      corrupt(dir + "/master.mkv", 12, 10, 7) + corrupt(dir + "/subordinate.mkv", 12, 10, 8);
+  ASSERT_GT(destroyed, 20);
   auto r = firmware::runAppliance(configFor(dir, 75));
   ASSERT_TRUE(r.ok()) << r.error().message;
   const std::uint64_t damaged = r->corruptBlocks[0] + r->corruptBlocks[1] + r->decodeErrors;
   std::printf(
-      "[ figure ] 24 damaged spans: %zu poses, %zu valid, corrupt blocks %llu/%llu, "
-      "decode errors %llu, rmsd %.2f mm\n",
-      r->poses, r->valid, static_cast<unsigned long long>(r->corruptBlocks[0]),
+      "[ figure ] 24 damaged spans, %d frames without a start-of-image marker: %zu poses, %zu "
+      "valid, corrupt blocks %llu/%llu, decode errors %llu, rmsd %.2f mm\n",
+      destroyed, r->poses, r->valid, static_cast<unsigned long long>(r->corruptBlocks[0]),
       static_cast<unsigned long long>(r->corruptBlocks[1]),
       static_cast<unsigned long long>(r->decodeErrors), r->rmsdMm);
   EXPECT_GT(damaged, 0u) << "the damage is seen and counted";
+  EXPECT_GT(r->decodeErrors, 0u) << "frames that cannot be decoded are counted";
   EXPECT_GT(r->poses, 100u) << "the rest of the session is tracked";
   EXPECT_EQ(r->exitCode, 0);
   EXPECT_LT(r->rmsdMm, 2.0) << "a damaged frame never becomes a wrong valid pose";

@@ -249,6 +249,14 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   const double cpu0 = cpuSeconds();
   std::atomic<std::int64_t> deviceT0{-1};
   ApplianceReport report;
+  // The host time the gpio thread's clock mapping learns for a capture, and at which a replayed
+  // trigger edge is put on the simulated line. Paced, that is the real arrival time (a live box
+  // sees the same); as fast as possible, arrivals say nothing about device time, so both use the
+  // recording's own clock, laid on the host clock from the start.
+  const auto replayClockNs = [&](std::int64_t deviceUs, const hal::Capture& c) {
+    return cfg.input.fast ? startNs + (deviceUs - deviceT0.load()) * 1000
+                          : c.hostTimestampNs + (deviceUs - c.deviceTimestampUs) * 1000;
+  };
 
   std::vector<std::thread> threads;
   threads.reserve(kThreads.size());
@@ -290,9 +298,8 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
               for (std::size_t i = 0; i < n; ++i) {
                 hal::TriggerRecord r;
                 if (simTrigger != nullptr && decodeTrigger({ev[i].payload, ev[i].size}, r)) {
-                  simTrigger->inject(
-                      {pc.capture.hostTimestampNs + (ev[i].deviceTimestampUs - t) * 1000,
-                       r.edge == 1});
+                  simTrigger->inject({replayClockNs(ev[i].deviceTimestampUs, pc.capture),
+                                      r.edge == 1});
                 }
               }
             }
@@ -481,8 +488,10 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
       }
       frames.store(n + 1);
       if (p.pose.valid) valid.fetch_add(1);
-      GpioPose g{p.pose.deviceTimeUs, p.pose.hostMonotonicNs, p.pose.ref_T_head, p.pose.valid,
-                 p.state};
+      GpioPose g{p.pose.deviceTimeUs,
+                 cfg.input.fast ? startNs + (p.pose.deviceTimeUs - deviceT0.load()) * 1000
+                                : p.pose.hostMonotonicNs,
+                 p.pose.ref_T_head, p.pose.valid, p.state};
       (void)qGpio.tryPush(g);  // 64 deep; the gpio thread drains it every millisecond
       if (hooks.onPose) hooks.onPose(p.pose, p.state);
       if (p.transition) {
