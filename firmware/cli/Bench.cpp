@@ -59,7 +59,7 @@ int benchMain(int argc, char** argv) {
   std::string what;
   std::string dir = "/tmp";
   int subjects = 10;
-  double durationS = 61.0;
+  double durationS = 0;  // 0: the benchmark's own default
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -75,7 +75,9 @@ int benchMain(int argc, char** argv) {
           "  synth     synthetic session generation: capture pairs/s at 720p, 1080p, 2160p\n"
           "            (render, sensor model, MJPEG encode, Matroska write; one core)\n"
           "  accuracy  every method on --subjects N (10) protocol sessions of --duration-s T (61)\n"
-          "            cached in --dir, exact and perturbed PHM: the study's Table II\n");
+          "            cached in --dir, exact and perturbed PHM: the study's Table II\n"
+          "  pipeline  the appliance on a cached 1080p protocol session of --duration-s T (24):\n"
+          "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n");
       return 0;
     }
     if (a == "--iterations" && i + 1 < argc) {
@@ -93,7 +95,7 @@ int benchMain(int argc, char** argv) {
     } else if (a == "--config" && i + 1 < argc) {
       config = argv[++i];
     } else if (what.empty() && (a == "core" || a == "jpeg" || a == "playback" || a == "dds" ||
-                                a == "synth" || a == "accuracy")) {
+                                a == "synth" || a == "accuracy" || a == "pipeline")) {
       what = a;
     } else {
       std::fprintf(stderr, "nasion bench: unexpected argument '%s'\n", a.c_str());
@@ -108,8 +110,12 @@ int benchMain(int argc, char** argv) {
   if (what == "playback") return benchPlayback(n > 0 ? n : 300, dir);
   if (what == "dds") return benchDds(n > 0 ? n : 2000, config);
   if (what == "synth") return benchSynth(n > 0 ? n : 60, dir);
+  if (what == "pipeline")
+    return benchPipeline(durationS > 0 ? durationS : 24.0,
+                         dir == "/tmp" ? "/tmp/nasion-bench" : dir);
   if (what == "accuracy")
-    return benchAccuracy(subjects, durationS, dir == "/tmp" ? "/tmp/nasion-bench" : dir);
+    return benchAccuracy(subjects, durationS > 0 ? durationS : 61.0,
+                         dir == "/tmp" ? "/tmp/nasion-bench" : dir);
   return benchCore(n > 0 ? n : 200000);
 }
 

@@ -109,6 +109,29 @@ Stats plainStats(std::vector<double> v) {
 
 }  // namespace
 
+core::Expected<std::string> protocolSession(const std::string& dir, int id, double durationS,
+                                            landmarks::Detector& det) {
+  char name[64];
+  std::snprintf(name, sizeof name, "/protocol-s%02d-%gs", id, durationS);
+  const std::string session = dir + name;
+  if (std::filesystem::exists(session + "/subject.phm")) return session;
+  std::fprintf(stderr, "nasion bench: generating %s\n", session.c_str());
+  auto subject = synth::makeSubject(synth::defaultAssets(), id, det);
+  if (!subject.ok()) return subject.error();
+  hal::synth::SessionOptions o;
+  o.outDir = session;
+  o.preset = hal::synth::Preset::Protocol;
+  o.subject = id;
+  o.seed = 100 + static_cast<std::uint64_t>(id);
+  o.durationS = durationS;
+  for (double t = 2.0; t < durationS; t += 2.0) o.triggerTimesS.push_back(t);  // 0.5 Hz rTMS
+  if (auto s = hal::synth::writeSession(o, subject->head); !s.ok()) return s.error();
+  // Written last: its presence marks a complete cached session.
+  if (auto s = phm::savePhm(subject->subject.model, session + "/subject.phm"); !s.ok())
+    return s.error();
+  return session;
+}
+
 int benchAccuracy(int subjects, double durationS, const std::string& dir) {
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
@@ -123,30 +146,12 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
                      ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
   bool first = true;
   for (int id = 0; id < subjects; ++id) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/protocol-s%02d-%gs", id, durationS);
-    const std::string session = dir + name;
-    if (!std::filesystem::exists(session + "/subject.phm")) {
-      std::fprintf(stderr, "bench accuracy: generating %s\n", session.c_str());
-      auto subject = synth::makeSubject(synth::defaultAssets(), id, *det.value());
-      if (!subject.ok()) {
-        std::fprintf(stderr, "nasion bench accuracy: %s\n", subject.error().message.c_str());
-        return 1;
-      }
-      hal::synth::SessionOptions o;
-      o.outDir = session;
-      o.preset = hal::synth::Preset::Protocol;
-      o.subject = id;
-      o.seed = 100 + static_cast<std::uint64_t>(id);
-      o.durationS = durationS;
-      if (auto s = hal::synth::writeSession(o, subject->head); !s.ok()) {
-        std::fprintf(stderr, "nasion bench accuracy: %s\n", s.error().message.c_str());
-        return 1;
-      }
-      // Written last: its presence marks a complete cached session.
-      if (auto s = phm::savePhm(subject->subject.model, session + "/subject.phm"); !s.ok())
-        return 1;
+    auto cached = protocolSession(dir, id, durationS, *det.value());
+    if (!cached.ok()) {
+      std::fprintf(stderr, "nasion bench accuracy: %s\n", cached.error().message.c_str());
+      return 1;
     }
+    const std::string session = cached.value();
     auto exact = phm::loadPhm(session + "/subject.phm");
     if (!exact.ok()) return 1;
     const std::string perturbedPath = session + "/perturbed.phm";

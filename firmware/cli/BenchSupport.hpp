@@ -4,6 +4,9 @@
 #include <chrono>
 #include <string>
 
+#include "nasion/tracking/core/Expected.hpp"
+#include "nasion/tracking/landmarks/Landmarks.hpp"
+
 namespace nasion::cli {
 
 template <class F>
@@ -20,5 +23,11 @@ int benchPlayback(long captures, const std::string& dir);
 int benchDds(long samples, const std::string& configPath);
 int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir);
+int benchPipeline(double durationS, const std::string& dir);
+
+// The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated
+// into DIR/protocol-sNN-Ts once and reused: the benchmarks share it.
+core::Expected<std::string> protocolSession(const std::string& dir, int id, double durationS,
+                                            landmarks::Detector& det);
 
 }  // namespace nasion::cli

@@ -1,6 +1,8 @@
 #include "nasion/firmware/Appliance.hpp"
 
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -263,6 +265,11 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   for (int d = 0; d < 2; ++d) {
     threads.push_back(
         startThread(d == 0 ? ThreadId::CaptureMaster : ThreadId::CaptureSubordinate, [&, d] {
+          // A replay's file reading and copying stand in for a live device's USB transfers, which
+          // cost the host little CPU; at the live capture priority they would preempt the
+          // tracker, so a replay's capture threads run at normal priority.
+          const sched_param normal{};
+          (void)pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
           hal::PooledCapture pc;
           hal::DataEvent ev[8];
           while (!stop.load()) {
@@ -298,8 +305,8 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
               for (std::size_t i = 0; i < n; ++i) {
                 hal::TriggerRecord r;
                 if (simTrigger != nullptr && decodeTrigger({ev[i].payload, ev[i].size}, r)) {
-                  simTrigger->inject({replayClockNs(ev[i].deviceTimestampUs, pc.capture),
-                                      r.edge == 1});
+                  simTrigger->inject(
+                      {replayClockNs(ev[i].deviceTimestampUs, pc.capture), r.edge == 1});
                 }
               }
             }
