@@ -1,5 +1,6 @@
 # Cross-layer tests: hil/ (recorded streams), integration/ (processes over DDS), fuzz/, bench/.
 # Unit tests live beside the code they test.
+add_subdirectory(bench)
 if(NOT NASION_TESTS)
   return()
 endif()

@@ -2,6 +2,7 @@
 # Installs the Debian bookworm packages nasion needs, and nothing else.
 #   toolchain/bootstrap.sh          packages to build and run the box
 #   toolchain/bootstrap.sh --test   the same plus what the test suite needs
+#   toolchain/bootstrap.sh --bench  the same plus what the heavy benchmarks need (not CI)
 # Idempotent: when every package is already installed it changes nothing and does not touch apt.
 # Works on any Debian architecture (amd64, arm64): package names carry no architecture.
 set -euo pipefail
@@ -10,8 +11,9 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 lists=("$here/packages-build.txt")
 case "${1:-}" in
   --test) lists+=("$here/packages-test.txt") ;;
+  --bench) lists+=("$here/packages-bench.txt") ;;
   "") ;;
-  *) echo "usage: $0 [--test]" >&2; exit 2 ;;
+  *) echo "usage: $0 [--test|--bench]" >&2; exit 2 ;;
 esac
 
 wanted=()

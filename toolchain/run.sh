@@ -2,6 +2,8 @@
 # The README's two commands.
 #   toolchain/run.sh main   install what is missing, build (release), run the main job
 #   toolchain/run.sh test   install what is missing, build, and pass every check CI runs
+#   toolchain/run.sh bench  install what is missing, build (release + Open3D), run the benchmarks
+#                           (not CI: about 10 minutes, plus `nasion bench accuracy`'s 75)
 # Both are idempotent and work from any directory.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -30,12 +32,12 @@ main_job() {
     "$nasion" synth --out "$session" --preset protocol --duration-s 12 --subject 0
     stage_done
   fi
-  stage "nasion run --replay $session (paced at 30 Hz), nasion echo in another process"
+  stage "nasion run --config board/loopback/nasion.yaml (replays $session at 30 Hz), nasion echo in another process"
   "$nasion" echo head_pose --count 330 --timeout-s 40 --config board/loopback/cyclonedds.xml \
       > build/demo-echo.txt 2>&1 &
   local echo_pid=$!
   sleep 1
-  "$nasion" run --replay "$session" --poses-out build/demo-poses.csv
+  "$nasion" run --config board/loopback/nasion.yaml --poses-out build/demo-poses.csv
   wait "$echo_pid" || true
   echo "nasion echo (separate process) received $(grep -c '^head_pose #' build/demo-echo.txt) HeadPose samples; the last one:"
   tail -n 1 build/demo-echo.txt
@@ -61,8 +63,25 @@ test_job() {
   echo "all checks passed in $((SECONDS - t0)) s"
 }
 
+bench_job() {
+  stage "bootstrap (build + bench packages)"; toolchain/bootstrap.sh --bench; stage_done
+  stage "build (release, with the Open3D benchmark)"
+  cmake --preset release -DNASION_BENCH=ON >/dev/null
+  cmake --build --preset release
+  stage_done
+  local nasion=build/release/firmware/cli/nasion
+  stage "nasion bench speed"; "$nasion" bench speed; stage_done
+  stage "nasion bench pipeline"; "$nasion" bench pipeline; stage_done
+  stage "bench_icp: our ICP, a KD-tree variant and Open3D on the same depth frames"
+  build/release/tests/bench/bench_icp /tmp/nasion-bench/protocol-s00-24s
+  stage_done
+  stage "nasion bench synth"; "$nasion" bench synth; stage_done
+  echo "bench accuracy (10 subjects x 61 s, about 75 minutes): $nasion bench accuracy"
+}
+
 case "${1:-}" in
   main) main_job ;;
   test) test_job ;;
-  *) echo "usage: $0 main|test" >&2; exit 2 ;;
+  bench) bench_job ;;
+  *) echo "usage: $0 main|test|bench" >&2; exit 2 ;;
 esac

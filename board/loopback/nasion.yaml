@@ -18,6 +18,10 @@ tracker:
   landmarks: eyes-nose-brows-mouth  # eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth | all
   iterations: 8                 # Gauss-Newton iterations per frame
   max_coast_s: 0.5              # the tracker's prediction is used at most this long
+  filter:                       # constant-velocity Kalman smoothing of the published pose
+    enabled: false
+    accel_mm_s2: 100            # white-noise acceleration density: smoothing vs lag
+    accel_deg_s2: 50
   gates:                        # a pose failing any gate is published as not valid
     max_reproj_rms_px: 5.0
     max_icp_rms_mm: 3.5

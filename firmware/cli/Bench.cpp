@@ -77,7 +77,9 @@ int benchMain(int argc, char** argv) {
           "  accuracy  every method on --subjects N (10) protocol sessions of --duration-s T (61)\n"
           "            cached in --dir, exact and perturbed PHM: the study's Table II\n"
           "  pipeline  the appliance on a cached 1080p protocol session of --duration-s T (24):\n"
-          "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n");
+          "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n"
+          "  speed     per-stage time per capture pair on one core (decode, detect, landmarks,\n"
+          "            triangulate, ICP, fuse) on the same cached session\n");
       return 0;
     }
     if (a == "--iterations" && i + 1 < argc) {
@@ -94,8 +96,9 @@ int benchMain(int argc, char** argv) {
       dir = argv[++i];
     } else if (a == "--config" && i + 1 < argc) {
       config = argv[++i];
-    } else if (what.empty() && (a == "core" || a == "jpeg" || a == "playback" || a == "dds" ||
-                                a == "synth" || a == "accuracy" || a == "pipeline")) {
+    } else if (what.empty() &&
+               (a == "core" || a == "jpeg" || a == "playback" || a == "dds" || a == "synth" ||
+                a == "accuracy" || a == "pipeline" || a == "speed")) {
       what = a;
     } else {
       std::fprintf(stderr, "nasion bench: unexpected argument '%s'\n", a.c_str());
@@ -110,6 +113,8 @@ int benchMain(int argc, char** argv) {
   if (what == "playback") return benchPlayback(n > 0 ? n : 300, dir);
   if (what == "dds") return benchDds(n > 0 ? n : 2000, config);
   if (what == "synth") return benchSynth(n > 0 ? n : 60, dir);
+  if (what == "speed")
+    return benchSpeed(durationS > 0 ? durationS : 24.0, dir == "/tmp" ? "/tmp/nasion-bench" : dir);
   if (what == "pipeline")
     return benchPipeline(durationS > 0 ? durationS : 24.0,
                          dir == "/tmp" ? "/tmp/nasion-bench" : dir);

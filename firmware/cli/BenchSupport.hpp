@@ -24,6 +24,7 @@ int benchDds(long samples, const std::string& configPath);
 int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir);
 int benchPipeline(double durationS, const std::string& dir);
+int benchSpeed(double durationS, const std::string& dir);
 
 // The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated
 // into DIR/protocol-sNN-Ts once and reused: the benchmarks share it.

@@ -1,4 +1,4 @@
-add_executable(nasion Main.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp BenchAccuracy.cpp BenchPipeline.cpp Run.cpp)
+add_executable(nasion Main.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp BenchAccuracy.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp)
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded nasion::hal_camera_jpeg nasion::comms_dds

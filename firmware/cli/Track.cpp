@@ -17,7 +17,8 @@ int trackMain(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: nasion track SESSION_DIR [--method M] [--phm FILE] [--subset S] --out POSES.csv\n"
+          "usage: nasion track SESSION_DIR [--method M] [--phm FILE] [--subset S] [--filter]\n"
+          "                    --out POSES.csv\n"
           "  Tracks a recorded session (master.mkv, subordinate.mkv, rig.json, subject.phm) and\n"
           "  writes one row per capture pair: Pose CSV (t_us,seq,valid,status,tx_mm,...,qz), then\n"
           "  outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms.\n"
@@ -25,7 +26,8 @@ int trackMain(int argc, char** argv) {
           "marle\n"
           "  --phm     head model (default SESSION_DIR/subject.phm)\n"
           "  --subset  landmarks: eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth (default) | "
-          "all\n");
+          "all\n"
+          "  --filter  smooth the poses (constant-velocity Kalman filter, no added delay)\n");
       return 0;
     }
     if (a == "--method" && i + 1 < argc) {
@@ -43,6 +45,8 @@ int trackMain(int argc, char** argv) {
         std::fprintf(stderr, "nasion track: --subset: unknown subset '%s'\n", s.c_str());
         return 2;
       }
+    } else if (a == "--filter") {
+      o.config.filter.enabled = true;
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (!a.empty() && a[0] == '-') {

@@ -55,6 +55,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   const auto emit = [&](const hal::Capture* m, const hal::Capture* s) {
     firmware::StageTimes t;
     const track::TrackResult r = stage.process(m, s, &t);
+    if (o.onFrame) o.onFrame(r, t.decodeMs);
     trackMs.push_back(t.trackMs);
     decodeMs.push_back(t.decodeMs);
     totalMs.push_back(t.trackMs + t.decodeMs);

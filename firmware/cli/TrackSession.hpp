@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "nasion/tracking/core/Expected.hpp"
@@ -13,6 +14,8 @@ struct TrackSessionOptions {
   std::string sessionDir;
   std::string phmPath;  // empty: SESSION_DIR/subject.phm
   track::TrackerConfig config;
+  // Called after each pair (benchmarks): the result, with its stage times.
+  std::function<void(const track::TrackResult&, double decodeMs)> onFrame;
 };
 
 struct TrackSummary {

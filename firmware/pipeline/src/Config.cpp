@@ -160,6 +160,19 @@ core::Status parseTracker(const Reader& r, const YAML::Node& n, track::TrackerCo
                  if (k == "landmark_sigma_px") return r.number(v, full, t.landmarkSigmaPx, 0.1, 50);
                  if (k == "depth_sigma_mm") return r.number(v, full, t.depthSigmaMm, 0.1, 50);
                  if (k == "max_coast_s") return r.number(v, full, t.maxCoastS, 0, 5);
+                 if (k == "filter") {
+                   return r.map(v, full,
+                                [&](const std::string& g, const YAML::Node& gv,
+                                    const std::string& gf, bool& gk) -> core::Status {
+                                  if (g == "enabled") return r.boolean(gv, gf, t.filter.enabled);
+                                  if (g == "accel_mm_s2")
+                                    return r.number(gv, gf, t.filter.accelMmPerS2, 10, 1e6);
+                                  if (g == "accel_deg_s2")
+                                    return r.number(gv, gf, t.filter.accelDegPerS2, 1, 1e6);
+                                  gk = false;
+                                  return core::Ok{};
+                                });
+                 }
                  if (k == "gates") {
                    return r.map(v, full,
                                 [&](const std::string& g, const YAML::Node& gv,

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -12,6 +13,17 @@ namespace nasion::track {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t) noexcept {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+// Writes the time of its scope to `out` (ms).
+struct ScopeTimer {
+  double& out;
+  Clock::time_point t0 = Clock::now();
+  ~ScopeTimer() { out = msSince(t0); }
+};
 
 bool usesPhm(Method m) noexcept {
   return m == Method::Fused || m == Method::StereoPhm || m == Method::MonoPhm ||
@@ -85,7 +97,7 @@ const char* toString(Outcome o) noexcept {
 
 Tracker::Tracker(const TrackerConfig& config, const RigViews& rig, const phm::HeadModel& phm,
                  landmarks::Detector& detector)
-    : m_config(config), m_rig(rig), m_detector(detector) {
+    : m_config(config), m_rig(rig), m_detector(detector), m_filter(config.filter) {
   for (std::size_t i = 0; i < 68; ++i) m_phmLandmarks[i] = phm.landmarks[i];
   m_model = usesPhm(config.method) ? m_phmLandmarks : detail::kGenericFace;
   const auto sub = landmarks::subsetIndices(config.subset);
@@ -247,6 +259,7 @@ bool Tracker::fitLandmarks(int cam, const CameraInput& in, const Se3* predicted,
 }
 
 bool Tracker::initialPose(const Se3* predicted, Se3& T) noexcept {
+  const ScopeTimer timer{m_initMs};
   if (predicted != nullptr) {
     T = *predicted;
     return true;
@@ -421,12 +434,14 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   const Method method = m_config.method;
   const bool trackingDepthOnly = method == Method::DepthPhm && hasPrediction;
 
+  const auto t0 = Clock::now();
   for (int c = 0; c < 2; ++c) {
     m_have[c] = false;
     if (c == 1 && !usesSubordinateColor(method)) continue;
     if (trackingDepthOnly) continue;
     m_have[c] = fitLandmarks(c, in[c], hasPrediction ? &predicted : nullptr, tUs, m_points[c]);
   }
+  (hasPrediction ? res.times.landmarksMs : res.times.detectMs) = msSince(t0);
   m_obs.clear();
   for (int c = 0; c < 2; ++c) {
     if (!m_have[c]) continue;
@@ -439,6 +454,7 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   Se3 T;
   bool ok = false;
   const bool anyDepth = in[0].depth != nullptr || in[1].depth != nullptr;
+  const auto t1 = Clock::now();
   switch (method) {
     case Method::Fused:
       if (!initialPose(hasPrediction ? &predicted : nullptr, T)) break;
@@ -478,6 +494,9 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
       ok = solve(T, false, true, in, res.quality, res.covariance, m_config.iterations);
       break;
   }
+  res.times.solveMs = msSince(t1) - m_initMs;
+  res.times.initMs = m_initMs;
+  m_initMs = 0;
   if (!ok) {
     res.outcome =
         (m_have[0] || m_have[1] || trackingDepthOnly) ? Outcome::Rejected : Outcome::NoFace;
@@ -510,7 +529,11 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   res.valid = res.reason[0] == '\0';
   res.depthBiasMm = m_depthBiasMm;
   if (res.valid) {
-    remember(tUs, T);
+    remember(tUs, T);  // the tracker predicts from its own poses, the filter only smooths output
+    if (m_config.filter.enabled) {
+      if (!hasPrediction) m_filter.reset();
+      res.ref_T_head = m_filter.update(tUs, T, res.covariance, &res.covariance);
+    }
     // The running depth bias: a slow average of the frames' estimates (it is a property of the
     // sensor on this subject's skin, not of the frame).
     if (method == Method::Fused && res.quality.landmarks > 0 && res.quality.depthPoints > 0)

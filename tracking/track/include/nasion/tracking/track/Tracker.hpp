@@ -23,11 +23,13 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string_view>
 #include <vector>
 
 #include "nasion/tracking/landmarks/Landmarks.hpp"
 #include "nasion/tracking/phm/Phm.hpp"
+#include "nasion/tracking/track/Filter.hpp"
 #include "nasion/tracking/track/Geometry.hpp"
 
 namespace nasion::track {
@@ -63,6 +65,7 @@ struct TrackerConfig {
   double maxJumpMm = 40.0;  // from the prediction
   double maxJumpDeg = 25.0;
   double maxCoastS = 0.5;  // prediction older than this: acquire again
+  FilterConfig filter;     // the optional smoothing of the published pose (off by default)
 };
 
 // The rig as the tracker sees it: each device's color and depth camera in S_ref.
@@ -97,8 +100,17 @@ struct Quality {
 enum class Outcome : std::uint8_t { Tracked, Acquired, NoFace, Rejected };
 const char* toString(Outcome o) noexcept;
 
+// Where a frame's time went (ms, steady clock): for the benchmarks.
+struct TrackTimes {
+  double detectMs = 0;     // face detection (acquisition frames only)
+  double landmarksMs = 0;  // the 68-point fits, both cameras
+  double initMs = 0;       // the initial pose: triangulation + alignment, or the prediction
+  double solveMs = 0;      // the method's solve: fused GN, ICP, PnP or the stereo quality pass
+};
+
 struct TrackResult {
   bool valid = false;
+  TrackTimes times;
   Outcome outcome = Outcome::NoFace;
   const char* reason = "";  // why a pose was rejected (static text)
   Se3 ref_T_head;
@@ -122,6 +134,20 @@ class Tracker {
   TrackResult track(std::int64_t tUs, const CameraInput in[2]) noexcept;
   // Forget the motion (the next frame acquires).
   void reset() noexcept;
+
+  // The depth term alone from T: point-to-plane ICP of the PHM face against the depth images
+  // with projective association (the depth-phm method's solve), for benchmarks against other
+  // ICPs. False when it finds no solution.
+  bool icp(const CameraInput in[2], Se3& T, int iterations, Quality& q) noexcept {
+    core::Mat6 cov;
+    return solve(T, false, true, in, q, cov, iterations);
+  }
+  // The PHM face points and normals (S_head) the depth term uses, and each depth camera's
+  // unprojection rays at z = 1 (per pixel, zero where there is none).
+  std::span<const Vec3> facePoints() const noexcept { return m_facePoints; }
+  std::span<const Vec3> faceNormals() const noexcept { return m_faceNormals; }
+  std::span<const Eigen::Vector3f> depthRays(int c) const noexcept { return m_rays[c]; }
+  const RigViews& rig() const noexcept { return m_rig; }
 
   const TrackerConfig& config() const noexcept { return m_config; }
   // The predicted pose at tUs (constant velocity), false when there is none.
@@ -160,6 +186,8 @@ class Tracker {
   // frame's estimate.
   static constexpr double kBiasPriorMm = 0.3;
   double m_depthBiasMm = 0.0, m_frameBiasMm = 0.0;
+  double m_initMs = 0.0;  // this frame's initialPose() time
+  PoseFilter m_filter;
   // Motion memory.
   bool m_hasLast = false, m_hasPrev = false;
   std::int64_t m_lastUs = 0, m_prevUs = 0;
