@@ -167,13 +167,14 @@ int run(const std::string& dir, int frames) {
       track::CameraInput in[2];
       in[0].depth = pair.master.capture.depth.u16();
       in[1].depth = pair.subordinate.capture.depth.u16();
-      // The same start for all: the truth moved by 4 mm and 2 degrees in random directions.
+      // The same start for all: the truth moved by 4 mm and turned by 2 degrees about the head's
+      // own origin, in random directions (a poor prediction).
       const Vec3 dt = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() * 4.0;
       const Vec3 dr = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() *
                       (2.0 * M_PI / 180.0);
       core::Vec6 tw;
       tw << dt, dr;
-      const Se3 start = Se3::exp(tw) * gt;
+      const Se3 start = gt * Se3::exp(tw);
       ++used;
 
       // ours: projective association.
