@@ -11,3 +11,7 @@ add_executable(bench_icp IcpBench.cpp)
 target_include_directories(bench_icp PRIVATE ${NASION_NANOFLANN_INCLUDE})
 target_link_libraries(bench_icp PRIVATE nasion::firmware_pipeline nasion::hal_camera_recorded
   nasion::tracking_eval Open3D::Open3D)
+nasion_find_opencv(core imgproc imgcodecs dnn)
+add_executable(bench_detect DetectBench.cpp)
+target_link_libraries(bench_detect PRIVATE nasion::firmware_pipeline nasion::hal_camera_recorded
+  nasion::tracking_eval OpenCV::dnn OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
