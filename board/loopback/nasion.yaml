@@ -16,6 +16,7 @@ phm: ""                         # the personalized head model; empty: <replay>/s
 tracker:
   method: fused                 # fused (the box) | stereo | stereo-phm | mono | mono-phm | depth-phm | marle
   landmarks: eyes-nose-brows-mouth  # eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth | all
+  face_detector: blazeface      # blazeface (then dlib HOG if it finds nothing) | hog
   iterations: 8                 # Gauss-Newton iterations per frame
   max_coast_s: 0.5              # the tracker's prediction is used at most this long
   filter:                       # constant-velocity Kalman smoothing of the published pose

@@ -18,6 +18,7 @@ int trackMain(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf(
           "usage: nasion track SESSION_DIR [--method M] [--phm FILE] [--subset S] [--filter]\n"
+          "                    [--detector D]\n"
           "                    --out POSES.csv\n"
           "  Tracks a recorded session (master.mkv, subordinate.mkv, rig.json, subject.phm) and\n"
           "  writes one row per capture pair: Pose CSV (t_us,seq,valid,status,tx_mm,...,qz), then\n"
@@ -27,7 +28,8 @@ int trackMain(int argc, char** argv) {
           "  --phm     head model (default SESSION_DIR/subject.phm)\n"
           "  --subset  landmarks: eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth (default) | "
           "all\n"
-          "  --filter  smooth the poses (constant-velocity Kalman filter, no added delay)\n");
+          "  --filter  smooth the poses (constant-velocity Kalman filter, no added delay)\n"
+          "  --detector  blazeface (default; dlib HOG when it finds nothing) | hog: acquisition\n");
       return 0;
     }
     if (a == "--method" && i + 1 < argc) {
@@ -45,6 +47,14 @@ int trackMain(int argc, char** argv) {
         std::fprintf(stderr, "nasion track: --subset: unknown subset '%s'\n", s.c_str());
         return 2;
       }
+    } else if (a == "--detector" && i + 1 < argc) {
+      const std::string d = argv[++i];
+      if (d != "hog" && d != "blazeface") {
+        std::fprintf(stderr, "nasion track: --detector: expected hog or blazeface, got '%s'\n",
+                     d.c_str());
+        return 2;
+      }
+      o.blazeFace = d == "blazeface";
     } else if (a == "--filter") {
       o.config.filter.enabled = true;
     } else if (a == "--out" && i + 1 < argc) {

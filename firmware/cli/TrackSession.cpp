@@ -34,7 +34,8 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   }
   const hal::DeviceConfig& mc = (*master)->info().config;
   const track::RigViews views = firmware::rigViews(cal, *rig, mc.colorResolution, mc.depthMode);
-  auto det = landmarks::Detector::create();
+  auto det = landmarks::Detector::create(landmarks::kDefaultModel,
+                                         o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
   firmware::TrackStage stage(o.config, views, *phm, *det.value());
 

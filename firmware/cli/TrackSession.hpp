@@ -14,6 +14,7 @@ struct TrackSessionOptions {
   std::string sessionDir;
   std::string phmPath;  // empty: SESSION_DIR/subject.phm
   track::TrackerConfig config;
+  bool blazeFace = true;  // acquire with BlazeFace first (as the appliance); false: dlib HOG only
   // Called after each pair (benchmarks): the result, with its stage times.
   std::function<void(const track::TrackResult&, double decodeMs)> onFrame;
 };

@@ -133,7 +133,8 @@ int run(const std::string& dir, const std::string& blazeDir, int frames) {
       offset.push_back(std::hypot(b.cx - gt.cx, b.cy - gt.cy) / gt.w);
       ratio.push_back(b.w / gt.w);
     }
-  } hog, fr, bk, bkFull;
+  } hog, fr, bk, bkFull, frGray;
+  std::vector<double> mapDx, mapDy, mapS;  // the HOG box relative to BlazeFace's (its width)
   int blankFalse = 0;
   int used = 0, k = 0;
   hal::PooledCapture pc;
@@ -167,14 +168,18 @@ int run(const std::string& dir, const std::string& blazeDir, int frames) {
     cv::resize(gray, half, cv::Size(gray.cols / 2, gray.rows / 2), 0, 0, cv::INTER_AREA);
 
     auto t0 = Clock::now();
-    const auto faces = (*det)->detect({half.data, half.cols, half.rows, static_cast<int>(half.step)},
-                                      0, 0.3, 40.0f);
+    const auto faces = (*det)->detect(
+        {half.data, half.cols, half.rows, static_cast<int>(half.step)}, 0, 0.3, 40.0f);
     hog.ms.push_back(msSince(t0));
+    Box hogBox;
+    bool hogOk = false;
     for (const auto& f : faces) {
       const Box b{2.0 * (f.box.x + 0.5 * f.box.width), 2.0 * (f.box.y + 0.5 * f.box.height),
                   2.0 * f.box.width};  // found at half resolution
       if (matches(b, gt)) {
         hog.score(true, b, gt);
+        hogBox = b;
+        hogOk = std::abs(f.rollDeg) < 1.0f;
         break;
       }
     }
@@ -186,6 +191,19 @@ int run(const std::string& dir, const std::string& blazeDir, int frames) {
     bool ok = front.detect(square, cx0, 0, 1.0, b);
     fr.ms.push_back(msSince(t0));
     fr.score(ok, b, gt);
+    if (ok && hogOk && matches(b, gt)) {
+      mapDx.push_back((hogBox.cx - b.cx) / b.w);
+      mapDy.push_back((hogBox.cy - b.cy) / b.w);
+      mapS.push_back(hogBox.w / b.w);
+    }
+    {
+      // The tracker acquires on gray images: the same model on gray replicated to RGB.
+      cv::Mat g3;
+      cv::cvtColor(gray(cv::Rect(cx0, 0, side, side)), g3, cv::COLOR_GRAY2RGB);
+      Box bg;
+      const bool okg = front.detect(g3, cx0, 0, 1.0, bg);
+      frGray.score(okg, bg, gt);
+    }
     t0 = Clock::now();
     ok = back.detect(square, cx0, 0, 1.0, b);
     bk.ms.push_back(msSince(t0));
@@ -206,21 +224,28 @@ int run(const std::string& dir, const std::string& blazeDir, int frames) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   };
-  std::printf("bench_detect: %s: %d master frames (every 10th), 1080p, head at 700 mm; OpenCV DNN "
-              "threads: %d\n  %-52s %9s %9s %11s %11s\n",
-              dir.c_str(), used, cv::getNumThreads(), "detector", "found", "ms p50",
-              "offset p50", "width p50");
+  std::printf(
+      "bench_detect: %s: %d master frames (every 10th), 1080p, head at 700 mm; OpenCV DNN "
+      "threads: %d\n  %-52s %9s %9s %11s %11s\n",
+      dir.c_str(), used, cv::getNumThreads(), "detector", "found", "ms p50", "offset p50",
+      "width p50");
   const auto row = [&](const char* name, const Stat& st) {
     std::printf("  %-52s %8.1f%% %9.2f %11.3f %11.3f\n", name, 100.0 * st.hits / std::max(1, used),
                 median(st.ms), median(st.offset), median(st.ratio));
   };
   row("hog (dlib, 960x540, roll search; the tracker's)", hog);
   row("blazeface front 128 (centre 1080x1080 square)", fr);
+  row("blazeface front 128 (centre square, gray input)", frGray);
   row("blazeface back 256 (centre 1080x1080 square)", bk);
   row("blazeface back 256 (whole frame, letterboxed)", bkFull);
-  std::printf("  offset: box centre error / true face width; width: box width / true face width\n"
-              "  blazeface front 128 on the wall alone (no face): %d of %d frames detected a face\n",
-              blankFalse, used);
+  std::printf(
+      "  dlib's box from BlazeFace's (upright frames, %zu): centre + (%.3f, %.3f) x width, "
+      "width x %.3f\n",
+      mapS.size(), median(mapDx), median(mapDy), median(mapS));
+  std::printf(
+      "  offset: box centre error / true face width; width: box width / true face width\n"
+      "  blazeface front 128 on the wall alone (no face): %d of %d frames detected a face\n",
+      blankFalse, used);
   return 0;
 }
 

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <mutex>
@@ -63,7 +64,10 @@ TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
   std::atomic<std::size_t> n{0};
   hooks.onPose = [&](const comms::HeadPoseMsg&, PipelineState) {
     const std::size_t k = n.fetch_add(1);
-    if (k == 90) atStart.store(test::allocationCount());
+    if (k == 90) {
+      atStart.store(test::allocationCount());
+      if (std::getenv("NASION_ALLOC_TRAP") != nullptr) test::armAllocationTrap(true);
+    }
     atEnd.store(test::allocationCount());
   };
   auto r = firmware::runAppliance(c, hooks);

@@ -1,5 +1,7 @@
 #include "AllocationCounter.hpp"
 
+#include <execinfo.h>
+
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
@@ -7,9 +9,15 @@
 
 namespace {
 std::atomic<std::uint64_t> g_count{0};
+std::atomic<bool> g_trap{false};
 
 void* allocate(std::size_t n, std::size_t align) {
   g_count.fetch_add(1, std::memory_order_relaxed);
+  if (g_trap.exchange(false, std::memory_order_relaxed)) {
+    void* frames[48];
+    const int depth = backtrace(frames, 48);
+    backtrace_symbols_fd(frames, depth, 2);
+  }
   if (n == 0) n = 1;
   void* p = align <= alignof(std::max_align_t)
                 ? std::malloc(n)
@@ -25,6 +33,9 @@ std::uint64_t allocationCount() noexcept {
 }
 void resetAllocationCount() noexcept {
   g_count.store(0);
+}
+void armAllocationTrap(bool armed) noexcept {
+  g_trap.store(armed);
 }
 }  // namespace nasion::test
 

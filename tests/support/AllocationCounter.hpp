@@ -10,6 +10,8 @@ namespace nasion::test {
 // Allocations since the last reset (all threads).
 std::uint64_t allocationCount() noexcept;
 void resetAllocationCount() noexcept;
+// Debugging: while armed, the next allocation prints its stack (execinfo) to stderr and disarms.
+void armAllocationTrap(bool armed) noexcept;
 
 // Counts the allocations made while it is alive.
 class AllocationScope {

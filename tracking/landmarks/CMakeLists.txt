@@ -1,8 +1,12 @@
 # tracking/landmarks: 68-point face landmarks with dlib. dlib's headers stay in one translation
 # unit (src/DlibLandmarks.cpp); the rest of nasion sees Landmarks.hpp only.
+# BlazeFace, the fast acquisition detector, runs on OpenCV DNN (headers in src/BlazeFace.cpp).
 find_package(dlib REQUIRED)
-nasion_add_library(tracking_landmarks SOURCES src/DlibLandmarks.cpp src/Ert.cpp
-  PUBLIC_DEPS nasion::tracking_core PRIVATE_DEPS dlib::dlib)
+nasion_find_opencv(core imgproc dnn)
+nasion_add_library(tracking_landmarks SOURCES src/DlibLandmarks.cpp src/Ert.cpp src/BlazeFace.cpp
+  PUBLIC_DEPS nasion::tracking_core PRIVATE_DEPS dlib::dlib OpenCV::dnn OpenCV::imgproc OpenCV::core)
+target_compile_definitions(nasion_tracking_landmarks PRIVATE
+  NASION_LANDMARKS_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 # dlib's headers do not build cleanly with our -Wconversion/-Wshadow set; they are system headers.
 get_target_property(_dlib_inc dlib::dlib INTERFACE_INCLUDE_DIRECTORIES)
 if(_dlib_inc)

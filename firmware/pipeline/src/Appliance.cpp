@@ -172,7 +172,8 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   hal::RecordedSource* src[2] = {sources[0].get(), sources[1].get()};
   const hal::DeviceConfig& mc = src[0]->info().config;
   const std::int64_t framePeriodUs = hal::framePeriodUs(mc.fps);
-  auto det = landmarks::Detector::create();
+  auto det = landmarks::Detector::create(landmarks::kDefaultModel,
+                                         cfg.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
   TrackStage stage(cfg.tracker, rigViews(cal, *rig, mc.colorResolution, mc.depthMode), *phm,
                    *det.value());

@@ -140,7 +140,8 @@ constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
 constexpr const char* kEdges[] = {"rising", "falling", "both"};
 constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
 
-core::Status parseTracker(const Reader& r, const YAML::Node& n, track::TrackerConfig& t) {
+core::Status parseTracker(const Reader& r, const YAML::Node& n, ApplianceConfig& c) {
+  track::TrackerConfig& t = c.tracker;
   return r.map(n, "tracker",
                [&](const std::string& k, const YAML::Node& v, const std::string& full,
                    bool& known) -> core::Status {
@@ -160,6 +161,13 @@ core::Status parseTracker(const Reader& r, const YAML::Node& n, track::TrackerCo
                  if (k == "landmark_sigma_px") return r.number(v, full, t.landmarkSigmaPx, 0.1, 50);
                  if (k == "depth_sigma_mm") return r.number(v, full, t.depthSigmaMm, 0.1, 50);
                  if (k == "max_coast_s") return r.number(v, full, t.maxCoastS, 0, 5);
+                 if (k == "face_detector") {
+                   static constexpr const char* kDetectors[] = {"hog", "blazeface"};
+                   int d = 0;
+                   if (auto st = r.choice(v, full, d, kDetectors); !st.ok()) return st;
+                   c.blazeFace = d == 1;
+                   return core::Ok{};
+                 }
                  if (k == "filter") {
                    return r.map(v, full,
                                 [&](const std::string& g, const YAML::Node& gv,
@@ -294,7 +302,7 @@ core::Status parseRoot(const Reader& r, const YAML::Node& root, ApplianceConfig&
                                 });
                  }
                  if (k == "phm") return r.text(v, full, c.phmPath);
-                 if (k == "tracker") return parseTracker(r, v, c.tracker);
+                 if (k == "tracker") return parseTracker(r, v, c);
                  if (k == "state") {
                    return r.map(v, full,
                                 [&](const std::string& a, const YAML::Node& av,

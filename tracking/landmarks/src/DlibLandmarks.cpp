@@ -5,6 +5,7 @@
 
 #include <fstream>
 
+#include "BlazeFace.hpp"
 #include "Ert.hpp"
 #include "nasion/tracking/landmarks/Landmarks.hpp"
 
@@ -67,6 +68,7 @@ std::span<const std::uint8_t> subsetIndices(Subset s) noexcept {
 
 struct Detector::Impl {
   dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  std::unique_ptr<detail::BlazeFace> blaze;  // the fast detector, when its model was given
   std::string modelPath;
   std::unique_ptr<dlib::shape_predictor> reference;  // dlib's own, loaded only by fitDlib()
   detail::ErtModel ert;
@@ -99,9 +101,15 @@ struct Detector::Impl {
 Detector::Detector(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
 Detector::~Detector() = default;
 
-core::Expected<std::unique_ptr<Detector>> Detector::create(const std::string& modelPath) {
+core::Expected<std::unique_ptr<Detector>> Detector::create(const std::string& modelPath,
+                                                           const std::string& blazeFacePath) {
   auto impl = std::make_unique<Impl>();
   impl->modelPath = modelPath;
+  if (!blazeFacePath.empty()) {
+    auto b = detail::BlazeFace::load(blazeFacePath);
+    if (!b.ok()) return b.error();
+    impl->blaze = std::move(b.value());
+  }
   try {
     std::ifstream in(modelPath, std::ios::binary);
     if (!in)
@@ -171,6 +179,27 @@ core::Expected<std::unique_ptr<Detector>> Detector::create(const std::string& mo
 std::vector<Face> Detector::detect(const GrayView& v, int upsample, double minScore,
                                    float maxRollDeg) {
   Impl& m = *m_impl;
+  detail::BlazeHit hit;
+  if (m.blaze && m.blaze->detect(v, kBlazeMinScore, hit)) {
+    // dlib's box from BlazeFace's (tests/bench/bench_detect, median over upright renders: the
+    // centre 0.054 widths to the right, the same width within 2 %), at the eye line's roll.
+    const float side = 0.981f * hit.width;
+    const Box box{hit.cx + 0.054f * hit.width - 0.5f * side,
+                  hit.cy - 0.005f * hit.width - 0.5f * side, side, side};
+    // BlazeFace's eye key points are coarse (a pixel of its 128x128 input; about +-12 deg of
+    // roll on the astronaut portrait): the fit starts upright unless the face is clearly rolled,
+    // and the caller's upright re-fit takes the eye line from the fitted points.
+    float roll = static_cast<float>(
+        std::atan2(hit.leftEye[1] - hit.rightEye[1], hit.leftEye[0] - hit.rightEye[0]) * 180.0 /
+        3.14159265358979323846);
+    if (std::abs(roll) < 15.0f) roll = 0.0f;
+    if (std::abs(roll) <= std::max(maxRollDeg, 15.0f)) {
+      Face f = fit(v, box, roll);
+      f.score = hit.score;
+      f.fromBlazeFace = true;
+      return {f};
+    }
+  }
   m.load(v);
   const auto run = [&](const dlib::array2d<unsigned char>& img, float rollDeg,
                        const dlib::point_transform_affine* toOriginal) {

@@ -123,6 +123,46 @@ TEST(Landmarks, RolledFacesAreFoundAndFittedUpright) {
   }
 }
 
+Detector& blazeDetector() {
+  static auto d = Detector::create(kDefaultModel, defaultBlazeFaceModel());
+  EXPECT_TRUE(d.ok()) << (d.ok() ? "" : d.error().message);
+  return **d;
+}
+
+TEST(Landmarks, BlazeFaceAcquiresTheSameFaceAsHogUprightAndRolled) {
+  const auto img = loadGray(kFace);
+  ASSERT_TRUE(img.ok());
+  const Face hog = detector().detect(img->view())[0];
+  for (const double deg : {0.0, 30.0, -30.0}) {
+    double c = 1, sn = 0;
+    const GrayImage r = deg == 0.0 ? *img : rotated(*img, deg, c, sn);
+    const double cx = 0.5 * (img->width - 1), cy = 0.5 * (img->height - 1);
+    const auto map = [&](Point p) {
+      return Point{static_cast<float>(c * (p.x - cx) - sn * (p.y - cy) + cx),
+                   static_cast<float>(sn * (p.x - cx) + c * (p.y - cy) + cy)};
+    };
+    const auto faces = blazeDetector().detect(r.view(), 0, 0.3, 40.0f);
+    ASSERT_EQ(faces.size(), 1u) << deg;
+    EXPECT_GE(faces[0].score, kBlazeMinScore) << "found by BlazeFace, not the HOG fallback";
+    // BlazeFace's eye key points give only a coarse roll; the fitted eye line is what counts.
+    EXPECT_NEAR(eyeLineRollDeg(faces[0]), eyeLineRollDeg(hog) + deg, 4.0) << deg;
+    double worst = 0;
+    for (std::size_t i : {30u, 36u, 45u, 48u, 54u}) {
+      const Point t = map(hog.points[i]);
+      worst = std::max(worst, static_cast<double>(std::hypot(faces[0].points[i].x - t.x,
+                                                             faces[0].points[i].y - t.y)));
+    }
+    EXPECT_LT(worst, 6.0) << deg;
+  }
+  // No face: BlazeFace finds none, and neither does the HOG fallback.
+  GrayImage flat;
+  flat.width = 640;
+  flat.height = 360;
+  flat.pixels.assign(640 * 360, 128);
+  EXPECT_TRUE(blazeDetector().detect(flat.view()).empty());
+  EXPECT_FALSE(Detector::create(kDefaultModel, "/nonexistent/blazeface.onnx").ok());
+}
+
 TEST(Landmarks, AllocationFreeFitEqualsDlibsPredictor) {
   const auto img = loadGray(kFace);
   ASSERT_TRUE(img.ok());

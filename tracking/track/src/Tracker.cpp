@@ -247,9 +247,10 @@ bool Tracker::fitLandmarks(int cam, const CameraInput& in, const Se3* predicted,
     x1 = std::max(x1, static_cast<double>(out[i].x));
     y1 = std::max(y1, static_cast<double>(out[i].y));
   }
-  // How the detector's box relates to the landmarks: reused to place boxes while tracking.
+  // How the HOG detector's box relates to the landmarks: reused to place boxes while tracking
+  // (the shape predictor was trained on HOG boxes; a BlazeFace acquisition keeps the defaults).
   const double lmSize = std::max(x1 - x0, y1 - y0);
-  if (lmSize > 8 && std::abs(f.rollDeg) < 1e-3f) {
+  if (lmSize > 8 && std::abs(f.rollDeg) < 1e-3f && !f.fromBlazeFace) {
     const double bw = f.box.width * s;
     m_boxScale = bw / lmSize;
     m_boxDx = (f.box.x * s + in.offsetX + 0.5 * bw - 0.5 * (x0 + x1)) / lmSize;

@@ -51,6 +51,7 @@ struct ApplianceConfig {
   std::string rigPath;  // empty: <replay>/rig.json
   std::string phmPath;  // empty: <replay>/subject.phm
   track::TrackerConfig tracker;
+  bool blazeFace = true;  // acquire with BlazeFace first (dlib HOG the fallback); false: HOG only
   StateConfig state;
   std::uint32_t ddsDomain = 0;
   std::string ddsProfile;  // Cyclone XML file; empty: the board's

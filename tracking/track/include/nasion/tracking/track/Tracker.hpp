@@ -181,7 +181,8 @@ class Tracker {
   std::array<landmarks::Point, 68> m_points[2]{};
   bool m_have[2] = {false, false};
   // Box calibration: the detector's box relative to the landmarks' bounding box.
-  double m_boxScale = 1.0, m_boxDx = 0.0, m_boxDy = 0.0;
+  // Defaults: the median over HOG acquisitions on synthetic sessions (updated by each one).
+  double m_boxScale = 1.33, m_boxDx = -0.05, m_boxDy = 0.09;
   // The depth bias (mm along the rays) estimated by the fused method: running value and the last
   // frame's estimate.
   static constexpr double kBiasPriorMm = 0.3;
