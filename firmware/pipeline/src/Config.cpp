@@ -65,7 +65,9 @@ class Reader {
     for (auto it = n.begin(); it != n.end(); ++it) {
       if (!it->first.IsScalar()) return error(it->first, path, "keys must be plain words");
       const std::string key = it->first.Scalar();
-      const std::string full = path.empty() ? key : path + "." + key;
+      std::string full = path;
+      if (!full.empty()) full += '.';
+      full += key;
       bool known = true;
       core::Status s = f(key, it->second, full, known);
       if (!known) return error(it->first, full, "unknown key");

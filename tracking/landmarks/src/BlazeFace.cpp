@@ -41,14 +41,14 @@ struct BlazeFace::Impl {
     for (int layer = 0; layer < 2; ++layer) {
       const int cells = layer == 0 ? 16 : 8, anchors = layer == 0 ? 2 : 6;
       const float* scores = out[static_cast<std::size_t>(layer)].ptr<float>();
-      const float* boxes = out[static_cast<std::size_t>(layer + 2)].ptr<float>();
+      const float* boxes = out[static_cast<std::size_t>(layer) + 2].ptr<float>();
       for (int cy = 0; cy < cells; ++cy) {
         for (int cx = 0; cx < cells; ++cx) {
           for (int a = 0; a < anchors; ++a) {
             const int i = (cy * cells + cx) * anchors + a;
             const float score = 1.0f / (1.0f + std::exp(-scores[i]));
             if (score <= best.score) continue;
-            const float* b = boxes + 16 * i;
+            const float* b = boxes + static_cast<std::ptrdiff_t>(16) * i;
             const double ax = (cx + 0.5) * kSize / cells, ay = (cy + 0.5) * kSize / cells;
             best.score = score;
             best.cx = static_cast<float>(x0 + (ax + b[0]) * s);
