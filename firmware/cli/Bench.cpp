@@ -60,6 +60,7 @@ int benchMain(int argc, char** argv) {
   std::string dir = "/tmp";
   int subjects = 10;
   double durationS = 0;  // 0: the benchmark's own default
+  bool reuse = false;
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -75,7 +76,8 @@ int benchMain(int argc, char** argv) {
           "  synth     synthetic session generation: capture pairs/s at 720p, 1080p, 2160p\n"
           "            (render, sensor model, MJPEG encode, Matroska write; one core)\n"
           "  accuracy  every method on --subjects N (10) protocol sessions of --duration-s T (61)\n"
-          "            cached in --dir, exact and perturbed PHM: the study's Table II\n"
+          "            cached in --dir, exact and perturbed PHM: the study's Table II, JSON and a\n"
+          "            per-DoF plot (--reuse: evaluate the poses already tracked in --dir)\n"
           "  pipeline  the appliance on a cached 1080p protocol session of --duration-s T (24):\n"
           "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n"
           "  speed     per-stage time per capture pair on one core (decode, detect, landmarks,\n"
@@ -88,6 +90,8 @@ int benchMain(int argc, char** argv) {
         std::fprintf(stderr, "nasion bench: --iterations must be > 0\n");
         return 2;
       }
+    } else if (a == "--reuse") {
+      reuse = true;
     } else if (a == "--subjects" && i + 1 < argc) {
       subjects = std::atoi(argv[++i]);
     } else if (a == "--duration-s" && i + 1 < argc) {
@@ -120,7 +124,7 @@ int benchMain(int argc, char** argv) {
                          dir == "/tmp" ? "/tmp/nasion-bench" : dir);
   if (what == "accuracy")
     return benchAccuracy(subjects, durationS > 0 ? durationS : 61.0,
-                         dir == "/tmp" ? "/tmp/nasion-bench" : dir);
+                         dir == "/tmp" ? "/tmp/nasion-bench" : dir, reuse);
   return benchCore(n > 0 ? n : 200000);
 }
 

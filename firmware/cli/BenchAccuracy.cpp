@@ -3,6 +3,7 @@
 // Prints a table shaped like the study's Table II (statistics in log space, back-transformed)
 // and writes JSON.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -107,6 +108,75 @@ Stats plainStats(std::vector<double> v) {
   return s;
 }
 
+// Per-DoF medians over subjects: key "method/phm" -> segment -> {translation, rotation} lists.
+using DofTable = std::map<std::string, std::map<std::string, std::array<std::vector<double>, 2>>>;
+
+constexpr const char* kDofs[] = {"sway", "surge", "heave", "roll", "pitch", "yaw"};
+
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Two panels (translation, rotation), a group of bars per DoF, one bar per method, log scale.
+void writeDofPlot(const DofTable& t, const std::string& path) {
+  static constexpr const char* kColors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                            "#66a61e", "#e6ab02", "#a6761d", "#666666",
+                                            "#1f78b4", "#b2df8a", "#fb9a99"};
+  const int W = 980, H = 640, left = 60, top = 40, panelH = 240;
+  std::ofstream f(path);
+  f << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+    << "' font-family='sans-serif' font-size='11'>\n<rect width='100%' height='100%' "
+       "fill='white'/>\n<text x='"
+    << left
+    << "' y='20' font-size='14'>Per-DoF RMSD, median over subjects (aligned as the "
+       "study; log scale)</text>\n";
+  const double lo = std::log10(0.02), hi = std::log10(50.0);
+  const std::size_t methods = t.size();
+  const double groupW = (W - left - 200) / 6.0,
+               barW = groupW * 0.8 / std::max<std::size_t>(1, methods);
+  for (int panel = 0; panel < 2; ++panel) {
+    const double y0 = top + panel * (panelH + 60);
+    f << "<text x='" << left << "' y='" << y0 - 6 << "'>"
+      << (panel == 0 ? "translation RMSD (mm)" : "rotation RMSD (deg)") << "</text>\n";
+    for (const double v : {0.1, 1.0, 10.0}) {
+      const double y = y0 + panelH * (1 - (std::log10(v) - lo) / (hi - lo));
+      f << "<line x1='" << left << "' x2='" << W - 200 << "' y1='" << y << "' y2='" << y
+        << "' stroke='#ddd'/><text x='" << left - 30 << "' y='" << y + 4 << "'>" << v
+        << "</text>\n";
+    }
+    for (int d = 0; d < 6; ++d) {
+      const double gx = left + d * groupW;
+      f << "<text x='" << gx + groupW * 0.3 << "' y='" << y0 + panelH + 14 << "'>" << kDofs[d]
+        << "</text>\n";
+      std::size_t k = 0;
+      for (const auto& [key, segs] : t) {
+        const auto it = segs.find(kDofs[d]);
+        const double v =
+            it == segs.end() ? 0 : medianOf(it->second[static_cast<std::size_t>(panel)]);
+        if (v > 0) {
+          const double h = panelH * std::clamp((std::log10(v) - lo) / (hi - lo), 0.0, 1.0);
+          f << "<rect x='" << gx + static_cast<double>(k) * barW << "' y='" << y0 + panelH - h
+            << "' width='" << barW * 0.9 << "' height='" << h << "' fill='"
+            << kColors[k % std::size(kColors)] << "'><title>" << key << " " << kDofs[d] << ": " << v
+            << "</title></rect>\n";
+        }
+        ++k;
+      }
+    }
+  }
+  std::size_t k = 0;
+  for (const auto& [key, segs] : t) {
+    const double y = top + 14.0 * static_cast<double>(k);
+    f << "<rect x='" << W - 185 << "' y='" << y << "' width='10' height='10' fill='"
+      << kColors[k % std::size(kColors)] << "'/><text x='" << W - 170 << "' y='" << y + 9 << "'>"
+      << key << "</text>\n";
+    ++k;
+  }
+  f << "</svg>\n";
+}
+
 }  // namespace
 
 core::Expected<std::string> protocolSession(const std::string& dir, int id, double durationS,
@@ -132,7 +202,7 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   return session;
 }
 
-int benchAccuracy(int subjects, double durationS, const std::string& dir) {
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse) {
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
     std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
@@ -142,6 +212,7 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
     std::vector<double> t, r, f, ta, ra;
   };
   std::map<std::string, Acc> acc;  // "method/phm"
+  DofTable dof;
   std::string json = "{\"subjects\":" + std::to_string(subjects) +
                      ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
   bool first = true;
@@ -170,14 +241,16 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
         to.sessionDir = session;
         to.phmPath = pert ? perturbedPath : std::string();
         to.config.method = m;
-        std::string csv;
-        if (auto s = trackSession(to, csv, nullptr); !s.ok()) {
-          std::fprintf(stderr, "nasion bench accuracy: %s\n", s.error().message.c_str());
-          return 1;
-        }
         const std::string out =
             session + "/poses-" + track::toString(m) + (pert ? "-perturbed" : "") + ".csv";
-        std::ofstream(out) << csv;
+        if (!reuse || !std::filesystem::exists(out)) {
+          std::string csv;
+          if (auto s = trackSession(to, csv, nullptr); !s.ok()) {
+            std::fprintf(stderr, "nasion bench accuracy: %s\n", s.error().message.c_str());
+            return 1;
+          }
+          std::ofstream(out) << csv;
+        }
         auto est = eval::loadSamples(out);
         if (!est.ok()) return 1;
         const eval::Report r = eval::compare(*est, *truth);
@@ -187,6 +260,11 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
         const eval::Report ra = eval::compareAligned(*est, *truth, 100.0);
         const std::string key =
             std::string(track::toString(m)) + (usesPhm ? (pert ? "/perturbed" : "/exact") : "/-");
+        for (const eval::DofErrors& d : ra.perDof) {
+          if (d.errors.valid == 0) continue;
+          dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
+          dof[key][d.segment][1].push_back(d.errors.rotationRmsdDeg);
+        }
         acc[key].t.push_back(r.overall.translationRmsdMm);
         acc[key].r.push_back(r.overall.rotationRmsdDeg);
         acc[key].f.push_back(r.overall.failureRatePct);
@@ -211,8 +289,22 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
       }
     }
   }
+  json += "],\"per_dof_aligned_median\":[";
+  first = true;
+  for (const auto& [key, segs] : dof) {
+    for (const auto& [seg, v] : segs) {
+      char item[256];
+      std::snprintf(item, sizeof item,
+                    "%s{\"run\":\"%s\",\"segment\":\"%s\",\"translation_rmsd_mm\":%.4f,"
+                    "\"rotation_rmsd_deg\":%.4f}",
+                    first ? "" : ",", key.c_str(), seg.c_str(), medianOf(v[0]), medianOf(v[1]));
+      json += item;
+      first = false;
+    }
+  }
   json += "]}\n";
   std::ofstream(dir + "/bench-accuracy.json") << json;
+  writeDofPlot(dof, dir + "/bench-accuracy-dof.svg");
   std::printf(
       "%d subjects x protocol (%.0f s each), 1080p; statistics over subjects (log space, "
       "back-transformed)\n",
@@ -233,7 +325,8 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir) {
                   f.q1, f.q3);
     }
   }
-  std::printf("JSON: %s/bench-accuracy.json\n", dir.c_str());
+  std::printf("JSON: %s/bench-accuracy.json; per-DoF plot: %s/bench-accuracy-dof.svg\n",
+              dir.c_str(), dir.c_str());
   return 0;
 }
 
