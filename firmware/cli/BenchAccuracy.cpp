@@ -202,7 +202,7 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   return session;
 }
 
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse) {
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from) {
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
     std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
@@ -216,7 +216,7 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
   std::string json = "{\"subjects\":" + std::to_string(subjects) +
                      ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
   bool first = true;
-  for (int id = 0; id < subjects; ++id) {
+  for (int id = from; id < subjects; ++id) {
     auto cached = protocolSession(dir, id, durationS, *det.value());
     if (!cached.ok()) {
       std::fprintf(stderr, "nasion bench accuracy: %s\n", cached.error().message.c_str());

@@ -28,6 +28,7 @@ int trackMain(int argc, char** argv) {
           "  --phm     head model (default SESSION_DIR/subject.phm)\n"
           "  --subset  landmarks: eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth (default) | "
           "all\n"
+          "  --landmark-sigma-px S  the landmarks' noise in the fused solve (default 3)\n"
           "  --filter  smooth the poses (constant-velocity Kalman filter, no added delay)\n"
           "  --detector  blazeface (default; dlib HOG when it finds nothing) | hog: acquisition\n");
       return 0;
@@ -55,6 +56,12 @@ int trackMain(int argc, char** argv) {
         return 2;
       }
       o.blazeFace = d == "blazeface";
+    } else if (a == "--landmark-sigma-px" && i + 1 < argc) {
+      o.config.landmarkSigmaPx = std::atof(argv[++i]);
+      if (!(o.config.landmarkSigmaPx > 0.1 && o.config.landmarkSigmaPx < 50)) {
+        std::fprintf(stderr, "nasion track: --landmark-sigma-px: expected 0.1..50\n");
+        return 2;
+      }
     } else if (a == "--filter") {
       o.config.filter.enabled = true;
     } else if (a == "--out" && i + 1 < argc) {

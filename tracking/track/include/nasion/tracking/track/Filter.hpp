@@ -2,7 +2,7 @@
 // poses, weighted by their 6x6 covariance. It puts out the estimate at the measurement's own time
 // (no buffering: it adds no delay of its own, a few microseconds of computation); for motion at
 // constant velocity it is unbiased, and under acceleration it lags by an amount set by the
-// process noise (measured by `nasion bench filter`, stated in tracking/README.md). Invalid poses
+// process noise (measured by unit.track, stated in tracking/track/README.md). Invalid poses
 // are not fed; a gap longer than maxGapS, or a re-acquisition, restarts it. Fixed size, no heap.
 #pragma once
 
