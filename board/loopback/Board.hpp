@@ -1,5 +1,5 @@
 // The development machine and CI: no GPIO chip (the lines are simulated, and a replay's
-// TMS_TRIGGER track drives the trigger), no pinning, DDS on the loopback interface. The board
+// TMS_TRIGGER track drives the trigger), no CPU pinning, DDS on the loopback interface. The board
 // `nasion run --replay` uses by default.
 #pragma once
 
@@ -16,11 +16,13 @@ inline constexpr BoardSpec kLoopback{
     .interlockLine = "INTERLOCK",
     .ledLine = "LED",
     .syncLine = "",
-    .threads = {{{"capture.master", -1, 0},
-                 {"capture.sub", -1, 0},
-                 {"track", -1, 0},
-                 {"publish", -1, 0},
-                 {"gpio", -1, 0},
+    // Firmware's default priorities (SCHED_FIFO where permitted), no pinning: the tracker keeps
+    // its latency when the development machine is busy.
+    .threads = {{{"capture.master", -1, 40},
+                 {"capture.sub", -1, 40},
+                 {"track", -1, 30},
+                 {"publish", -1, 20},
+                 {"gpio", -1, 50},
                  {"usb", -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",

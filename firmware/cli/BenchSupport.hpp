@@ -22,8 +22,7 @@ int benchJpeg(long repetitions);
 int benchPlayback(long captures, const std::string& dir);
 int benchDds(long samples, const std::string& configPath);
 int benchSynth(long pairs, const std::string& dir);
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse,
-                  int from = 0);
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0);
 int benchPipeline(double durationS, const std::string& dir);
 int benchSpeed(double durationS, const std::string& dir);
 

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -261,11 +262,17 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
                           : c.hostTimestampNs + (deviceUs - c.deviceTimestampUs) * 1000;
   };
 
+  // Each thread where the board puts it (its CPU and priority; the names and order are firmware's).
+  std::array<ThreadSpec, kThreads.size()> placement{};
+  for (std::size_t i = 0; i < kThreads.size(); ++i)
+    placement[i] = {kThreads[i].name, board.threads[i].priority, board.threads[i].cpu};
+  const auto place = [&](ThreadId id) { return &placement[static_cast<std::size_t>(id)]; };
   std::vector<std::thread> threads;
   threads.reserve(kThreads.size());
   for (int d = 0; d < 2; ++d) {
-    threads.push_back(
-        startThread(d == 0 ? ThreadId::CaptureMaster : ThreadId::CaptureSubordinate, [&, d] {
+    threads.push_back(startThread(
+        d == 0 ? ThreadId::CaptureMaster : ThreadId::CaptureSubordinate,
+        [&, d] {
           // A replay's file reading and copying stand in for a live device's USB transfers, which
           // cost the host little CPU; at the live capture priority they would preempt the
           // tracker, so a replay's capture threads run at normal priority.
@@ -321,276 +328,289 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
             }
           }
           captureDone[d].store(true);
-        }));
+        },
+        place(d == 0 ? ThreadId::CaptureMaster : ThreadId::CaptureSubordinate)));
   }
 
-  threads.push_back(startThread(ThreadId::Track, [&] {
-    hal::PooledCapture pm, ps, in;
-    bool haveM = false, haveS = false;
-    const std::int64_t delay = src[1]->info().config.subordinateDelayOffMasterUs;
-    const std::int64_t tol = framePeriodUs / 2;
-    std::uint64_t seq = 0;
-    bool detected = false;  // the last frame ran the face detector (acquisition)
-    const auto process = [&](hal::PooledCapture& m, hal::PooledCapture* s) {
-      StageTimes times;
-      // Latency runs from when the pair was complete (the later of its two captures): the tracker
-      // cannot start before both images exist.
-      const std::int64_t pairNs =
-          s ? std::max(m.capture.hostTimestampNs, s->capture.hostTimestampNs)
-            : m.capture.hostTimestampNs;
-      const track::TrackResult r = stage.process(&m.capture, s ? &s->capture : nullptr, &times);
-      if (seq < kMaxFrames) {
-        stageMs[0][seq] = static_cast<float>(times.decodeMs);
-        stageMs[1][seq] = static_cast<float>(times.trackMs);
-        stageMs[2][seq] = static_cast<float>(nowNs() - pairNs) * 1e-6f;
-      }
-      detected = r.outcome == track::Outcome::Acquired || r.outcome == track::Outcome::NoFace;
-      Published p;
-      const bool changed = sm.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded});
-      p.pose.captureSequence = seq++;
-      p.pose.deviceTimeUs = m.capture.deviceTimestampUs;
-      p.pose.hostMonotonicNs = m.capture.hostTimestampNs;
-      p.pose.valid = r.valid;
-      p.pose.status = statusFor(sm.state(), r.degraded);
-      p.pose.method = methodFor(cfg.tracker.method);
-      p.pose.ref_T_head = r.ref_T_head;
-      p.pose.covariance = r.covariance;
-      p.pose.landmarkRmsPx = static_cast<float>(r.quality.reprojRmsPx);
-      p.pose.icpRmsMm = static_cast<float>(r.quality.icpRmsMm);
-      p.pose.inlierRatio = static_cast<float>(r.quality.inlierRatio);
-      p.captureNs = pairNs;
-      p.state = sm.state();
-      p.transition = changed;
-      p.reason = sm.reason();
-      if (!qPublish.tryPush(p)) publishDrops.fetch_add(1);
-      m.frame.reset();
-      if (s) s->frame.reset();
-    };
-    const auto skip = [&](hal::PooledCapture& m) {
-      // Pairs that queued up behind a detection frame are the acquisition's cost (there was no
-      // pose to be late); any other skip is a steady-state drop.
-      (detected ? skippedAcq : skippedTrk).fetch_add(1);
-      m.frame.reset();
-    };
-    while (!stop.load()) {
-      if (hooks.stallTrackAfter == 0 || seq < hooks.stallTrackAfter) heartbeat[1].store(nowNs());
-      bool got = false;
-      if (cfg.input.fast) {
-        // As fast as possible: every capture, strictly in pairs.
-        if (!haveM && qCapture[0].pop(in)) {
-          pm = std::move(in);
-          haveM = got = true;
-        }
-        if (!haveS && qCapture[1].pop(in)) {
-          ps = std::move(in);
-          haveS = got = true;
-        }
-        if (haveM && haveS &&
-            ps.capture.deviceTimestampUs < pm.capture.deviceTimestampUs + delay - tol) {
-          ps.frame.reset();
-          haveS = false;
-        }
-        if (haveM && !haveS && captureDone[1].load() && qCapture[1].size() == 0) {
-          alone.fetch_add(1);
-          process(pm, nullptr);
-          haveM = false;
-        }
-      } else {
-        // The newest master: older ones still queued are skipped (latency wins over completeness).
-        while (qCapture[0].pop(in)) {
-          got = true;
-          if (haveM) {
-            // A master whose partner never came before the next master: alone (degraded), unless
-            // we are behind (more queued), then skipped.
-            if (qCapture[0].size() > 0) {
-              skip(pm);
-            } else {
+  threads.push_back(startThread(
+      ThreadId::Track,
+      [&] {
+        hal::PooledCapture pm, ps, in;
+        bool haveM = false, haveS = false;
+        const std::int64_t delay = src[1]->info().config.subordinateDelayOffMasterUs;
+        const std::int64_t tol = framePeriodUs / 2;
+        std::uint64_t seq = 0;
+        bool detected = false;  // the last frame ran the face detector (acquisition)
+        const auto process = [&](hal::PooledCapture& m, hal::PooledCapture* s) {
+          StageTimes times;
+          // Latency runs from when the pair was complete (the later of its two captures): the
+          // tracker cannot start before both images exist.
+          const std::int64_t pairNs =
+              s ? std::max(m.capture.hostTimestampNs, s->capture.hostTimestampNs)
+                : m.capture.hostTimestampNs;
+          const track::TrackResult r = stage.process(&m.capture, s ? &s->capture : nullptr, &times);
+          if (seq < kMaxFrames) {
+            stageMs[0][seq] = static_cast<float>(times.decodeMs);
+            stageMs[1][seq] = static_cast<float>(times.trackMs);
+            stageMs[2][seq] = static_cast<float>(nowNs() - pairNs) * 1e-6f;
+          }
+          detected = r.outcome == track::Outcome::Acquired || r.outcome == track::Outcome::NoFace;
+          Published p;
+          const bool changed = sm.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded});
+          p.pose.captureSequence = seq++;
+          p.pose.deviceTimeUs = m.capture.deviceTimestampUs;
+          p.pose.hostMonotonicNs = m.capture.hostTimestampNs;
+          p.pose.valid = r.valid;
+          p.pose.status = statusFor(sm.state(), r.degraded);
+          p.pose.method = methodFor(cfg.tracker.method);
+          p.pose.ref_T_head = r.ref_T_head;
+          p.pose.covariance = r.covariance;
+          p.pose.landmarkRmsPx = static_cast<float>(r.quality.reprojRmsPx);
+          p.pose.icpRmsMm = static_cast<float>(r.quality.icpRmsMm);
+          p.pose.inlierRatio = static_cast<float>(r.quality.inlierRatio);
+          p.captureNs = pairNs;
+          p.state = sm.state();
+          p.transition = changed;
+          p.reason = sm.reason();
+          if (!qPublish.tryPush(p)) publishDrops.fetch_add(1);
+          m.frame.reset();
+          if (s) s->frame.reset();
+        };
+        const auto skip = [&](hal::PooledCapture& m) {
+          // Pairs that queued up behind a detection frame are the acquisition's cost (there was no
+          // pose to be late); any other skip is a steady-state drop.
+          (detected ? skippedAcq : skippedTrk).fetch_add(1);
+          m.frame.reset();
+        };
+        while (!stop.load()) {
+          if (hooks.stallTrackAfter == 0 || seq < hooks.stallTrackAfter)
+            heartbeat[1].store(nowNs());
+          bool got = false;
+          if (cfg.input.fast) {
+            // As fast as possible: every capture, strictly in pairs.
+            if (!haveM && qCapture[0].pop(in)) {
+              pm = std::move(in);
+              haveM = got = true;
+            }
+            if (!haveS && qCapture[1].pop(in)) {
+              ps = std::move(in);
+              haveS = got = true;
+            }
+            if (haveM && haveS &&
+                ps.capture.deviceTimestampUs < pm.capture.deviceTimestampUs + delay - tol) {
+              ps.frame.reset();
+              haveS = false;
+            }
+            if (haveM && !haveS && captureDone[1].load() && qCapture[1].size() == 0) {
               alone.fetch_add(1);
               process(pm, nullptr);
+              haveM = false;
+            }
+          } else {
+            // The newest master: older ones still queued are skipped (latency wins over
+            // completeness).
+            while (qCapture[0].pop(in)) {
+              got = true;
+              if (haveM) {
+                // A master whose partner never came before the next master: alone (degraded),
+                // unless we are behind (more queued), then skipped.
+                if (qCapture[0].size() > 0) {
+                  skip(pm);
+                } else {
+                  alone.fetch_add(1);
+                  process(pm, nullptr);
+                }
+              }
+              pm = std::move(in);
+              haveM = true;
+            }
+            while (qCapture[1].pop(in)) {
+              got = true;
+              ps = std::move(in);
+              haveS = true;
+              if (haveM &&
+                  ps.capture.deviceTimestampUs < pm.capture.deviceTimestampUs + delay - tol) {
+                ps.frame.reset();  // older than the master waiting: its partner was skipped
+                haveS = false;
+              }
             }
           }
-          pm = std::move(in);
-          haveM = true;
-        }
-        while (qCapture[1].pop(in)) {
-          got = true;
-          ps = std::move(in);
-          haveS = true;
-          if (haveM && ps.capture.deviceTimestampUs < pm.capture.deviceTimestampUs + delay - tol) {
-            ps.frame.reset();  // older than the master waiting: its partner was skipped
-            haveS = false;
+          if (haveM && haveS) {
+            const std::int64_t skew =
+                ps.capture.deviceTimestampUs - (pm.capture.deviceTimestampUs + delay);
+            if (std::abs(skew) <= tol) {
+              process(pm, &ps);
+              haveM = haveS = false;
+            } else if (skew > tol) {
+              alone.fetch_add(1);  // the subordinate is ahead: this master has no partner
+              process(pm, nullptr);
+              haveM = false;
+            }
+          }
+          const bool ended = captureDone[0].load() && captureDone[1].load() &&
+                             qCapture[0].size() == 0 && qCapture[1].size() == 0;
+          if (ended) {
+            if (haveM) process(pm, nullptr);
+            break;
+          }
+          if (!got) {
+            // A master waiting more than two frame periods for its partner goes alone.
+            if (!cfg.input.fast && haveM &&
+                nowNs() - pm.capture.hostTimestampNs > 2 * framePeriodUs * 1000) {
+              alone.fetch_add(1);
+              process(pm, nullptr);
+              haveM = false;
+            }
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
           }
         }
-      }
-      if (haveM && haveS) {
-        const std::int64_t skew =
-            ps.capture.deviceTimestampUs - (pm.capture.deviceTimestampUs + delay);
-        if (std::abs(skew) <= tol) {
-          process(pm, &ps);
-          haveM = haveS = false;
-        } else if (skew > tol) {
-          alone.fetch_add(1);  // the subordinate is ahead: this master has no partner
-          process(pm, nullptr);
-          haveM = false;
-        }
-      }
-      const bool ended = captureDone[0].load() && captureDone[1].load() &&
-                         qCapture[0].size() == 0 && qCapture[1].size() == 0;
-      if (ended) {
-        if (haveM) process(pm, nullptr);
-        break;
-      }
-      if (!got) {
-        // A master waiting more than two frame periods for its partner goes alone.
-        if (!cfg.input.fast && haveM &&
-            nowNs() - pm.capture.hostTimestampNs > 2 * framePeriodUs * 1000) {
-          alone.fetch_add(1);
-          process(pm, nullptr);
-          haveM = false;
-        }
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-      }
-    }
-    trackDone.store(true);
-  }));
+        trackDone.store(true);
+      },
+      place(ThreadId::Track)));
 
   std::atomic<std::size_t> frames{0}, valid{0};
-  threads.push_back(startThread(ThreadId::Publish, [&] {
-    Published p;
-    comms::DeviceStatusMsg status;
-    char row[320];
-    std::int64_t lastShown = 0, lastWatchdog = 0;
-    const auto sendStatus = [&](const Published& q) {
-      status.deviceTimeUs = q.pose.deviceTimeUs;
-      status.state = q.state;
-      comms::setText(status.reason, q.reason);
-      status.posesPublished = frames.load();
-      status.triggersPublished = triggers.counters().published;
-      for (int d = 0; d < 2; ++d) {
-        comms::setText(status.cameras[d].serial, src[d]->info().device.serial.c_str());
-        status.cameras[d].role =
-            d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
-        status.cameras[d].connected = true;
-        status.cameras[d].fps = static_cast<float>(mc.fps);
-        status.cameras[d].drops =
-            captureDrops[d].load() + src[d]->counters().dropped + src[d]->counters().timestampGaps;
-      }
-      status.sync = comms::SyncState::Ok;
-      (void)(*pub)->publish(status);
-    };
-    while (true) {
-      heartbeat[2].store(nowNs());
-      if (!qPublish.pop(p)) {
-        if (trackDone.load() && qPublish.size() == 0) break;
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-        continue;
-      }
-      p.pose.latencyMs = static_cast<float>(nowNs() - p.captureNs) * 1e-6f;
-      (void)(*pub)->publish(p.pose);
-      const std::int64_t now = nowNs();
-      const float lat = static_cast<float>(now - p.captureNs) * 1e-6f;
-      const std::size_t n = frames.load();
-      if (n < kMaxFrames) {
-        latencies[n] = lat;
-        collected[n] = {p.pose.deviceTimeUs, p.pose.valid, p.pose.ref_T_head, {}};
-      }
-      frames.store(n + 1);
-      if (p.pose.valid) valid.fetch_add(1);
-      GpioPose g{p.pose.deviceTimeUs,
-                 cfg.input.fast ? startNs + (p.pose.deviceTimeUs - deviceT0.load()) * 1000
-                                : p.pose.hostMonotonicNs,
-                 p.pose.ref_T_head, p.pose.valid, p.state};
-      (void)qGpio.tryPush(g);  // 64 deep; the gpio thread drains it every millisecond
-      if (hooks.onPose) hooks.onPose(p.pose, p.state);
-      if (p.transition) {
-        sendStatus(p);
-        std::fprintf(stderr, "%s[state] %s%s%s\n", cfg.liveView ? "\n" : "",
-                     comms::toString(p.state), p.reason[0] ? ": " : "", p.reason);
-      }
-      if (csv) {
-        core::PoseRow pr;
-        pr.tUs = p.pose.deviceTimeUs;
-        pr.seq = p.pose.captureSequence;
-        pr.valid = p.pose.valid;
-        comms::setText(pr.status, comms::toString(p.pose.status));
-        pr.ref_T_head = p.pose.ref_T_head;
-        std::size_t len = core::formatPoseRow(pr, row, sizeof row);
-        len += static_cast<std::size_t>(std::snprintf(row + len, sizeof row - len, ",%s,%.3f\n",
-                                                      comms::toString(p.state),
-                                                      static_cast<double>(lat)));
-        std::fwrite(row, 1, len, csv);
-      }
-      if (now - lastWatchdog > 1'000'000'000) {
-        sdNotify("WATCHDOG=1");
-        lastWatchdog = now;
-      }
-      if (cfg.liveView && now - lastShown > 500'000'000) {
-        lastShown = now;
-        const double el = static_cast<double>(now - startNs) * 1e-9;
-        std::fprintf(stderr,
-                     "\r  %6.1f s  %5.1f poses/s  %-22s valid %5.1f %%  latency %5.1f ms  t=(%.1f, "
-                     "%.1f, %.1f) mm   ",
-                     el, static_cast<double>(n + 1) / std::max(1e-3, el),
-                     comms::toString(p.pose.status),
-                     100.0 * static_cast<double>(valid.load()) / static_cast<double>(n + 1),
-                     static_cast<double>(lat), p.pose.ref_T_head.translation().x(),
-                     p.pose.ref_T_head.translation().y(), p.pose.ref_T_head.translation().z());
-      }
-    }
-    publishDone.store(true);
-  }));
-
-  threads.push_back(startThread(ThreadId::Gpio, [&] {
-    hal::ClockMapper clock(300);
-    core::PoseHistory history(128);
-    hal::gpio::Interlock interlock(ic);
-    PipelineState state = PipelineState::Acquire;
-    bool checked = false;
-    // A pulse waits for the pose of its frame: one frame period plus the worst latency.
-    const std::int64_t holdNs = framePeriodUs * 1000 + 100'000'000;
-    std::int64_t last = nowNs();
-    GpioPose g;
-    pollfd pfd{trigIn ? trigIn->fd() : -1, POLLIN, 0};
-    while (true) {
-      const std::int64_t now = nowNs();
-      heartbeat[3].store(now);
-      while (qGpio.pop(g)) {
-        clock.add(g.deviceUs, g.hostNs);
-        history.add(g.deviceUs, g.pose, g.valid);
-        interlock.onPose(now, g.pose, g.valid);
-        state = g.state;
-        if (state == PipelineState::Lost || state == PipelineState::Acquire) checked = false;
-        if (cfg.gpio.targetCheck == TargetCheck::OnTracking && !checked && g.valid &&
-            state == PipelineState::Tracking) {
-          interlock.targetCheck();
-          checked = true;
+  threads.push_back(startThread(
+      ThreadId::Publish,
+      [&] {
+        Published p;
+        comms::DeviceStatusMsg status;
+        char row[320];
+        std::int64_t lastShown = 0, lastWatchdog = 0;
+        const auto sendStatus = [&](const Published& q) {
+          status.deviceTimeUs = q.pose.deviceTimeUs;
+          status.state = q.state;
+          comms::setText(status.reason, q.reason);
+          status.posesPublished = frames.load();
+          status.triggersPublished = triggers.counters().published;
+          for (int d = 0; d < 2; ++d) {
+            comms::setText(status.cameras[d].serial, src[d]->info().device.serial.c_str());
+            status.cameras[d].role =
+                d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
+            status.cameras[d].connected = true;
+            status.cameras[d].fps = static_cast<float>(mc.fps);
+            status.cameras[d].drops = captureDrops[d].load() + src[d]->counters().dropped +
+                                      src[d]->counters().timestampGaps;
+          }
+          status.sync = comms::SyncState::Ok;
+          (void)(*pub)->publish(status);
+        };
+        while (true) {
+          heartbeat[2].store(nowNs());
+          if (!qPublish.pop(p)) {
+            if (trackDone.load() && qPublish.size() == 0) break;
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+            continue;
+          }
+          p.pose.latencyMs = static_cast<float>(nowNs() - p.captureNs) * 1e-6f;
+          (void)(*pub)->publish(p.pose);
+          const std::int64_t now = nowNs();
+          const float lat = static_cast<float>(now - p.captureNs) * 1e-6f;
+          const std::size_t n = frames.load();
+          if (n < kMaxFrames) {
+            latencies[n] = lat;
+            collected[n] = {p.pose.deviceTimeUs, p.pose.valid, p.pose.ref_T_head, {}};
+          }
+          frames.store(n + 1);
+          if (p.pose.valid) valid.fetch_add(1);
+          GpioPose g{p.pose.deviceTimeUs,
+                     cfg.input.fast ? startNs + (p.pose.deviceTimeUs - deviceT0.load()) * 1000
+                                    : p.pose.hostMonotonicNs,
+                     p.pose.ref_T_head, p.pose.valid, p.state};
+          (void)qGpio.tryPush(g);  // 64 deep; the gpio thread drains it every millisecond
+          if (hooks.onPose) hooks.onPose(p.pose, p.state);
+          if (p.transition) {
+            sendStatus(p);
+            std::fprintf(stderr, "%s[state] %s%s%s\n", cfg.liveView ? "\n" : "",
+                         comms::toString(p.state), p.reason[0] ? ": " : "", p.reason);
+          }
+          if (csv) {
+            core::PoseRow pr;
+            pr.tUs = p.pose.deviceTimeUs;
+            pr.seq = p.pose.captureSequence;
+            pr.valid = p.pose.valid;
+            comms::setText(pr.status, comms::toString(p.pose.status));
+            pr.ref_T_head = p.pose.ref_T_head;
+            std::size_t len = core::formatPoseRow(pr, row, sizeof row);
+            len += static_cast<std::size_t>(std::snprintf(row + len, sizeof row - len, ",%s,%.3f\n",
+                                                          comms::toString(p.state),
+                                                          static_cast<double>(lat)));
+            std::fwrite(row, 1, len, csv);
+          }
+          if (now - lastWatchdog > 1'000'000'000) {
+            sdNotify("WATCHDOG=1");
+            lastWatchdog = now;
+          }
+          if (cfg.liveView && now - lastShown > 500'000'000) {
+            lastShown = now;
+            const double el = static_cast<double>(now - startNs) * 1e-9;
+            std::fprintf(
+                stderr,
+                "\r  %6.1f s  %5.1f poses/s  %-22s valid %5.1f %%  latency %5.1f ms  t=(%.1f, "
+                "%.1f, %.1f) mm   ",
+                el, static_cast<double>(n + 1) / std::max(1e-3, el), comms::toString(p.pose.status),
+                100.0 * static_cast<double>(valid.load()) / static_cast<double>(n + 1),
+                static_cast<double>(lat), p.pose.ref_T_head.translation().x(),
+                p.pose.ref_T_head.translation().y(), p.pose.ref_T_head.translation().z());
+          }
         }
-      }
-      if (faulted.load()) {
-        interlock.fault();
-        state = PipelineState::Fault;
-      }
-      if (trigIn) triggers.run(*trigIn, clock, history, now, holdNs);
-      if (interlockOut) {
-        const bool before = interlockOut->level();
-        interlock.apply(*interlockOut, now);
-        if (before) ilHighNs.fetch_add(now - last);
-        if (!before && interlockOut->level()) ilRises.fetch_add(1);
-      }
-      if (ledOut) (void)ledOut->set(hal::gpio::ledLevel(ledFor(state), now));
-      last = now;
-      if (publishDone.load() && qGpio.size() == 0) break;
-      if (pfd.fd >= 0) {
-        (void)::poll(&pfd, 1, 1);
-      } else {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-    }
-    triggers.flush(clock, history);  // no pulse is dropped, even at shutdown
-    if (interlockOut) (void)interlockOut->set(false);
-    if (ledOut) (void)ledOut->set(false);
-    gpioDone.store(true);
-  }));
+        publishDone.store(true);
+      },
+      place(ThreadId::Publish)));
+
+  threads.push_back(startThread(
+      ThreadId::Gpio,
+      [&] {
+        hal::ClockMapper clock(300);
+        core::PoseHistory history(128);
+        hal::gpio::Interlock interlock(ic);
+        PipelineState state = PipelineState::Acquire;
+        bool checked = false;
+        // A pulse waits for the pose of its frame: one frame period plus the worst latency.
+        const std::int64_t holdNs = framePeriodUs * 1000 + 100'000'000;
+        std::int64_t last = nowNs();
+        GpioPose g;
+        pollfd pfd{trigIn ? trigIn->fd() : -1, POLLIN, 0};
+        while (true) {
+          const std::int64_t now = nowNs();
+          heartbeat[3].store(now);
+          while (qGpio.pop(g)) {
+            clock.add(g.deviceUs, g.hostNs);
+            history.add(g.deviceUs, g.pose, g.valid);
+            interlock.onPose(now, g.pose, g.valid);
+            state = g.state;
+            if (state == PipelineState::Lost || state == PipelineState::Acquire) checked = false;
+            if (cfg.gpio.targetCheck == TargetCheck::OnTracking && !checked && g.valid &&
+                state == PipelineState::Tracking) {
+              interlock.targetCheck();
+              checked = true;
+            }
+          }
+          if (faulted.load()) {
+            interlock.fault();
+            state = PipelineState::Fault;
+          }
+          if (trigIn) triggers.run(*trigIn, clock, history, now, holdNs);
+          if (interlockOut) {
+            const bool before = interlockOut->level();
+            interlock.apply(*interlockOut, now);
+            if (before) ilHighNs.fetch_add(now - last);
+            if (!before && interlockOut->level()) ilRises.fetch_add(1);
+          }
+          if (ledOut) (void)ledOut->set(hal::gpio::ledLevel(ledFor(state), now));
+          last = now;
+          if (publishDone.load() && qGpio.size() == 0) break;
+          if (pfd.fd >= 0) {
+            (void)::poll(&pfd, 1, 1);
+          } else {
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          }
+        }
+        triggers.flush(clock, history);  // no pulse is dropped, even at shutdown
+        if (interlockOut) (void)interlockOut->set(false);
+        if (ledOut) (void)ledOut->set(false);
+        gpioDone.store(true);
+      },
+      place(ThreadId::Gpio)));
   sdNotify("READY=1");
 
   // Watchdog: a stage without a heartbeat for stallS is stalled.

@@ -7,8 +7,12 @@
 
 namespace nasion::firmware {
 
-std::thread startThread(ThreadId id, std::function<void()> body) {
-  const ThreadSpec spec = kThreads[static_cast<std::size_t>(id)];
+std::thread startThread(ThreadId id, std::function<void()> body, const ThreadSpec* placement) {
+  ThreadSpec spec = kThreads[static_cast<std::size_t>(id)];
+  if (placement != nullptr) {
+    spec.priority = placement->priority;
+    spec.cpu = placement->cpu;
+  }
   return std::thread([spec, body = std::move(body)] {
     pthread_setname_np(pthread_self(), spec.name);
     if (spec.cpu >= 0) {

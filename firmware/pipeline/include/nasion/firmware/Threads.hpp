@@ -44,6 +44,9 @@ constexpr bool validThreadTable() {
 static_assert(validThreadTable(), "thread names <= 15 chars, priorities 0..99");
 
 // Starts the thread of the table entry (names it; applies priority and CPU where permitted).
-std::thread startThread(ThreadId id, std::function<void()> body);
+// `placement`, when given, replaces the table's priority and CPU: a board's assignment
+// (board/<name>/Board.hpp lists the same threads in the same order).
+std::thread startThread(ThreadId id, std::function<void()> body,
+                        const ThreadSpec* placement = nullptr);
 
 }  // namespace nasion::firmware
