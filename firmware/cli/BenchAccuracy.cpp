@@ -135,7 +135,7 @@ void writeDofPlot(const DofTable& t, const std::string& path) {
   const double lo = std::log10(0.02), hi = std::log10(50.0);
   const std::size_t methods = t.size();
   const double groupW = (W - left - 200) / 6.0,
-               barW = groupW * 0.8 / std::max<std::size_t>(1, methods);
+               barW = groupW * 0.8 / static_cast<double>(std::max<std::size_t>(1, methods));
   for (int panel = 0; panel < 2; ++panel) {
     const double y0 = top + panel * (panelH + 60);
     f << "<text x='" << left << "' y='" << y0 - 6 << "'>"
