@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <mutex>
@@ -42,6 +43,15 @@ std::string makeSession(const std::string& name, hal::synth::SessionOptions o) {
   return o.outDir;
 }
 
+// The sessions are large (the 60 s one is 5 GB): each test removes its own when it ends.
+struct RemoveAtEnd {
+  std::string dir;
+  ~RemoveAtEnd() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+
 firmware::ApplianceConfig configFor(const std::string& dir, std::uint32_t domain) {
   firmware::ApplianceConfig c = firmware::replayDefaults(dir);
   c.ddsDomain = domain;
@@ -55,6 +65,7 @@ TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
   o.durationS = 60.0;
   for (double t = 5; t < 60; t += 5) o.triggerTimesS.push_back(t);
   const std::string dir = makeSession("60s", o);
+  const RemoveAtEnd cleanup{dir};
   firmware::ApplianceConfig c = configFor(dir, 73);
   c.input.fast = true;  // the same code paths, 60 s of recording in about half the time
   firmware::ApplianceHooks hooks;
@@ -90,9 +101,12 @@ TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
 TEST(HilAppliance, AnOcclusionGoesCoastingThenLostThenTrackingAgain) {
   hal::synth::SessionOptions o;
   o.preset = hal::synth::Preset::Random;
-  o.durationS = 6.0;
-  o.occlusions = {{2.0, 1.5, hal::synth::Occlusion::Kind::Operator}};
+  // An operator walks slowly between the rig and the patient: each camera loses the face in turn
+  // (the box goes on with the other camera's depth, DEGRADED), then both for about 0.6 s.
+  o.durationS = 8.0;
+  o.occlusions = {{2.0, 4.0, hal::synth::Occlusion::Kind::Operator}};
   const std::string dir = makeSession("occlusion", o);
+  const RemoveAtEnd cleanup{dir};
   firmware::ApplianceConfig c = configFor(dir, 74);
   std::mutex m;
   std::vector<PipelineState> states;  // each distinct state in order (reserved: no allocation)
@@ -107,7 +121,7 @@ TEST(HilAppliance, AnOcclusionGoesCoastingThenLostThenTrackingAgain) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   std::string seen;
   for (PipelineState s : states) seen += std::string(comms::toString(s)) + " ";
-  std::printf("[ figure ] occlusion 2.0-3.5 s: states %s\n", seen.c_str());
+  std::printf("[ figure ] operator walking past 2.0-6.0 s: states %s\n", seen.c_str());
   const auto find = [&](PipelineState s, std::size_t from) {
     for (std::size_t i = from; i < states.size(); ++i)
       if (states[i] == s) return i;
@@ -160,6 +174,7 @@ TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
   o.durationS = 5.0;
   o.triggerTimesS = {1.0, 2.5, 4.0};
   const std::string dir = makeSession("corrupt", o);
+  const RemoveAtEnd cleanup{dir};
   const int destroyed =
       corrupt(dir + "/master.mkv", 12, 10, 7) + corrupt(dir + "/subordinate.mkv", 12, 10, 8);
   ASSERT_GT(destroyed, 20);
@@ -184,6 +199,7 @@ TEST(HilAppliance, AStalledStageIsAFaultWithTheInterlockLow) {
   o.preset = hal::synth::Preset::Still;
   o.durationS = 4.0;
   const std::string dir = makeSession("stall", o);
+  const RemoveAtEnd cleanup{dir};
   firmware::ApplianceConfig c = configFor(dir, 76);
   c.stallS = 0.5;
   hal::gpio::SimBackend gpio({"TMS_TRIGGER", "INTERLOCK", "LED"});

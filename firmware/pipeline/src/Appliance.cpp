@@ -87,6 +87,7 @@ comms::TrackingStatus statusFor(PipelineState s, std::uint8_t degraded) noexcept
     case PipelineState::Coasting:
       return comms::TrackingStatus::Coasting;
     case PipelineState::Degraded:
+      if (degraded & track::kLandmarksUnusable) return comms::TrackingStatus::DegradedDepthOnly;
       if (degraded & (track::kMasterColorMissing | track::kSubordinateColorMissing))
         return comms::TrackingStatus::DegradedMonocular;
       return comms::TrackingStatus::DegradedStereoOnly;

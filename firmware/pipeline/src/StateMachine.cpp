@@ -21,7 +21,7 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
   if (f.valid) {
     m_haveGood = true;
     m_lastGoodUs = f.tUs;
-    m_reason = f.degraded ? "a camera or a modality is missing" : "";
+    m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
     return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking);
   }
   const bool wasTracking = m_state == PipelineState::Tracking ||

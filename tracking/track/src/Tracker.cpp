@@ -457,11 +457,33 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   const bool anyDepth = in[0].depth != nullptr || in[1].depth != nullptr;
   const auto t1 = Clock::now();
   switch (method) {
-    case Method::Fused:
+    case Method::Fused: {
       if (!initialPose(hasPrediction ? &predicted : nullptr, T)) break;
+      const Se3 start = T;
       ok = solve(T, !m_obs.empty(), anyDepth, in, res.quality, res.covariance, m_config.iterations,
                  true);
+      // Landmarks that fail their gate would reject the frame although the depth cameras still
+      // see the face: while tracking, fall back to the depth term alone (the running depth bias
+      // applied), flagged. Without a prediction the start pose came from those landmarks: no.
+      const bool landmarksBad = !ok || (res.quality.reprojRmsPx >= 0 &&
+                                        res.quality.reprojRmsPx > m_config.maxReprojRmsPx);
+      if (landmarksBad && hasPrediction && anyDepth) {
+        Se3 Td = start;
+        Quality qd;
+        core::Mat6 cd;
+        if (solve(Td, false, true, in, qd, cd, m_config.iterations) &&
+            qd.icpRmsMm <= m_config.fallbackMaxIcpRmsMm &&
+            qd.inlierRatio >= m_config.fallbackMinInlierRatio &&
+            positionSigmaMm(cd, Td) <= m_config.fallbackMaxSigmaMm) {
+          T = Td;
+          res.quality = qd;
+          res.covariance = cd;
+          res.degraded |= kLandmarksUnusable;
+          ok = true;
+        }
+      }
       break;
+    }
     case Method::Stereo:
     case Method::StereoPhm:
       if (!m_have[0] || !m_have[1] || !initialPose(nullptr, T)) break;

@@ -46,6 +46,9 @@ inline constexpr std::uint8_t kMasterColorMissing = 1;
 inline constexpr std::uint8_t kSubordinateColorMissing = 2;
 inline constexpr std::uint8_t kMasterDepthMissing = 4;
 inline constexpr std::uint8_t kSubordinateDepthMissing = 8;
+// The fused method's landmarks failed their gate (a face turned far from the cameras: the 68-point
+// fit degrades past about 35 deg of yaw) and the pose is the depth term's alone.
+inline constexpr std::uint8_t kLandmarksUnusable = 16;
 
 struct TrackerConfig {
   Method method = Method::Fused;
@@ -64,6 +67,12 @@ struct TrackerConfig {
   double maxSigmaMm = 5.0;  // sqrt of the largest translational variance
   double maxJumpMm = 40.0;  // from the prediction
   double maxJumpDeg = 25.0;
+  // The fused method's depth-only fallback (landmarks failed their gate) must pass tighter gates:
+  // on the protocol's yaw segments it reaches ICP RMS <= 0.84 mm, inliers >= 0.59, sigma <= 0.16
+  // mm; a hand in front of the face gave 1.39 mm, 0.49, 1.36 mm (and a 6.7 mm error).
+  double fallbackMaxIcpRmsMm = 1.2;
+  double fallbackMinInlierRatio = 0.55;
+  double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;  // prediction older than this: acquire again
   FilterConfig filter;     // the optional smoothing of the published pose (off by default)
 };
