@@ -67,11 +67,12 @@ struct TrackerConfig {
   double maxSigmaMm = 5.0;  // sqrt of the largest translational variance
   double maxJumpMm = 40.0;  // from the prediction
   double maxJumpDeg = 25.0;
-  // The fused method's depth-only fallback (landmarks failed their gate) must pass tighter gates:
-  // on the protocol's yaw segments it reaches ICP RMS <= 0.84 mm, inliers >= 0.59, sigma <= 0.16
-  // mm; a hand in front of the face gave 1.39 mm, 0.49, 1.36 mm (and a 6.7 mm error).
-  double fallbackMaxIcpRmsMm = 1.2;
-  double fallbackMinInlierRatio = 0.55;
+  // The fused method's depth-only fallback (landmarks failed their gate) must pass tighter gates.
+  // On the protocol's yaw segments it reaches ICP RMS <= 0.84 mm, inliers >= 0.59, sigma <= 0.16 mm
+  // with the exact PHM and 1.19 mm, 0.51, 0.24 mm with a 1.5 mm-perturbed one; a hand in front of
+  // the face gave 1.39 mm, 0.49, 1.36 mm (and a 6.7 mm error). The sigma separates them best.
+  double fallbackMaxIcpRmsMm = 1.3;
+  double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;  // prediction older than this: acquire again
   FilterConfig filter;     // the optional smoothing of the published pose (off by default)
