@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "BenchSession.hpp"
 #include "nasion/firmware/TrackStage.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
@@ -83,28 +84,17 @@ struct Blaze {
 };
 
 int run(const std::string& dir, const std::string& blazeDir, int frames) {
-  auto rig = core::loadRig(dir + "/rig.json");
-  auto phm = phm::loadPhm(dir + "/subject.phm");
-  auto truth = eval::loadSamples(dir + "/truth.csv");
-  if (!rig.ok() || !phm.ok() || !truth.ok()) {
-    std::fprintf(stderr, "bench_detect: %s: needs rig.json, subject.phm, truth.csv\n", dir.c_str());
+  auto bs = bench::BenchSession::open(dir, 4);
+  if (!bs.ok()) {
+    std::fprintf(stderr, "bench_detect: %s\n", bs.error().message.c_str());
     return 1;
   }
-  std::map<std::int64_t, core::Se3> truthAt;
-  for (const eval::Sample& s : *truth) truthAt[s.tUs] = s.pose;
-  hal::RecordedSourceOptions so;
-  so.poolDepth = 4;
-  auto m = hal::RecordedSource::open(dir + "/master.mkv", so);
-  auto s = hal::RecordedSource::open(dir + "/subordinate.mkv", so);
-  if (!m.ok() || !s.ok()) return 1;
-  core::DeviceCalibration cal[2];
-  for (int d = 0; d < 2; ++d) {
-    auto c = core::parseK4aCalibration((d == 0 ? *m : *s)->info().calibrationJson, dir);
-    if (!c.ok()) return 1;
-    cal[d] = *c;
-  }
-  const hal::DeviceConfig& mc = (*m)->info().config;
-  const track::RigViews views = firmware::rigViews(cal, *rig, mc.colorResolution, mc.depthMode);
+  const auto& m = bs->source[0];
+  const auto& s = bs->source[1];
+  const hal::DeviceConfig& mc = m->info().config;
+  const track::RigViews& views = bs->views;
+  const auto& truthAt = bs->truthAt;
+  const phm::HeadModel& model = bs->phm;
   auto det = landmarks::Detector::create();
   if (!det.ok()) return 1;
   Blaze front, back;
@@ -138,14 +128,14 @@ int run(const std::string& dir, const std::string& blazeDir, int frames) {
   int blankFalse = 0;
   int used = 0, k = 0;
   hal::PooledCapture pc;
-  while (used < frames && (*m)->next(pc) == hal::ReadStatus::Ok) {
+  while (used < frames && m->next(pc) == hal::ReadStatus::Ok) {
     if (k++ % 10 != 0) continue;
     const auto it = truthAt.find(pc.capture.deviceTimestampUs);
     if (it == truthAt.end()) continue;
     // The true face box: the 68 PHM landmarks projected with the truth.
     double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
     int visible = 0;
-    for (const core::Vec3& p : phm->landmarks) {
+    for (const core::Vec3& p : model.landmarks) {
       core::Vec2 uv;
       if (!core::project(views.color[0].K, views.color[0].cam_T_ref * (it->second * p), uv))
         continue;

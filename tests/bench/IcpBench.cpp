@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "BenchSession.hpp"
 #include "nasion/firmware/TrackStage.hpp"
 #include "nasion/hal/camera/CapturePairer.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
@@ -111,37 +112,26 @@ double pct(std::vector<double> v, double p) {
 }
 
 int run(const std::string& dir, int frames) {
-  auto rig = core::loadRig(dir + "/rig.json");
-  auto phm = phm::loadPhm(dir + "/subject.phm");
-  auto truth = eval::loadSamples(dir + "/truth.csv");
-  if (!rig.ok() || !phm.ok() || !truth.ok()) {
-    std::fprintf(stderr, "bench_icp: %s: needs rig.json, subject.phm and truth.csv\n", dir.c_str());
+  auto bs = bench::BenchSession::open(dir, 8);
+  if (!bs.ok()) {
+    std::fprintf(stderr, "bench_icp: %s\n", bs.error().message.c_str());
     return 1;
   }
-  std::map<std::int64_t, Se3> truthAt;
-  for (const eval::Sample& s : *truth) truthAt[s.tUs] = s.pose;
-  hal::RecordedSourceOptions so;
-  so.poolDepth = 8;
-  auto m = hal::RecordedSource::open(dir + "/master.mkv", so);
-  auto s = hal::RecordedSource::open(dir + "/subordinate.mkv", so);
-  if (!m.ok() || !s.ok()) return 1;
-  core::DeviceCalibration cal[2];
-  for (int d = 0; d < 2; ++d) {
-    auto c = core::parseK4aCalibration((d == 0 ? *m : *s)->info().calibrationJson, dir);
-    if (!c.ok()) return 1;
-    cal[d] = *c;
-  }
-  const hal::DeviceConfig& mc = (*m)->info().config;
-  const track::RigViews views = firmware::rigViews(cal, *rig, mc.colorResolution, mc.depthMode);
+  const auto& m = bs->source[0];
+  const auto& s = bs->source[1];
+  const hal::DeviceConfig& mc = m->info().config;
+  const track::RigViews& views = bs->views;
+  const auto& truthAt = bs->truthAt;
+  const phm::HeadModel& model = bs->phm;
   auto det = landmarks::Detector::create();
   if (!det.ok()) return 1;
   track::TrackerConfig tc;
   tc.method = track::Method::DepthPhm;
-  track::Tracker tracker(tc, views, *phm, **det);
+  track::Tracker tracker(tc, views, model, **det);
 
   hal::PairingConfig pc;
   pc.fps = mc.fps;
-  pc.subordinateDelayUs = (*s)->info().config.subordinateDelayOffMasterUs;
+  pc.subordinateDelayUs = s->info().config.subordinateDelayOffMasterUs;
   hal::CapturePairer pairer(pc);
   hal::PooledCapture pm, ps;
   hal::CapturePair pair;
@@ -151,11 +141,11 @@ int run(const std::string& dir, int frames) {
   int k = 0, used = 0;
   bool mEnd = false, sEnd = false;
   while ((!mEnd || !sEnd) && used < frames) {
-    if (!mEnd && (*m)->next(pm) == hal::ReadStatus::Ok)
+    if (!mEnd && m->next(pm) == hal::ReadStatus::Ok)
       pairer.pushMaster(std::move(pm));
     else
       mEnd = true;
-    if (!sEnd && (*s)->next(ps) == hal::ReadStatus::Ok)
+    if (!sEnd && s->next(ps) == hal::ReadStatus::Ok)
       pairer.pushSubordinate(std::move(ps));
     else
       sEnd = true;
