@@ -25,6 +25,9 @@ for list in "${lists[@]}"; do
   done <"$list"
 done
 
+# Debian's npm only when the machine has none: it conflicts with a Node.js installed otherwise.
+if [ "${1:-}" = "--bench" ] && ! command -v npm >/dev/null 2>&1; then wanted+=(npm); fi
+
 missing=()
 for pkg in "${wanted[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)

@@ -61,6 +61,7 @@ int benchMain(int argc, char** argv) {
   int subjects = 10;
   double durationS = 0;  // 0: the benchmark's own default
   bool reuse = false;
+  bool discard = false;
   int from = 0;
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   for (int i = 1; i < argc; ++i) {
@@ -79,7 +80,8 @@ int benchMain(int argc, char** argv) {
           "  accuracy  every method on --subjects N (10) protocol sessions of --duration-s T (61)\n"
           "            cached in --dir, exact and perturbed PHM: the study's Table II, JSON and a\n"
           "            per-DoF plot (--reuse: evaluate the poses already tracked in --dir;\n"
-          "            --from K: only subjects K.., to share the work between processes)\n"
+          "            --from K: only subjects K.., to share the work between processes;\n"
+          "            --discard-recordings: delete a subject's .mkv files once it is tracked)\n"
           "  pipeline  the appliance on a cached 1080p protocol session of --duration-s T (24):\n"
           "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n"
           "  speed     per-stage time per capture pair on one core (decode, detect, landmarks,\n"
@@ -96,6 +98,8 @@ int benchMain(int argc, char** argv) {
       from = std::max(0, std::atoi(argv[++i]));
     } else if (a == "--reuse") {
       reuse = true;
+    } else if (a == "--discard-recordings") {
+      discard = true;
     } else if (a == "--subjects" && i + 1 < argc) {
       subjects = std::atoi(argv[++i]);
     } else if (a == "--duration-s" && i + 1 < argc) {
@@ -128,7 +132,7 @@ int benchMain(int argc, char** argv) {
                          dir == "/tmp" ? "/tmp/nasion-bench" : dir);
   if (what == "accuracy")
     return benchAccuracy(subjects, durationS > 0 ? durationS : 61.0,
-                         dir == "/tmp" ? "/tmp/nasion-bench" : dir, reuse, from);
+                         dir == "/tmp" ? "/tmp/nasion-bench" : dir, reuse, from, discard);
   return benchCore(n > 0 ? n : 200000);
 }
 

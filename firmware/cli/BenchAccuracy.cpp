@@ -1,5 +1,6 @@
 // nasion bench accuracy: every method on synthetic protocol sessions of several subjects (cached
-// between runs), with the exact PHM and with a PHM perturbed by a smooth 1.5 mm RMS shape error.
+// between runs), with the exact PHM and with a PHM perturbed by a smooth 1.5 mm RMS shape error
+// (phm::perturbShape: its rigid part removed).
 // Prints a table shaped like the study's Table II (statistics in log space, back-transformed)
 // and writes JSON.
 #include <algorithm>
@@ -15,62 +16,12 @@
 #include "BenchSupport.hpp"
 #include "TrackSession.hpp"
 #include "nasion/firmware/synth/Subjects.hpp"
-#include "nasion/tracking/core/Random.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
+#include "nasion/tracking/phm/Perturb.hpp"
 
 namespace nasion::cli {
 
 namespace {
-
-// A smooth shape error along the normals: Gaussian bumps (sigma 25 mm) scaled to rmsMm over the
-// face; the landmarks and named points move with the surface under them.
-phm::HeadModel perturbed(const phm::HeadModel& m, double rmsMm, std::uint64_t seed) {
-  phm::HeadModel p = m;
-  core::SplitMix64 rng{seed};
-  const auto uni = [&] { return rng.uniform(); };
-  struct Bump {
-    Eigen::Vector3f c;
-    double a;
-  };
-  std::vector<Bump> bumps;
-  for (int k = 0; k < 16; ++k) {
-    const std::size_t i = static_cast<std::size_t>(uni() * static_cast<double>(m.vertices.size())) %
-                          m.vertices.size();
-    bumps.push_back({m.vertices[i], 2.0 * uni() - 1.0});
-  }
-  const auto field = [&](const Eigen::Vector3f& x) {
-    double v = 0;
-    for (const Bump& b : bumps) v += b.a * std::exp(-(x - b.c).squaredNorm() / (2 * 25.0 * 25.0));
-    return v;
-  };
-  double se = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
-    if (!m.faceMask[i]) continue;
-    se += field(m.vertices[i]) * field(m.vertices[i]);
-    ++n;
-  }
-  const double k = n && se > 0 ? rmsMm / std::sqrt(se / static_cast<double>(n)) : 0;
-  for (std::size_t i = 0; i < m.vertices.size(); ++i)
-    p.vertices[i] = m.vertices[i] + m.normals[i] * static_cast<float>(k * field(m.vertices[i]));
-  const auto move = [&](core::Vec3& x) {
-    std::size_t best = 0;
-    float bd = 1e30f;
-    const Eigen::Vector3f xf = x.cast<float>();
-    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
-      const float d = (m.vertices[i] - xf).squaredNorm();
-      if (d < bd) {
-        bd = d;
-        best = i;
-      }
-    }
-    x += m.normals[best].cast<double>() * (k * field(xf));
-  };
-  for (auto& l : p.landmarks) move(l);
-  for (auto& q : p.points) move(q.pMm);
-  p.provenance = "{\"source\":\"synthetic\",\"perturbed_rms_mm\":" + std::to_string(rmsMm) + "}";
-  return p;
-}
 
 struct Stats {
   double mean = 0, median = 0, q1 = 0, q3 = 0;
@@ -202,7 +153,8 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   return session;
 }
 
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from) {
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from,
+                  bool discardRecordings) {
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
     std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
@@ -216,6 +168,7 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
   std::string json = "{\"subjects\":" + std::to_string(subjects) +
                      ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
   bool first = true;
+  std::string rigidItems;
   for (int id = from; id < subjects; ++id) {
     auto cached = protocolSession(dir, id, durationS, *det.value());
     if (!cached.ok()) {
@@ -225,11 +178,23 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     const std::string session = cached.value();
     auto exact = phm::loadPhm(session + "/subject.phm");
     if (!exact.ok()) return 1;
+    // Made again every run (cheap): what was removed is reported.
     const std::string perturbedPath = session + "/perturbed.phm";
-    if (!std::filesystem::exists(perturbedPath) &&
-        !phm::savePhm(perturbed(*exact, 1.5, static_cast<std::uint64_t>(id) + 7), perturbedPath)
-             .ok())
-      return 1;
+    phm::RigidPart rigid;
+    phm::HeadModel pert =
+        phm::perturbShape(*exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
+    pert.provenance = R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
+    if (!phm::savePhm(pert, perturbedPath).ok()) return 1;
+    std::fprintf(stderr,
+                 "  subject %d perturbed PHM: 1.5 mm RMS shape error; rigid part removed %.3f mm "
+                 "%.3f deg\n",
+                 id, rigid.translationMm, rigid.rotationDeg);
+    char rigidJson[160];
+    std::snprintf(
+        rigidJson, sizeof rigidJson,
+        "%s{\"subject\":%d,\"rigid_part_removed_mm\":%.4f,\"rigid_part_removed_deg\":%.4f}",
+        rigidItems.empty() ? "" : ",", id, rigid.translationMm, rigid.rotationDeg);
+    rigidItems += rigidJson;
     auto truth = eval::loadSamples(session + "/truth.csv");
     if (!truth.ok()) return 1;
     for (const track::Method m : track::kAllMethods) {
@@ -288,8 +253,15 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
             r.overall.failureRatePct, ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
       }
     }
+    if (discardRecordings) {
+      // Every method's poses are written: the recordings (5.4 GB per 61 s subject) are no longer
+      // needed for --reuse, which reads subject.phm, truth.csv and the poses.
+      std::error_code ec;
+      for (const char* f : {"/master.mkv", "/subordinate.mkv"})
+        std::filesystem::remove(session + f, ec);
+    }
   }
-  json += "],\"per_dof_aligned_median\":[";
+  json += "],\"perturbed_phm\":[" + rigidItems + "],\"per_dof_aligned_median\":[";
   first = true;
   for (const auto& [key, segs] : dof) {
     for (const auto& [seg, v] : segs) {

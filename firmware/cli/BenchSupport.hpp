@@ -22,7 +22,8 @@ int benchJpeg(long repetitions);
 int benchPlayback(long captures, const std::string& dir);
 int benchDds(long samples, const std::string& configPath);
 int benchSynth(long pairs, const std::string& dir);
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0);
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
+                  bool discardRecordings = false);
 int benchPipeline(double durationS, const std::string& dir);
 int benchSpeed(double durationS, const std::string& dir);
 
