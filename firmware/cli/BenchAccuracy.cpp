@@ -10,18 +10,76 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
 
 #include "BenchSupport.hpp"
 #include "TrackSession.hpp"
 #include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/tracking/core/Rig.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
 #include "nasion/tracking/phm/Perturb.hpp"
 
 namespace nasion::cli {
 
 namespace {
+
+// The floor a PHM's shape error sets whatever the tracker: an oracle depth fit with a perfect
+// sensor. At each true pose, the face points of the model that the two depth cameras see (facing
+// the camera at under the sensor's 80 deg incidence) are fitted point-to-plane to the true surface,
+// correspondences known, linearised: what ICP converges to with no noise, no bias and no gate. Its
+// pose is the truth composed with that fit (the model's head frame as the data place it).
+std::vector<eval::Sample> oraclePoses(const phm::HeadModel& exact, const phm::HeadModel& model,
+                                      const core::RigCalibration& rig,
+                                      const std::vector<eval::Sample>& truth) {
+  const core::Vec3 cams[2] = {rig.ref_T_masterDepth().translation(),
+                              rig.ref_T_subDepth().translation()};
+  const double cosMax = std::cos(80.0 * std::numbers::pi / 180.0);
+  std::vector<eval::Sample> out;
+  out.reserve(truth.size());
+  for (const eval::Sample& s : truth) {
+    eval::Sample o = s;
+    if (s.valid) {
+      core::Mat6 A = core::Mat6::Zero();
+      core::Vec6 b = core::Vec6::Zero();
+      const core::Se3 head_T_ref = s.pose.inverse();
+      for (const core::Vec3& cam : cams) {
+        const core::Vec3 c = head_T_ref * cam;
+        for (std::size_t i = 0; i < exact.vertices.size(); ++i) {
+          if (i >= exact.faceMask.size() || !exact.faceMask[i]) continue;
+          const core::Vec3 p = exact.vertices[i].cast<double>(),
+                           n = exact.normals[i].cast<double>();
+          if (n.dot((c - p).normalized()) < cosMax) continue;
+          // r = n.(p' + t + w x p - p): d r / d(t, w) = (n, p x n).
+          core::Vec6 J;
+          J << n, p.cross(n);
+          A += J * J.transpose();
+          b += J * n.dot(model.vertices[i].cast<double>() - p);
+        }
+      }
+      const Eigen::LDLT<core::Mat6> ldlt(A);
+      if (ldlt.info() == Eigen::Success) o.pose = s.pose * core::Se3::exp(-ldlt.solve(b));
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+// One item of the JSON's "runs" (a leading comma unless it is the first).
+std::string runJson(bool& first, int subject, const char* method, const char* phmKind,
+                    const eval::Report& r, const eval::Report& ra) {
+  char item[384];
+  std::snprintf(item, sizeof item,
+                "%s{\"subject\":%d,\"method\":\"%s\",\"phm\":\"%s\",\"translation_rmsd_mm\":%"
+                ".4f,\"rotation_rmsd_deg\":%.4f,\"failure_rate_pct\":%.4f,\"aligned_"
+                "translation_rmsd_mm\":%.4f,\"aligned_rotation_rmsd_deg\":%.4f}",
+                first ? "" : ",", subject, method, phmKind, r.overall.translationRmsdMm,
+                r.overall.rotationRmsdDeg, r.overall.failureRatePct, ra.overall.translationRmsdMm,
+                ra.overall.rotationRmsdDeg);
+  first = false;
+  return item;
+}
 
 struct Stats {
   double mean = 0, median = 0, q1 = 0, q3 = 0;
@@ -169,6 +227,13 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
                      ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
   bool first = true;
   std::string rigidItems;
+  const auto record = [&](const std::string& key, const eval::Report& r, const eval::Report& ra) {
+    acc[key].t.push_back(r.overall.translationRmsdMm);
+    acc[key].r.push_back(r.overall.rotationRmsdDeg);
+    acc[key].f.push_back(r.overall.failureRatePct);
+    acc[key].ta.push_back(ra.overall.translationRmsdMm);
+    acc[key].ra.push_back(ra.overall.rotationRmsdDeg);
+  };
   for (int id = from; id < subjects; ++id) {
     auto cached = protocolSession(dir, id, durationS, *det.value());
     if (!cached.ok()) {
@@ -181,10 +246,11 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     // Made again every run (cheap): what was removed is reported.
     const std::string perturbedPath = session + "/perturbed.phm";
     phm::RigidPart rigid;
-    phm::HeadModel pert =
+    phm::HeadModel pertModel =
         phm::perturbShape(*exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
-    pert.provenance = R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
-    if (!phm::savePhm(pert, perturbedPath).ok()) return 1;
+    pertModel.provenance =
+        R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
+    if (!phm::savePhm(pertModel, perturbedPath).ok()) return 1;
     std::fprintf(stderr,
                  "  subject %d perturbed PHM: 1.5 mm RMS shape error; rigid part removed %.3f mm "
                  "%.3f deg\n",
@@ -197,6 +263,23 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     rigidItems += rigidJson;
     auto truth = eval::loadSamples(session + "/truth.csv");
     if (!truth.ok()) return 1;
+    auto rig = core::loadRig(session + "/rig.json");
+    if (!rig.ok()) {
+      std::fprintf(stderr, "nasion bench accuracy: %s\n", rig.error().message.c_str());
+      return 1;
+    }
+    {
+      // The oracle: what the perturbed PHM's shape error alone costs a depth fit.
+      const std::vector<eval::Sample> oracle = oraclePoses(*exact, pertModel, *rig, *truth);
+      const eval::Report r = eval::compare(oracle, *truth);
+      const eval::Report ra = eval::compareAligned(oracle, *truth, 100.0);
+      const std::string key = "oracle-depth/perturbed";
+      record(key, r, ra);
+      std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
+                   key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
+                   ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
+      json += runJson(first, id, "oracle-depth", "perturbed", r, ra);
+    }
     for (const track::Method m : track::kAllMethods) {
       for (const bool pert : {false, true}) {
         const bool usesPhm = m == track::Method::Fused || m == track::Method::StereoPhm ||
@@ -230,23 +313,9 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
           dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
           dof[key][d.segment][1].push_back(d.errors.rotationRmsdDeg);
         }
-        acc[key].t.push_back(r.overall.translationRmsdMm);
-        acc[key].r.push_back(r.overall.rotationRmsdDeg);
-        acc[key].f.push_back(r.overall.failureRatePct);
-        acc[key].ta.push_back(ra.overall.translationRmsdMm);
-        acc[key].ra.push_back(ra.overall.rotationRmsdDeg);
-        char item[384];
-        std::snprintf(item, sizeof item,
-                      "%s{\"subject\":%d,\"method\":\"%s\",\"phm\":\"%s\",\"translation_rmsd_mm\":%"
-                      ".4f,\"rotation_rmsd_deg\":%.4f,\"failure_rate_pct\":%.4f,\"aligned_"
-                      "translation_rmsd_mm\":%.4f,\"aligned_rotation_rmsd_deg\":%.4f}",
-                      first ? "" : ",", id, track::toString(m),
-                      usesPhm ? (pert ? "perturbed" : "exact") : "none",
-                      r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
-                      r.overall.failureRatePct, ra.overall.translationRmsdMm,
-                      ra.overall.rotationRmsdDeg);
-        json += item;
-        first = false;
+        record(key, r, ra);
+        json += runJson(first, id, track::toString(m),
+                        usesPhm ? (pert ? "perturbed" : "exact") : "none", r, ra);
         std::fprintf(
             stderr, "  subject %d %-22s %.3f mm %.3f deg %.2f %%; aligned %.3f mm %.3f deg\n", id,
             key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,

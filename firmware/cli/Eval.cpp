@@ -45,11 +45,13 @@ void writeSvg(const eval::Report& r, const std::string& path) {
 int evalMain(int argc, char** argv) {
   std::string poses, reference, plot;
   bool json = false, align = false;
+  double maxOffsetMs = 3000;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: nasion eval POSES.csv REFERENCE.csv [--align] [--json] [--plot OUT.svg]\n"
+          "usage: nasion eval POSES.csv REFERENCE.csv [--align] [--max-offset-ms MS] [--json]\n"
+          "                  [--plot OUT.svg]\n"
           "  Translation RMSD (mm), rotation RMSD (deg), failure rate (%% of frames without a "
           "valid\n"
           "  pose) and a per-DoF breakdown (the reference's segment column). Poses are matched to\n"
@@ -57,14 +59,23 @@ int evalMain(int argc, char** argv) {
           "the\n"
           "  reference is first aligned in time (cross-correlation) and space (trajectory fit), "
           "as\n"
-          "  the study did. JSON keys: firmware/cli/README.md.\n");
+          "  the study did; --max-offset-ms bounds the time offset searched (default 3000; on\n"
+          "  a periodic motion a wide window can lock onto a wrong period). JSON keys:\n"
+          "  firmware/cli/README.md.\n");
       return 0;
     }
     if (a == "--json")
       json = true;
     else if (a == "--align")
       align = true;
-    else if (a == "--plot" && i + 1 < argc)
+    else if (a == "--max-offset-ms" && i + 1 < argc) {
+      maxOffsetMs = std::atof(argv[++i]);
+      if (!(maxOffsetMs >= 0 && maxOffsetMs <= 60000)) {
+        std::fprintf(stderr, "nasion eval: --max-offset-ms: expected 0..60000\n");
+        return 2;
+      }
+      align = true;
+    } else if (a == "--plot" && i + 1 < argc)
       plot = argv[++i];
     else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "nasion eval: unknown option '%s'\n", a.c_str());
@@ -94,7 +105,8 @@ int evalMain(int argc, char** argv) {
     return 1;
   }
   eval::Report r = eval::compare(*est, *ref);
-  if (align || r.overall.frames * 2 < est->size()) r = eval::compareAligned(*est, *ref);
+  if (align || r.overall.frames * 2 < est->size())
+    r = eval::compareAligned(*est, *ref, maxOffsetMs);
   if (!plot.empty()) writeSvg(r, plot);
   const auto& o = r.overall;
   if (json) {
