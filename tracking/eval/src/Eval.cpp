@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <sstream>
 
 #include "nasion/tracking/core/Interpolation.hpp"
@@ -89,6 +90,35 @@ Report score(const std::vector<Sample>& est, const std::vector<Sample>& ref, std
   return r;
 }
 
+// B given A, with est_i ~ A ref_i B: the mean of R_i^-1 A^-1 E_i, rotation; translation by least
+// squares:
+//   E_t = A_R R_R B_t + A_R R_t + A_t  ->  (A_R R_R) B_t = E_t - A_R R_t - A_t.
+void solveB(const std::vector<core::Se3>& E, const std::vector<core::Se3>& R, const core::Se3& A,
+            core::Se3& B) {
+  const std::size_t n = E.size();
+  {
+    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const core::Se3 Bi = R[i].inverse() * A.inverse() * E[i];
+      Eigen::Vector4d q(Bi.rotation().w(), Bi.rotation().x(), Bi.rotation().y(), Bi.rotation().z());
+      if (q(0) < 0) q = -q;
+      M += q * q.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
+    const Eigen::Vector4d q = es.eigenvectors().col(3);
+    core::Mat3 H = core::Mat3::Zero();
+    core::Vec3 g = core::Vec3::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const core::Mat3 Mi = (A.rotation() * R[i].rotation()).toRotationMatrix();
+      const core::Vec3 rhs =
+          E[i].translation() - A.rotation() * R[i].translation() - A.translation();
+      H += Mi.transpose() * Mi;
+      g += Mi.transpose() * rhs;
+    }
+    B = core::Se3(core::Quat(q(0), q(1), q(2), q(3)), H.ldlt().solve(g));
+  }
+}
+
 // Least-squares A, B with est_i ~ A ref_i B (alternating closed-form updates; rotations by
 // quaternion averaging, translations by linear least squares).
 // A and B are the starting point and the result.
@@ -115,30 +145,7 @@ void solveAB(const std::vector<core::Se3>& E, const std::vector<core::Se3>& R, c
       for (std::size_t i = 0; i < n; ++i) ta += E[i].translation() - qa * (R[i] * B.translation());
       A = core::Se3(qa, ta / static_cast<double>(n));
     }
-    // B = mean of R_i^-1 A^-1 E_i, rotation; translation by least squares:
-    //   E_t = A_R R_R B_t + A_R R_t + A_t  ->  (A_R R_R) B_t = E_t - A_R R_t - A_t.
-    {
-      Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
-      for (std::size_t i = 0; i < n; ++i) {
-        const core::Se3 Bi = R[i].inverse() * A.inverse() * E[i];
-        Eigen::Vector4d q(Bi.rotation().w(), Bi.rotation().x(), Bi.rotation().y(),
-                          Bi.rotation().z());
-        if (q(0) < 0) q = -q;
-        M += q * q.transpose();
-      }
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
-      const Eigen::Vector4d q = es.eigenvectors().col(3);
-      core::Mat3 H = core::Mat3::Zero();
-      core::Vec3 g = core::Vec3::Zero();
-      for (std::size_t i = 0; i < n; ++i) {
-        const core::Mat3 Mi = (A.rotation() * R[i].rotation()).toRotationMatrix();
-        const core::Vec3 rhs =
-            E[i].translation() - A.rotation() * R[i].translation() - A.translation();
-        H += Mi.transpose() * Mi;
-        g += Mi.transpose() * rhs;
-      }
-      B = core::Se3(core::Quat(q(0), q(1), q(2), q(3)), H.ldlt().solve(g));
-    }
+    solveB(E, R, A, B);
   }
 }
 
@@ -263,12 +270,27 @@ Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>&
   solveAB(E, R, A, B, 400);
   best = score(est, ref, bestOff, 100'000, A, B);
   best.alignment = {true, static_cast<double>(bestOff) / 1000.0, A, B};
+  // The head-frame offset alone (A = identity, B in closed form): when the two share the reference
+  // frame (a model whose head frame is off) the alternating fit of both can settle where trading
+  // rotation between A and B costs translation; this never does worse than no alignment.
+  core::Se3 headOnly;
+  solveB(E, R, core::Se3(), headOnly);
+  Report head = score(est, ref, bestOff, 100'000, core::Se3(), headOnly);
+  // Candidates are compared on both axes, a rotation counted as the arc it sweeps at 100 mm (a
+  // head's radius): a lower translation bought with a larger rotation is no better alignment.
+  const auto cost = [](const Report& r) {
+    const double arc = r.overall.rotationRmsdDeg * std::numbers::pi / 180.0 * 100.0;
+    return r.overall.translationRmsdMm * r.overall.translationRmsdMm + arc * arc;
+  };
+  if (head.overall.valid == best.overall.valid && cost(head) < cost(best)) {
+    head.alignment = {true, static_cast<double>(bestOff) / 1000.0, core::Se3(), headOnly};
+    best = head;
+  }
   // The alignment minimises the trajectory difference: when the references already share a frame
   // (identity transforms) and that is closer than the fitted pair (noisy estimates can pull the
   // alternating fit away), the identity is the minimum.
   Report identity = score(est, ref, bestOff, 100'000, core::Se3(), core::Se3());
-  if (identity.overall.valid == best.overall.valid &&
-      identity.overall.translationRmsdMm < best.overall.translationRmsdMm) {
+  if (identity.overall.valid == best.overall.valid && cost(identity) < cost(best)) {
     identity.alignment = {true, static_cast<double>(bestOff) / 1000.0, core::Se3(), core::Se3()};
     return identity;
   }

@@ -74,6 +74,23 @@ TEST(Eval, AlignsAReferenceOnAnotherClockAndFrame) {
   EXPECT_GT(r.overall.valid, 500u);
 }
 
+TEST(Eval, AlignmentRemovesAConstantHeadFrameOffset) {
+  // The same clock and reference frame, a model whose head frame is off by 1.5 deg and 0.8 mm (a
+  // PHM with a shape error): the aligned figures are the noise's, not the offset's.
+  const core::Se3 head_T_model(
+      core::Quat(Eigen::AngleAxisd(1.5 * M_PI / 180, core::Vec3(0.3, 1, -0.2).normalized())),
+      core::Vec3(0.5, -0.6, 0.2));
+  const auto ref = series(30, 30, 500'000, core::Se3(), core::Se3(), 0, 0.0);
+  const auto est = series(30, 30, 500'000, core::Se3(), head_T_model, 0, 0.2);
+  const Report direct = compare(est, ref);
+  EXPECT_GT(direct.overall.rotationRmsdDeg, 1.4);
+  const Report r = compareAligned(est, ref, 100.0);
+  ASSERT_TRUE(r.alignment.applied);
+  EXPECT_NEAR(r.alignment.timeOffsetMs, 0.0, 1.0);
+  EXPECT_LT(r.overall.rotationRmsdDeg, 0.05);
+  EXPECT_LT(r.overall.translationRmsdMm, 0.4);
+}
+
 TEST(Eval, LoadsTheSegmentColumn) {
   const std::string p = ::testing::TempDir() + "/truth-seg.csv";
   FILE* f = std::fopen(p.c_str(), "w");
