@@ -3,7 +3,8 @@
 #   toolchain/run.sh main   install what is missing, build (release), run the main job
 #   toolchain/run.sh test   install what is missing, build, and pass every check CI runs
 #   toolchain/run.sh bench  install what is missing, build (release + Open3D), run the benchmarks
-#                           (not CI: about 10 minutes, plus `nasion bench accuracy`'s 75)
+#                           (not CI: about 10 minutes, plus `nasion bench accuracy`'s 26 on two
+#                           processes)
 # Both are idempotent and work from any directory.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -81,7 +82,10 @@ bench_job() {
   build/release/tests/bench/bench_detect /tmp/nasion-bench/protocol-s00-24s build/blazeface/package/ONNX
   stage_done
   stage "nasion bench synth"; "$nasion" bench synth; stage_done
-  echo "bench accuracy (10 subjects x 61 s, about 75 minutes): $nasion bench accuracy"
+  echo "bench accuracy (10 subjects x 61 s; about 26 minutes as two processes, 5.4 GB of disk each):"
+  echo "  $nasion bench accuracy --subjects 5 --discard-recordings &"
+  echo "  $nasion bench accuracy --from 5 --subjects 10 --discard-recordings; wait"
+  echo "  $nasion bench accuracy --subjects 10 --reuse    # the table over all ten"
 }
 
 case "${1:-}" in

@@ -193,9 +193,17 @@ bool projectedFace(const View& v, const Se3& T, const std::array<Vec3, 68>& lm, 
 }
 }  // namespace
 
+bool Tracker::seedAt(std::int64_t tUs, Se3& out) const noexcept {
+  if (!m_hasSeed || m_config.method != Method::Fused) return false;
+  const double dt = static_cast<double>(tUs - m_seedUs) * 1e-6;
+  if (dt <= 0 || dt > m_config.maxCoastS) return false;
+  out = m_seed;
+  return true;
+}
+
 void Tracker::planRois(std::int64_t tUs, Roi out[2]) const noexcept {
   Se3 T;
-  const bool predicted = predict(tUs, T);
+  const bool predicted = predict(tUs, T) || seedAt(tUs, T);
   for (int c = 0; c < 2; ++c) {
     const core::Intrinsics& K = m_rig.color[c].K;
     Roi& r = out[c];
@@ -435,12 +443,18 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   const Method method = m_config.method;
   const bool trackingDepthOnly = method == Method::DepthPhm && hasPrediction;
 
+  Se3 seed;
+  const bool hasSeed = !hasPrediction && seedAt(tUs, seed);
+  m_hasSeed = false;
+  const Se3* around = hasPrediction ? &predicted : (hasSeed ? &seed : nullptr);
   const auto t0 = Clock::now();
   for (int c = 0; c < 2; ++c) {
     m_have[c] = false;
     if (c == 1 && !usesSubordinateColor(method)) continue;
     if (trackingDepthOnly) continue;
-    m_have[c] = fitLandmarks(c, in[c], hasPrediction ? &predicted : nullptr, tUs, m_points[c]);
+    // Landmarks fitted around a seed need the full-resolution regions planRois() asked for.
+    if (hasSeed && in[c].scale != 1) continue;
+    m_have[c] = fitLandmarks(c, in[c], around, tUs, m_points[c]);
   }
   (hasPrediction ? res.times.landmarksMs : res.times.detectMs) = msSince(t0);
   m_obs.clear();
@@ -551,6 +565,13 @@ TrackResult Tracker::track(std::int64_t tUs, const CameraInput in[2]) noexcept {
   }
   res.valid = res.reason[0] == '\0';
   res.depthBiasMm = m_depthBiasMm;
+  if (!res.valid && method == Method::Fused && !hasPrediction && q.icpRmsMm >= 0 &&
+      q.reprojRmsPx > m_config.maxReprojRmsPx && q.icpRmsMm <= m_config.maxIcpRmsMm &&
+      q.inlierRatio >= m_config.minInlierRatio && sigma <= m_config.maxSigmaMm) {
+    m_seed = T;
+    m_seedUs = tUs;
+    m_hasSeed = true;
+  }
   if (res.valid) {
     remember(tUs, T);  // the tracker predicts from its own poses, the filter only smooths output
     if (m_config.filter.enabled) {

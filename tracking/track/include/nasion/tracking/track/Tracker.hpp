@@ -71,7 +71,9 @@ struct TrackerConfig {
   // On the protocol's yaw segments it reaches ICP RMS <= 0.84 mm, inliers >= 0.59, sigma <= 0.16 mm
   // with the exact PHM and 1.19 mm, 0.51, 0.24 mm with a 1.5 mm-perturbed one; a hand in front of
   // the face gave 1.39 mm, 0.49, 1.36 mm (and a 6.7 mm error). The sigma separates them best.
-  double fallbackMaxIcpRmsMm = 1.3;
+  // With the perturbation's rigid part removed (all 1.5 mm RMS of it shape error) the yaw segments
+  // reach 1.33 mm at sigma <= 0.17 mm (subject 4): the ICP limit is 1.4 mm, the sigma one holds.
+  double fallbackMaxIcpRmsMm = 1.4;
   double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;  // prediction older than this: acquire again
@@ -205,6 +207,14 @@ class Tracker {
   Se3 m_last, m_prev;
   core::Vec6 m_velocity = core::Vec6::Zero();  // smoothed, S_ref tangent per second
   static constexpr double kMaxExtrapolationS = 0.1;
+  // An acquisition that failed only its landmark gate (the landmarks were fitted in the
+  // half-resolution frame the detector searched; its depth gates passed) leaves a seed: the next
+  // frame fits its landmarks in full-resolution regions around it, then acquires as usual (all
+  // gates, no depth-only fallback). Used once, within maxCoastS.
+  bool seedAt(std::int64_t tUs, Se3& out) const noexcept;
+  bool m_hasSeed = false;
+  std::int64_t m_seedUs = 0;
+  Se3 m_seed;
 };
 
 }  // namespace nasion::track
