@@ -95,28 +95,22 @@ Report score(const std::vector<Sample>& est, const std::vector<Sample>& ref, std
 //   E_t = A_R R_R B_t + A_R R_t + A_t  ->  (A_R R_R) B_t = E_t - A_R R_t - A_t.
 void solveB(const std::vector<core::Se3>& E, const std::vector<core::Se3>& R, const core::Se3& A,
             core::Se3& B) {
-  const std::size_t n = E.size();
-  {
-    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      const core::Se3 Bi = R[i].inverse() * A.inverse() * E[i];
-      Eigen::Vector4d q(Bi.rotation().w(), Bi.rotation().x(), Bi.rotation().y(), Bi.rotation().z());
-      if (q(0) < 0) q = -q;
-      M += q * q.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
-    const Eigen::Vector4d q = es.eigenvectors().col(3);
-    core::Mat3 H = core::Mat3::Zero();
-    core::Vec3 g = core::Vec3::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      const core::Mat3 Mi = (A.rotation() * R[i].rotation()).toRotationMatrix();
-      const core::Vec3 rhs =
-          E[i].translation() - A.rotation() * R[i].translation() - A.translation();
-      H += Mi.transpose() * Mi;
-      g += Mi.transpose() * rhs;
-    }
-    B = core::Se3(core::Quat(q(0), q(1), q(2), q(3)), H.ldlt().solve(g));
+  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  core::Mat3 H = core::Mat3::Zero();
+  core::Vec3 g = core::Vec3::Zero();
+  for (std::size_t i = 0; i < E.size(); ++i) {
+    const core::Se3 Bi = R[i].inverse() * A.inverse() * E[i];
+    Eigen::Vector4d q(Bi.rotation().w(), Bi.rotation().x(), Bi.rotation().y(), Bi.rotation().z());
+    if (q(0) < 0) q = -q;
+    M += q * q.transpose();
+    const core::Mat3 Mi = (A.rotation() * R[i].rotation()).toRotationMatrix();
+    const core::Vec3 rhs = E[i].translation() - A.rotation() * R[i].translation() - A.translation();
+    H += Mi.transpose() * Mi;
+    g += Mi.transpose() * rhs;
   }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
+  const Eigen::Vector4d q = es.eigenvectors().col(3);
+  B = core::Se3(core::Quat(q(0), q(1), q(2), q(3)), H.ldlt().solve(g));
 }
 
 // Least-squares A, B with est_i ~ A ref_i B (alternating closed-form updates; rotations by
@@ -272,7 +266,8 @@ Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>&
   best.alignment = {true, static_cast<double>(bestOff) / 1000.0, A, B};
   // The head-frame offset alone (A = identity, B in closed form): when the two share the reference
   // frame (a model whose head frame is off) the alternating fit of both can settle where trading
-  // rotation between A and B costs translation; this never does worse than no alignment.
+  // rotation between A and B costs translation. (Its translation is never worse than no
+  // alignment's; the identity stays a candidate below for the rotation.)
   core::Se3 headOnly;
   solveB(E, R, core::Se3(), headOnly);
   Report head = score(est, ref, bestOff, 100'000, core::Se3(), headOnly);
