@@ -12,8 +12,9 @@ option(NASION_WERROR "Treat warnings as errors" OFF)
 option(NASION_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(NASION_SANITIZE "Build with ASan+UBSan" OFF)
 option(NASION_TESTS "Build the tests (needs toolchain/packages-test.txt)" ON)
-# The project's shared material (the head scan), laid beside the repository.
-set(NASION_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder beside the repository")
+# Data the product uses at run time (the head scan for synthetic subjects), in the repository with
+# its licence (assets/README.md).
+set(NASION_ASSETS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/assets" CACHE PATH "The repository's assets/ folder")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

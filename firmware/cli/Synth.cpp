@@ -60,7 +60,7 @@ const Option kOptions[] = {
     {"--reference-rate-hz", "HZ", "its sample rate, Hz (default 20)"},
     {"--reference-drops", "P", "its lost-frame probability (default 0.00672)"},
     {"--head-scan", "FILE",
-     "head scan .glb (default ../shared/assets/head-scan/LeePerrySmith.glb)"},
+     "head scan .glb (default assets/head-scan/LeePerrySmith.glb)"},
     {"--face-photo", "FILE", "frontal face photograph (default: by subject id, see README)"},
     {"--annotation-out", "FILE", "also write the annotated frontal render of the scan (PGM)"},
     {"--quiet", "", "no progress output"},

@@ -2,6 +2,6 @@
 nasion_add_library(firmware_synth SOURCES src/Subjects.cpp
   PUBLIC_DEPS nasion::hal_camera_synthetic nasion::tracking_landmarks nasion::tracking_phm)
 target_compile_definitions(nasion_firmware_synth PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                         NASION_SHARED_DIR="${NASION_SHARED_DIR}")
+                                                         NASION_ASSETS_DIR="${NASION_ASSETS_DIR}")
 nasion_add_unit_test(synth SOURCES test/SynthTest.cpp LABEL hil TIMEOUT 900
   LIBS nasion::firmware_synth nasion::hal_camera_recorded)

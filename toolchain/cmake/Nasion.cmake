@@ -51,7 +51,7 @@ function(nasion_add_unit_test name)
   target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
   target_compile_definitions(${target} PRIVATE NASION_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-                                               NASION_SHARED_DIR="${NASION_SHARED_DIR}")
+                                               NASION_ASSETS_DIR="${NASION_ASSETS_DIR}")
   add_test(NAME ${A_LABEL}.${name} COMMAND ${A_WRAPPER} $<TARGET_FILE:${target}> ${A_ARGS})
   set_tests_properties(${A_LABEL}.${name} PROPERTIES LABELS ${A_LABEL} TIMEOUT ${A_TIMEOUT})
 endfunction()

@@ -36,7 +36,7 @@ core::Se3 frontalCamera(const phm::TriangleMesh& m, double& focal, int& size) {
 
 Assets defaultAssets() {
   Assets a;
-  a.headScan = std::string(NASION_SHARED_DIR) + "/assets/head-scan/LeePerrySmith.glb";
+  a.headScan = std::string(NASION_ASSETS_DIR) + "/head-scan/LeePerrySmith.glb";
   return a;
 }
 

@@ -8,10 +8,10 @@
 namespace nasion::phm {
 namespace {
 
-// The head scan shipped in ../shared/assets/head-scan ("Infinite, 3D Head Scan" by Lee
+// The head scan shipped in assets/head-scan ("Infinite, 3D Head Scan" by Lee
 // Perry-Smith, CC BY 3.0).
 const std::string kScan =
-    std::string(NASION_TEST_DATA_DIR) + "/../../../shared/assets/head-scan/LeePerrySmith.glb";
+    std::string(NASION_ASSETS_DIR) + "/head-scan/LeePerrySmith.glb";
 
 std::vector<std::uint8_t> scanBytes() {
   std::ifstream in(kScan, std::ios::binary);

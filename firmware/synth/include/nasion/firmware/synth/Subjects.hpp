@@ -13,7 +13,7 @@
 namespace nasion::synth {
 
 struct Assets {
-  std::string headScan;   // LeePerrySmith.glb (CC-BY 3.0, ../shared/assets/head-scan)
+  std::string headScan;   // LeePerrySmith.glb (CC-BY 3.0, assets/head-scan)
   std::string facePhoto;  // a frontal face photograph (PNG/JPEG); empty: chosen by subject id
   std::string landmarkModel = landmarks::kDefaultModel;
 };

@@ -1,6 +1,6 @@
 // Reads the first triangle mesh of a binary glTF 2.0 file (.glb): positions, normals, texture
 // coordinates and indices, as stored (no transform applied). Used to build head models from scans
-// (../shared/assets/head-scan/LeePerrySmith.glb). Every offset, count and index is checked; errors
+// (assets/head-scan/LeePerrySmith.glb). Every offset, count and index is checked; errors
 // name the file and the glTF field.
 #pragma once
 
