@@ -18,12 +18,13 @@ inline constexpr BoardSpec kLoopback{
     .syncLine = "",
     // Firmware's default priorities (SCHED_FIFO where permitted), no pinning: the tracker keeps
     // its latency when the development machine is busy.
-    .threads = {{{"capture.master", -1, 40},
-                 {"capture.sub", -1, 40},
-                 {"track", -1, 30},
-                 {"publish", -1, 20},
-                 {"gpio", -1, 50},
-                 {"usb", -1, 0}}},
+    .threads = {{{ThreadId::CaptureMaster, -1, 40},
+                 {ThreadId::CaptureSubordinate, -1, 40},
+                 {ThreadId::Track, -1, 30},
+                 {ThreadId::Publish, -1, 20},
+                 {ThreadId::Gpio, -1, 50},
+                 {ThreadId::SyncOut, -1, 45},
+                 {ThreadId::Usb, -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",
 };

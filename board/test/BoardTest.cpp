@@ -36,11 +36,16 @@ TEST(Boards, ValidateRejectsBrokenTables) {
   sameLine.ledLine = sameLine.interlockLine;  // one line, two roles
   EXPECT_FALSE(validate(sameLine));
   BoardSpec badCpu = b;
+  ASSERT_EQ(badCpu.threads[2].thread, ThreadId::Track);
   badCpu.threads[2].cpu = 4;  // a Pi 5 has CPUs 0-3
   EXPECT_FALSE(validate(badCpu));
-  BoardSpec wrongOrder = b;
-  std::swap(wrongOrder.threads[0], wrongOrder.threads[1]);
-  EXPECT_FALSE(validate(wrongOrder));
+  BoardSpec otherOrder = b;
+  std::swap(otherOrder.threads[0], otherOrder.threads[1]);
+  EXPECT_TRUE(validate(otherOrder)) << "threads are keyed by ThreadId, not by position";
+  EXPECT_EQ(placement(otherOrder, ThreadId::Track).cpu, placement(b, ThreadId::Track).cpu);
+  BoardSpec twice = b;
+  twice.threads[1].thread = twice.threads[0].thread;  // one thread twice, another missing
+  EXPECT_FALSE(validate(twice));
   BoardSpec noTrigger = b;
   noTrigger.triggerLine = "";
   EXPECT_FALSE(validate(noTrigger));

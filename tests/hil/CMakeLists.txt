@@ -7,4 +7,4 @@ if(TARGET test_run)
   target_compile_definitions(test_run PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 nasion_add_unit_test(appliance SOURCES ApplianceTest.cpp LABEL hil TIMEOUT 900
-  LIBS nasion::firmware_pipeline nasion::firmware_synth nasion::hal_gpio nasion_test_alloc)
+  LIBS nasion::firmware_pipeline nasion::firmware_synth nasion::hal_gpio_sim nasion_test_alloc)

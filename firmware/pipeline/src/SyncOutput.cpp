@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "nasion/firmware/Threads.hpp"
+
 namespace nasion::firmware {
 
 namespace {
@@ -22,7 +24,7 @@ void sleepUntil(std::int64_t tNs) {
 void SyncOutput::start() {
   if (m_run.exchange(true)) return;
   m_train.t0Ns = nowNs() + 1'000'000;  // first pulse 1 ms from now
-  m_thread = std::thread([this] { loop(); });
+  m_thread = startThread(ThreadId::SyncOut, m_board, [this] { loop(); });
 }
 
 void SyncOutput::stop() {

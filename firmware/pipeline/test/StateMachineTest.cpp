@@ -39,7 +39,7 @@ TEST(StateMachine, TrackingCoastingLostTrackingAndDegraded) {
 TEST(SpscQueue, HandsOverEverythingInOrderBetweenThreads) {
   SpscQueue<int, 8> q;
   constexpr int kN = 100'000;
-  std::thread producer = startThread(ThreadId::CaptureMaster, [&] {
+  std::thread producer = startThread(ThreadId::CaptureMaster, *board::findBoard("loopback"), [&] {
     for (int i = 0; i < kN;) {
       int v = i;
       if (q.tryPush(v)) ++i;

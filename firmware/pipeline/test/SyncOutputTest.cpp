@@ -37,7 +37,7 @@ class RecordingLine final : public hal::gpio::OutputLine {
 TEST(SyncOutput, ThirtyHertzPulsesOfTheConfiguredWidthAndLowWhenStopped) {
   RecordingLine line;
   {
-    SyncOutput sync(line, {33'333'333, 100'000, 0});
+    SyncOutput sync(line, {33'333'333, 100'000, 0}, *board::findBoard("loopback"));
     sync.start();
     std::this_thread::sleep_for(std::chrono::milliseconds(350));
     sync.stop();

@@ -1,6 +1,7 @@
 #include "nasion/hal/camera/CapturePairer.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 
 namespace nasion::hal {
 
@@ -16,10 +17,7 @@ PooledCapture& CapturePairer::front(int device) noexcept {
 }
 
 void CapturePairer::dropFront(int device) noexcept {
-  Queue& q = m_q[device];
-  q.items[q.head] = PooledCapture{};  // gives the buffer back to its pool
-  q.head = (q.head + 1) % m_config.queueDepth;
-  --q.size;
+  releaseFront(device);
   ++(device == 0 ? m_counters.unmatchedMaster : m_counters.unmatchedSubordinate);
 }
 
@@ -44,30 +42,104 @@ void CapturePairer::push(int device, PooledCapture&& c) noexcept {
   ++q.size;
 }
 
+PooledCapture& CapturePairer::at(int device, std::size_t i) noexcept {
+  Queue& q = m_q[device];
+  return q.items[(q.head + i) % m_config.queueDepth];
+}
+
+std::int64_t CapturePairer::skewAt(std::size_t master, std::size_t sub) noexcept {
+  return at(1, sub).capture.deviceTimestampUs -
+         (at(0, master).capture.deviceTimestampUs + m_config.subordinateDelayUs);
+}
+
+void CapturePairer::releaseFront(int device) noexcept {
+  Queue& q = m_q[device];
+  q.items[q.head] = PooledCapture{};  // gives the buffer back to its pool
+  q.head = (q.head + 1) % m_config.queueDepth;
+  --q.size;
+}
+
+void CapturePairer::takePair(CapturePair& out, std::int64_t skew) noexcept {
+  out.master = std::move(front(0));
+  out.subordinate = std::move(front(1));
+  out.skewUs = skew;
+  releaseFront(0);
+  releaseFront(1);
+  ++m_counters.pairs;
+}
+
+void CapturePairer::takeMasterAlone(CapturePair& out) noexcept {
+  out.master = std::move(front(0));
+  out.subordinate = PooledCapture{};
+  out.skewUs = 0;
+  releaseFront(0);
+  ++m_counters.masterAlone;
+}
+
 bool CapturePairer::pop(CapturePair& out) noexcept {
+  return m_config.policy == PairPolicy::Newest ? popNewest(out) : popEvery(out);
+}
+
+bool CapturePairer::popEvery(CapturePair& out) noexcept {
   while (m_q[0].size > 0 && m_q[1].size > 0) {
-    const std::int64_t tm = front(0).capture.deviceTimestampUs;
-    const std::int64_t ts = front(1).capture.deviceTimestampUs;
-    const std::int64_t skew = ts - (tm + m_config.subordinateDelayUs);
+    const std::int64_t skew = skewAt(0, 0);
     if (skew < -m_tolerance) {
       dropFront(1);  // the subordinate capture is older than any master capture still coming
     } else if (skew > m_tolerance) {
+      if (m_config.masterAlone) {
+        takeMasterAlone(out);  // the subordinate is ahead: this master's partner is missing
+        return true;
+      }
       dropFront(0);
     } else {
-      out.master = std::move(front(0));
-      out.subordinate = std::move(front(1));
-      out.skewUs = skew;
-      for (int d = 0; d < 2; ++d) {
-        Queue& q = m_q[d];
-        q.items[q.head] = PooledCapture{};
-        q.head = (q.head + 1) % m_config.queueDepth;
-        --q.size;
-      }
-      ++m_counters.pairs;
+      takePair(out, skew);
       return true;
     }
   }
   return false;
+}
+
+bool CapturePairer::popNewest(CapturePair& out) noexcept {
+  while (m_q[0].size > 0 && m_q[1].size > 0 && skewAt(0, 0) < -m_tolerance) dropFront(1);
+  const std::size_t nm = m_q[0].size, ns = m_q[1].size;
+  if (nm == 0) return false;
+  // The newest master with its partner here; the masters before it are skipped.
+  for (std::size_t i = nm; i-- > 0;) {
+    for (std::size_t j = 0; j < ns; ++j) {
+      const std::int64_t skew = skewAt(i, j);
+      if (std::abs(skew) > m_tolerance) continue;
+      for (std::size_t k = 0; k < i; ++k, ++m_counters.skippedPairs) releaseFront(0);
+      for (std::size_t k = 0; k < j; ++k) dropFront(1);
+      takePair(out, skew);
+      return true;
+    }
+  }
+  if (!m_config.masterAlone) return false;
+  // No pair: the newest master whose partner is known to be missing, because a later master or
+  // a later subordinate capture is already here.
+  const bool laterSub = ns > 0 && skewAt(nm - 1, ns - 1) > m_tolerance;
+  const std::size_t alone = laterSub ? nm - 1 : nm >= 2 ? nm - 2 : nm;
+  if (alone == nm) return false;
+  for (std::size_t k = 0; k < alone; ++k, ++m_counters.skippedPairs) releaseFront(0);
+  while (m_q[1].size > 0 && skewAt(0, 0) <= m_tolerance) dropFront(1);
+  takeMasterAlone(out);
+  return true;
+}
+
+bool CapturePairer::popAlone(CapturePair& out) noexcept {
+  if (m_q[0].size == 0) return false;
+  while (m_config.policy == PairPolicy::Newest && m_q[0].size > 1) {
+    releaseFront(0);
+    ++m_counters.skippedPairs;
+  }
+  takeMasterAlone(out);
+  return true;
+}
+
+std::int64_t CapturePairer::waitingMasterHostNs() const noexcept {
+  const Queue& q = m_q[0];
+  if (q.size == 0) return 0;
+  return q.items[(q.head + q.size - 1) % m_config.queueDepth].capture.hostTimestampNs;
 }
 
 void CapturePairer::clear() noexcept {

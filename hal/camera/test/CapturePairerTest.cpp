@@ -9,9 +9,10 @@ constexpr std::int64_t kPeriod = 33'333;
 constexpr std::int64_t kSubDelay = 160;
 
 struct Rig {
+  explicit Rig(PairingConfig c = {30, kSubDelay, 4}) : pairer(c) {}
   FramePool masterPool{{16, 16, 16}, 8};
   FramePool subPool{{16, 16, 16}, 8};
-  CapturePairer pairer{{30, kSubDelay, 4}};
+  CapturePairer pairer;
 
   PooledCapture make(FramePool& pool, std::int64_t t) {
     PooledCapture c;
@@ -101,6 +102,98 @@ TEST(CapturePairer, ADeadSubordinateNeverBlocksTheMasterQueue) {
   ASSERT_TRUE(r.pairer.pop(p));
   EXPECT_EQ(p.master.capture.deviceTimestampUs, 19 * kPeriod);
   r.pairer.clear();
+}
+
+PairingConfig newest() {
+  return {30, kSubDelay, 8, PairPolicy::Newest, true};
+}
+
+TEST(CapturePairer, NewestTakesTheNewestPairAndCountsTheOlderAsSkipped) {
+  Rig r(newest());
+  for (int k = 0; k < 3; ++k) {
+    r.master(k * kPeriod);
+    r.sub(k * kPeriod + kSubDelay);
+  }
+  CapturePair p;
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_FALSE(p.alone());
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 2 * kPeriod);
+  EXPECT_EQ(p.subordinate.capture.deviceTimestampUs, 2 * kPeriod + kSubDelay);
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 2u);
+  EXPECT_EQ(r.pairer.counters().unmatchedSubordinate, 2u);
+  EXPECT_FALSE(r.pairer.pop(p));
+  EXPECT_EQ(r.masterPool.inUse(), 1u);  // only the pair handed out
+  EXPECT_EQ(r.subPool.inUse(), 1u);
+}
+
+TEST(CapturePairer, NewestWaitsForAPartnerThatMayStillCome) {
+  Rig r(newest());
+  r.master(0);
+  CapturePair p;
+  EXPECT_FALSE(r.pairer.pop(p)) << "the subordinate capture is usually a few ms behind";
+  r.sub(kSubDelay);
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_FALSE(p.alone());
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 0u);
+}
+
+TEST(CapturePairer, AMasterWhosePartnerIsMissingComesOutAlone) {
+  Rig r(newest());
+  r.master(0);
+  r.master(kPeriod);  // a later master: the first one's subordinate frame is lost
+  CapturePair p;
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_TRUE(p.alone());
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 0);
+  EXPECT_FALSE(r.pairer.pop(p)) << "the newest master still waits";
+  r.sub(2 * kPeriod + kSubDelay);  // a later subordinate: the second master's partner is lost
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_TRUE(p.alone());
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, kPeriod);
+  EXPECT_EQ(r.pairer.counters().masterAlone, 2u);
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 0u);
+  r.master(2 * kPeriod);
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_FALSE(p.alone()) << "the later subordinate waited for its own master";
+}
+
+TEST(CapturePairer, PopAloneHandsOutTheNewestWaitingMaster) {
+  Rig r(newest());
+  EXPECT_EQ(r.pairer.waitingMasterHostNs(), 0);
+  CapturePair p;
+  EXPECT_FALSE(r.pairer.popAlone(p));
+  r.master(0);
+  PooledCapture c = r.make(r.masterPool, kPeriod);
+  c.capture.hostTimestampNs = 123;
+  r.pairer.pushMaster(std::move(c));
+  EXPECT_EQ(r.pairer.waitingMasterHostNs(), 123);
+  // pop() already hands out the older one (a later master is here); popAlone() the newest.
+  ASSERT_TRUE(r.pairer.popAlone(p));
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, kPeriod);
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 1u);
+  EXPECT_EQ(r.pairer.held(0), 0u);
+}
+
+TEST(CapturePairer, EveryWithMasterAloneKeepsEveryCaptureInOrder) {
+  Rig r({30, kSubDelay, 4, PairPolicy::Every, true});
+  r.master(0);
+  r.master(kPeriod);
+  r.sub(kPeriod + kSubDelay);  // the first master's partner is lost
+  CapturePair p;
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_TRUE(p.alone());
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 0);
+  ASSERT_TRUE(r.pairer.pop(p));
+  EXPECT_FALSE(p.alone());
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, kPeriod);
+  EXPECT_EQ(r.pairer.counters().unmatchedMaster, 0u);
+  r.master(2 * kPeriod);
+  r.master(3 * kPeriod);
+  ASSERT_TRUE(r.pairer.popAlone(p));  // the subordinate's stream ended: every master, in order
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 2 * kPeriod);
+  ASSERT_TRUE(r.pairer.popAlone(p));
+  EXPECT_EQ(p.master.capture.deviceTimestampUs, 3 * kPeriod);
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 0u);
 }
 
 }  // namespace

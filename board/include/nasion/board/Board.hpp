@@ -4,14 +4,29 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string_view>
 
 namespace nasion::board {
 
+// Every thread nasion starts. Firmware's thread table (nasion/firmware/Threads.hpp) names each
+// and says what runs on it; a board attaches a CPU and a priority to each, by this key.
+enum class ThreadId : std::uint8_t {
+  CaptureMaster,
+  CaptureSubordinate,
+  Track,
+  Publish,
+  Gpio,
+  SyncOut,
+  Usb,
+  Count
+};
+inline constexpr std::size_t kThreadCount = static_cast<std::size_t>(ThreadId::Count);
+
 struct CpuAssignment {
-  std::string_view thread;  // a name from firmware's thread table
-  int cpu;                  // -1: not pinned
-  int priority;             // SCHED_FIFO priority, 0: SCHED_OTHER
+  ThreadId thread;
+  int cpu;       // -1: not pinned
+  int priority;  // SCHED_FIFO priority, 0: SCHED_OTHER
 };
 
 struct BoardSpec {
@@ -24,14 +39,10 @@ struct BoardSpec {
   std::string_view interlockLine;  // output, high = pulses allowed
   std::string_view ledLine;        // status LED
   std::string_view syncLine;       // optional 30 Hz sync out to the master's Sync In; empty: none
-  std::array<CpuAssignment, 6> threads;
+  std::array<CpuAssignment, kThreadCount> threads;  // each thread once, in any order
   std::string_view ddsProfile;  // relative to board/, e.g. "raspberry-pi-5/cyclonedds.xml"
   std::string_view notes;
 };
-
-// The pipeline's threads (firmware's table must list exactly these).
-inline constexpr std::array<std::string_view, 6> kThreadNames = {
-    "capture.master", "capture.sub", "track", "publish", "gpio", "usb"};
 
 constexpr bool validate(const BoardSpec& b) {
   if (b.name.empty() || b.gpioChip.empty() || b.triggerLine.empty() || b.interlockLine.empty() ||
@@ -44,12 +55,22 @@ constexpr bool validate(const BoardSpec& b) {
       if (!lines[i].empty() && lines[i] == lines[j]) return false;  // one line, one role
     }
   }
-  for (std::size_t i = 0; i < b.threads.size(); ++i) {
-    if (b.threads[i].thread != kThreadNames[i]) return false;  // same order as the names
-    if (b.threads[i].cpu < -1 || b.threads[i].cpu >= b.cpuCount) return false;
-    if (b.threads[i].priority < 0 || b.threads[i].priority > 99) return false;
+  std::array<int, kThreadCount> seen{};
+  for (const CpuAssignment& t : b.threads) {
+    const auto id = static_cast<std::size_t>(t.thread);
+    if (id >= kThreadCount || seen[id]++ != 0) return false;  // every thread exactly once
+    if (t.cpu < -1 || t.cpu >= b.cpuCount) return false;
+    if (t.priority < 0 || t.priority > 99) return false;
   }
   return true;
+}
+
+// The board's CPU and priority for a thread (validate() guarantees it is listed).
+constexpr CpuAssignment placement(const BoardSpec& b, ThreadId id) {
+  for (const CpuAssignment& t : b.threads) {
+    if (t.thread == id) return t;
+  }
+  return {id, -1, 0};
 }
 
 // Every board nasion knows; nullptr when the name is unknown.

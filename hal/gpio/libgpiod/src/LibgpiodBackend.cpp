@@ -6,7 +6,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "nasion/hal/gpio/Gpio.hpp"
+#include "nasion/hal/gpio/Libgpiod.hpp"
 
 namespace nasion::hal::gpio {
 

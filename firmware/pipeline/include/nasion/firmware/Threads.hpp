@@ -1,6 +1,8 @@
-// Every thread the appliance starts, in one table (ARCHITECTURE.md, section 6): name, priority
-// (SCHED_FIFO when permitted, else the default policy), CPU (-1: any). Nothing else in nasion
-// starts threads; Cyclone DDS's own threads are configured by its XML profile.
+// Every thread the appliance starts, in one table keyed by board::ThreadId (ARCHITECTURE.md,
+// section 6): its name and what runs on it. The board attaches each thread's CPU and priority
+// (board/<name>/Board.hpp); startThread() applies them (SCHED_FIFO where permitted, else the
+// default policy). Nothing else in nasion starts threads; Cyclone DDS's own threads are
+// configured by its XML profile.
 #pragma once
 
 #include <array>
@@ -8,45 +10,42 @@
 #include <string_view>
 #include <thread>
 
+#include "nasion/board/Board.hpp"
+
 namespace nasion::firmware {
 
+using board::ThreadId;
+
 struct ThreadSpec {
+  ThreadId id;
   const char* name;  // at most 15 characters (pthread names)
-  int priority;      // SCHED_FIFO priority, 0 = normal
-  int cpu;           // -1: no affinity
+  const char* runs;  // the stage on it
 };
 
-enum class ThreadId : std::size_t {
-  CaptureMaster,
-  CaptureSubordinate,
-  Track,
-  Publish,
-  Gpio,
-  Usb,
-  Count
-};
-
-inline constexpr std::array<ThreadSpec, static_cast<std::size_t>(ThreadId::Count)> kThreads = {{
-    {"capture.master", 40, -1},
-    {"capture.sub", 40, -1},
-    {"track", 30, -1},
-    {"publish", 20, -1},
-    {"gpio", 50, -1},
-    {"usb", 0, -1},
+inline constexpr std::array<ThreadSpec, board::kThreadCount> kThreads = {{
+    {ThreadId::CaptureMaster, "capture.master", "CaptureStage (master device)"},
+    {ThreadId::CaptureSubordinate, "capture.sub", "CaptureStage (subordinate device)"},
+    {ThreadId::Track, "track", "PairingStage + PoseStage (the tracker, the state machine)"},
+    {ThreadId::Publish, "publish", "PublishStage (DDS, pose CSV, live view)"},
+    {ThreadId::Gpio, "gpio", "GpioStage (trigger, interlock, LED)"},
+    {ThreadId::SyncOut, "sync.out", "SyncOutput (30 Hz sync pulses to the master's Sync In)"},
+    {ThreadId::Usb, "usb", "UsbMonitorStage (Kinect hotplug)"},
 }};
 
 constexpr bool validThreadTable() {
-  for (const ThreadSpec& t : kThreads) {
-    if (std::string_view(t.name).size() > 15 || t.priority < 0 || t.priority > 99) return false;
+  for (std::size_t i = 0; i < kThreads.size(); ++i) {
+    if (static_cast<std::size_t>(kThreads[i].id) != i) return false;  // indexed by its key
+    if (std::string_view(kThreads[i].name).size() > 15) return false;
   }
   return true;
 }
-static_assert(validThreadTable(), "thread names <= 15 chars, priorities 0..99");
+static_assert(validThreadTable(), "one row per ThreadId, in order; names <= 15 chars");
 
-// Starts the thread of the table entry (names it; applies priority and CPU where permitted).
-// `placement`, when given, replaces the table's priority and CPU: a board's assignment
-// (board/<name>/Board.hpp lists the same threads in the same order).
-std::thread startThread(ThreadId id, std::function<void()> body,
-                        const ThreadSpec* placement = nullptr);
+constexpr const char* threadName(ThreadId id) {
+  return kThreads[static_cast<std::size_t>(id)].name;
+}
+
+// Starts the table's thread: names it and applies the board's CPU and priority.
+std::thread startThread(ThreadId id, const board::BoardSpec& board, std::function<void()> body);
 
 }  // namespace nasion::firmware

@@ -9,6 +9,13 @@
 // Unmatched captures are counted and dropped, never paired anyway. Timestamps that go
 // backwards or skip frames are detected per device and counted.
 //
+// Two policies: Every (each pair in order; offline tracking, a replay as fast as possible) and
+// Newest (latency wins over completeness: the newest complete pair, the older ones skipped and
+// counted; a live box and a paced replay). With masterAlone, a master whose partner is known to
+// be missing (a later subordinate capture, or a later master, is already here) comes out alone,
+// for the tracker to use degraded, instead of being dropped; popAlone() hands out a master that
+// waited too long or whose subordinate stream ended.
+//
 // Fixed capacity, no heap allocation after construction; single-threaded (the pairing stage).
 #pragma once
 
@@ -19,16 +26,21 @@
 
 namespace nasion::hal {
 
+enum class PairPolicy : std::uint8_t { Every, Newest };
+
 struct PairingConfig {
   int fps = 30;
   std::int64_t subordinateDelayUs = 0;
   std::size_t queueDepth = 4;  // captures held per device while waiting for a partner
+  PairPolicy policy = PairPolicy::Every;
+  bool masterAlone = false;  // a master without its partner comes out alone instead of dropped
 };
 
 struct CapturePair {
   PooledCapture master;
-  PooledCapture subordinate;
-  std::int64_t skewUs = 0;  // subordinate time - (master time + delay)
+  PooledCapture subordinate;  // empty (no frame) for a master alone
+  std::int64_t skewUs = 0;    // subordinate time - (master time + delay)
+  bool alone() const noexcept { return !subordinate.frame; }
 };
 
 struct PairingCounters {
@@ -39,6 +51,8 @@ struct PairingCounters {
   std::uint64_t backwardsSubordinate = 0;
   std::uint64_t skippedMaster = 0;  // frames missing between consecutive captures
   std::uint64_t skippedSubordinate = 0;
+  std::uint64_t masterAlone = 0;   // masters handed out without a partner (masterAlone)
+  std::uint64_t skippedPairs = 0;  // older masters passed over for a newer pair (Newest)
 };
 
 class CapturePairer {
@@ -47,8 +61,16 @@ class CapturePairer {
 
   void pushMaster(PooledCapture&& c) noexcept { push(0, std::move(c)); }
   void pushSubordinate(PooledCapture&& c) noexcept { push(1, std::move(c)); }
-  // The oldest matched pair, if any.
+  // The next pair by the policy (or a master alone whose partner is missing), if any.
   bool pop(CapturePair& out) noexcept;
+  // A waiting master alone, because its partner took too long or the subordinate's stream
+  // ended: the oldest (Every), or the newest with the older ones skipped (Newest). False when no
+  // master waits.
+  bool popAlone(CapturePair& out) noexcept;
+  // Host arrival time of the newest waiting master (0 when none waits).
+  std::int64_t waitingMasterHostNs() const noexcept;
+  std::size_t held(int device) const noexcept { return m_q[device].size; }
+  bool full(int device) const noexcept { return m_q[device].size == m_config.queueDepth; }
   // Drops everything held (e.g. on a device reset); counted as unmatched.
   void clear() noexcept;
 
@@ -64,7 +86,14 @@ class CapturePairer {
   };
   void push(int device, PooledCapture&& c) noexcept;
   void dropFront(int device) noexcept;
+  void releaseFront(int device) noexcept;
   PooledCapture& front(int device) noexcept;
+  PooledCapture& at(int device, std::size_t i) noexcept;
+  std::int64_t skewAt(std::size_t master, std::size_t sub) noexcept;
+  bool popEvery(CapturePair& out) noexcept;
+  bool popNewest(CapturePair& out) noexcept;
+  void takeMasterAlone(CapturePair& out) noexcept;
+  void takePair(CapturePair& out, std::int64_t skew) noexcept;
 
   PairingConfig m_config;
   std::int64_t m_tolerance;

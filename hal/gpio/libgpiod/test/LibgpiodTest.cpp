@@ -4,7 +4,7 @@
 #include <unistd.h>
 
 #include "nasion/hal/gpio/Gpio.hpp"
-#include "nasion/hal/gpio/Sim.hpp"
+#include "nasion/hal/gpio/Libgpiod.hpp"
 
 namespace nasion::hal::gpio {
 namespace {
@@ -17,6 +17,12 @@ TEST(Libgpiod, AMissingChipIsAClearError) {
       << b.error().message;
 }
 
+TEST(Libgpiod, TheFactoryOpensTheNamedChip) {
+  const auto b = openBackend(BackendKind::Libgpiod, "gpiochip-does-not-exist", {});
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().message.find("gpiochip-does-not-exist"), std::string::npos);
+}
+
 TEST(Libgpiod, AMissingLineIsAClearError) {
   if (access("/dev/gpiochip0", F_OK) != 0) GTEST_SKIP() << "no /dev/gpiochip0 on this machine";
   auto b = openLibgpiod("gpiochip0");
@@ -25,30 +31,6 @@ TEST(Libgpiod, AMissingLineIsAClearError) {
   ASSERT_FALSE(line.ok());
   EXPECT_NE(line.error().message.find("line 'NASION_NO_SUCH_LINE': no such line"),
             std::string::npos);
-}
-
-TEST(SimBackend, LinesExistByName) {
-  SimBackend sim({"TMS_TRIGGER", "INTERLOCK"});
-  EXPECT_TRUE(sim.requestInput("TMS_TRIGGER", Edge::Rising).ok());
-  auto out = sim.requestOutput("INTERLOCK");
-  ASSERT_TRUE(out.ok());
-  EXPECT_FALSE((*out)->level());  // outputs start low
-  EXPECT_NE(sim.output("INTERLOCK"), nullptr);
-  const auto missing = sim.requestOutput("LED");
-  ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.error().message.find("'LED'"), std::string::npos);
-}
-
-TEST(SimBackend, AReleasedOutputIsDrivenLowAndStaysInspectable) {
-  SimBackend sim({"INTERLOCK"});
-  {
-    auto out = sim.requestOutput("INTERLOCK");
-    ASSERT_TRUE(out.ok());
-    ASSERT_TRUE((*out)->set(true));
-    EXPECT_TRUE(sim.output("INTERLOCK")->level());
-  }
-  ASSERT_NE(sim.output("INTERLOCK"), nullptr);
-  EXPECT_FALSE(sim.output("INTERLOCK")->level());
 }
 
 }  // namespace

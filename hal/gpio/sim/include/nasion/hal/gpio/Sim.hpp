@@ -11,12 +11,12 @@
 
 namespace nasion::hal::gpio {
 
-class SimInput final : public InputLine {
+class SimInput final : public InputLine, public EdgeSink {
  public:
   explicit SimInput(std::size_t capacity = 4096) : m_events(capacity) {}
   // Queues an edge as the kernel would; beyond the capacity the newest are dropped and counted
   // (the kernel's line event FIFO behaves the same way).
-  void inject(const EdgeEvent& e) noexcept;
+  void inject(const EdgeEvent& e) noexcept override;
   std::size_t read(std::span<EdgeEvent> out) noexcept override;
   int fd() const noexcept override { return -1; }
   std::uint64_t overflowed() const noexcept { return m_overflow; }
@@ -54,6 +54,7 @@ class SimBackend final : public Backend {
   core::Expected<std::unique_ptr<InputLine>> requestInput(const std::string& line,
                                                           Edge edge) override;
   core::Expected<std::unique_ptr<OutputLine>> requestOutput(const std::string& line) override;
+  EdgeSink* edgeSink(const std::string& line) noexcept override { return input(line); }
   SimInput* input(const std::string& line) const;
   SimOutput* output(const std::string& line) const;
 

@@ -1,0 +1,98 @@
+#include "nasion/firmware/GpioStage.hpp"
+
+#include <poll.h>
+
+#include <chrono>
+#include <thread>
+
+namespace nasion::firmware {
+
+hal::gpio::LedState ledFor(PipelineState s) noexcept {
+  switch (s) {
+    case PipelineState::Tracking:
+      return hal::gpio::LedState::Tracking;
+    case PipelineState::Degraded:
+    case PipelineState::Coasting:
+      return hal::gpio::LedState::Degraded;
+    case PipelineState::Fault:
+      return hal::gpio::LedState::Fault;
+    default:
+      return hal::gpio::LedState::Lost;
+  }
+}
+
+GpioStage::GpioStage(GpioQueue& in, TriggerStage& triggers, const GpioLines& lines,
+                     const GpioStageConfig& config)
+    : m_in(in),
+      m_triggers(triggers),
+      m_lines(lines),
+      m_config(config),
+      m_interlock(config.interlock) {}
+
+void GpioStage::run(const std::atomic<bool>& producerDone) noexcept {
+  m_lastNs = monotonicNs();
+  pollfd pfd{m_lines.trigger ? m_lines.trigger->fd() : -1, POLLIN, 0};
+  while (true) {
+    m_heartbeat.beat();
+    step(monotonicNs());
+    if (producerDone.load() && m_in.size() == 0) break;
+    if (pfd.fd >= 0) {
+      (void)::poll(&pfd, 1, 1);
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  finish();
+  m_heartbeat.finish();
+}
+
+void GpioStage::takePoses(std::int64_t nowNs) noexcept {
+  GpioPose g;
+  while (m_in.pop(g)) {
+    m_clock.add(g.deviceUs, g.hostNs);
+    m_history.add(g.deviceUs, g.pose, g.valid);
+    m_interlock.onPose(nowNs, g.pose, g.valid);
+    m_state = g.state;
+    if (m_state == PipelineState::Lost || m_state == PipelineState::Acquire) m_checked = false;
+    if (m_config.targetCheck == TargetCheck::OnTracking && !m_checked && g.valid &&
+        m_state == PipelineState::Tracking) {
+      m_interlock.targetCheck();
+      m_checked = true;
+    }
+  }
+}
+
+void GpioStage::drive(std::int64_t nowNs) noexcept {
+  if (m_lines.interlock) {
+    const bool before = m_lines.interlock->level();
+    m_interlock.apply(*m_lines.interlock, nowNs);
+    if (before) m_highNs.fetch_add(nowNs - m_lastNs);
+    if (!before && m_lines.interlock->level()) m_rises.fetch_add(1);
+  }
+  if (m_lines.led) (void)m_lines.led->set(hal::gpio::ledLevel(ledFor(m_state), nowNs));
+  m_lastNs = nowNs;
+}
+
+void GpioStage::step(std::int64_t nowNs) noexcept {
+  takePoses(nowNs);
+  if (m_fault.load()) {
+    m_interlock.fault();
+    m_state = PipelineState::Fault;
+  }
+  if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);
+  drive(nowNs);
+}
+
+void GpioStage::finish() noexcept {
+  // No pulse is dropped, even at shutdown: the edges still on the line, then every waiting pulse.
+  if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, monotonicNs(), 0);
+  m_triggers.flush(m_clock, m_history);
+  if (m_lines.interlock) (void)m_lines.interlock->set(false);
+  if (m_lines.led) (void)m_lines.led->set(false);
+}
+
+GpioStageCounters GpioStage::counters() const noexcept {
+  return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9};
+}
+
+}  // namespace nasion::firmware

@@ -1,0 +1,107 @@
+#include "nasion/firmware/PoseStage.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace nasion::firmware {
+
+comms::TrackingStatus statusFor(PipelineState s, std::uint8_t degraded) noexcept {
+  switch (s) {
+    case PipelineState::Tracking:
+      return comms::TrackingStatus::Tracking;
+    case PipelineState::Coasting:
+      return comms::TrackingStatus::Coasting;
+    case PipelineState::Degraded:
+      if (degraded & track::kLandmarksUnusable) return comms::TrackingStatus::DegradedDepthOnly;
+      if (degraded & (track::kMasterColorMissing | track::kSubordinateColorMissing))
+        return comms::TrackingStatus::DegradedMonocular;
+      return comms::TrackingStatus::DegradedStereoOnly;
+    case PipelineState::Fault:
+      return comms::TrackingStatus::Fault;
+    case PipelineState::Lost:
+      return comms::TrackingStatus::Lost;
+    default:
+      return comms::TrackingStatus::Init;
+  }
+}
+
+comms::TrackingMethod methodFor(track::Method m) noexcept {
+  switch (m) {
+    case track::Method::Fused:
+      return comms::TrackingMethod::Fused;
+    case track::Method::Stereo:
+    case track::Method::StereoPhm:
+      return comms::TrackingMethod::Stereo;
+    case track::Method::DepthPhm:
+      return comms::TrackingMethod::Depth;
+    case track::Method::Mono:
+    case track::Method::MonoPhm:
+      return comms::TrackingMethod::Monocular;
+    case track::Method::Marle:
+      return comms::TrackingMethod::Marle;
+  }
+  return comms::TrackingMethod::None;
+}
+
+void PoseStage::run(const std::atomic<bool>& stop) noexcept {
+  hal::CapturePair work;
+  while (!stop.load()) {
+    if (m_config.stallAfter == 0 || m_seq < m_config.stallAfter) m_heartbeat.beat();
+    const PairingOutcome o = m_pairing.next(work, monotonicNs());
+    countSkips();
+    if (o == PairingOutcome::Ended) break;
+    if (o == PairingOutcome::Work) {
+      process(work);
+    } else {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+  m_heartbeat.finish();
+}
+
+void PoseStage::countSkips() noexcept {
+  const std::uint64_t skips = m_pairing.counters().skippedPairs;
+  if (skips == m_skipsSeen) return;
+  (m_detected ? m_skippedAcq : m_skippedTrk).fetch_add(skips - m_skipsSeen);
+  m_skipsSeen = skips;
+}
+
+void PoseStage::process(hal::CapturePair& work) noexcept {
+  hal::PooledCapture& m = work.master;
+  hal::PooledCapture* s = work.alone() ? nullptr : &work.subordinate;
+  // Latency runs from when the pair was complete (the later of its two captures): the tracker
+  // cannot start before both images exist.
+  const std::int64_t pairNs = s ? std::max(m.capture.hostTimestampNs, s->capture.hostTimestampNs)
+                                : m.capture.hostTimestampNs;
+  StageTimes times;
+  const track::TrackResult r = m_track.process(&m.capture, s ? &s->capture : nullptr, &times);
+  m_stats.recordStages(m_seq, times.decodeMs, times.trackMs,
+                       static_cast<double>(monotonicNs() - pairNs) * 1e-6);
+  m_detected = r.outcome == track::Outcome::Acquired || r.outcome == track::Outcome::NoFace;
+  PoseOut p;
+  p.transition = m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded});
+  p.pose.captureSequence = m_seq++;
+  p.pose.deviceTimeUs = m.capture.deviceTimestampUs;
+  p.pose.hostMonotonicNs = m.capture.hostTimestampNs;
+  p.pose.valid = r.valid;
+  p.pose.status = statusFor(m_states.state(), r.degraded);
+  p.pose.method = methodFor(m_config.method);
+  p.pose.ref_T_head = r.ref_T_head;
+  p.pose.covariance = r.covariance;
+  p.pose.landmarkRmsPx = static_cast<float>(r.quality.reprojRmsPx);
+  p.pose.icpRmsMm = static_cast<float>(r.quality.icpRmsMm);
+  p.pose.inlierRatio = static_cast<float>(r.quality.inlierRatio);
+  p.captureNs = pairNs;
+  p.state = m_states.state();
+  p.reason = m_states.reason();
+  if (!m_out.tryPush(p)) m_publishDrops.fetch_add(1);
+  m.frame.reset();
+  if (s) s->frame.reset();
+}
+
+PoseStageCounters PoseStage::counters() const noexcept {
+  return {m_skippedAcq.load(), m_skippedTrk.load(), m_publishDrops.load()};
+}
+
+}  // namespace nasion::firmware

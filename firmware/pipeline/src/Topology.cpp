@@ -1,0 +1,59 @@
+#include "nasion/firmware/Topology.hpp"
+
+namespace nasion::firmware {
+
+Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t startNs)
+    : clock(c.capture.fast, startNs),
+      capture{{*p.sources[0], captureQueues[0], clock, c.capture, p.replayedTriggers},
+              {*p.sources[1], captureQueues[1], clock, c.capture, nullptr}},
+      pairing(captureQueues[0], captureQueues[1], capture[0].heartbeat(), capture[1].heartbeat(),
+              c.pairing),
+      pose(pairing, *p.track, *p.states, poses, stats, c.pose),
+      publish(poses, gpioPoses, *p.publisher, stats, clock,
+              {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, p.triggers}, c.publish,
+              c.onPose),
+      gpio(gpioPoses, *p.triggers, p.lines, c.gpio),
+      watchdog(c.stallNs),
+      m_parts(p) {
+  if (p.syncLine != nullptr)
+    m_sync = std::make_unique<SyncOutput>(*p.syncLine, p.syncTrain, *p.board);
+  watchdog.watch(capture[0].heartbeat(), "capture.master stage stalled");
+  watchdog.watch(capture[1].heartbeat(), "capture.sub stage stalled");
+  watchdog.watch(pose.heartbeat(), "track stage stalled");
+  watchdog.watch(publish.heartbeat(), "publish stage stalled");
+  watchdog.watch(gpio.heartbeat(), kGpioStalled);
+}
+
+Topology::~Topology() {
+  requestStop();
+  join();
+}
+
+void Topology::start() {
+  const board::BoardSpec& b = *m_parts.board;
+  const auto thread = [&](ThreadId id, std::function<void()> body) {
+    m_threads[static_cast<std::size_t>(id)] = startThread(id, b, std::move(body));
+  };
+  thread(ThreadId::CaptureMaster, [this] { capture[0].run(m_stop); });
+  thread(ThreadId::CaptureSubordinate, [this] { capture[1].run(m_stop); });
+  thread(ThreadId::Track, [this] {
+    pose.run(m_stop);
+    m_trackDone.store(true);
+  });
+  thread(ThreadId::Publish, [this] {
+    publish.run(m_trackDone);
+    m_publishDone.store(true);
+  });
+  thread(ThreadId::Gpio, [this] { gpio.run(m_publishDone); });
+  if (m_sync) m_sync->start();  // ThreadId::SyncOut, started by SyncOutput itself
+  watchdog.start(monotonicNs());
+}
+
+void Topology::join() {
+  for (std::thread& t : m_threads) {
+    if (t.joinable()) t.join();
+  }
+  if (m_sync) m_sync->stop();
+}
+
+}  // namespace nasion::firmware

@@ -1,0 +1,31 @@
+// The one place a capture backend is chosen: a recording played back, or a live Azure Kinect
+// (hal/camera/k4a, where the Azure Kinect SDK is present). Callers see only CaptureSource.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "nasion/hal/camera/CaptureSource.hpp"
+#include "nasion/tracking/core/Expected.hpp"
+
+namespace nasion::hal {
+
+enum class SourceKind : std::uint8_t { Recorded, Live };
+
+struct SourceSpec {
+  SourceKind kind = SourceKind::Recorded;
+  std::string path;           // Recorded: the .mkv file
+  std::string serial;         // Live: the device's serial number (empty: the first one)
+  DeviceConfig config;        // Live: the modes to start
+  std::size_t poolDepth = 4;  // capture buffers the source owns
+};
+
+// Opens the source; errors name the file or device. A live source where the backend is not
+// built says so and what to do instead.
+core::Expected<std::unique_ptr<CaptureSource>> openCaptureSource(const SourceSpec& spec);
+
+// Whether live devices can be opened by this build.
+bool liveCapturesAvailable() noexcept;
+
+}  // namespace nasion::hal

@@ -1,0 +1,43 @@
+#include "nasion/hal/camera/OpenSource.hpp"
+
+#include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#if NASION_HAVE_K4A
+#include "nasion/hal/camera/k4a/K4aSource.hpp"
+#endif
+
+namespace nasion::hal {
+
+namespace {
+
+core::Expected<std::unique_ptr<CaptureSource>> openLive(const SourceSpec& spec) {
+#if NASION_HAVE_K4A
+  K4aSourceOptions o;
+  o.serial = spec.serial;
+  o.config = spec.config;
+  o.poolDepth = spec.poolDepth;
+  auto s = K4aSource::open(o);
+  if (!s.ok()) return s.error();
+  return std::unique_ptr<CaptureSource>(std::move(s.value()));
+#else
+  return core::makeError("camera " + (spec.serial.empty() ? std::string("(first)") : spec.serial) +
+                         ": live devices need the Azure Kinect SDK (libk4a), which this build "
+                         "does not have; replay a recording instead");
+#endif
+}
+
+}  // namespace
+
+bool liveCapturesAvailable() noexcept {
+  return NASION_HAVE_K4A != 0;
+}
+
+core::Expected<std::unique_ptr<CaptureSource>> openCaptureSource(const SourceSpec& spec) {
+  if (spec.kind == SourceKind::Live) return openLive(spec);
+  RecordedSourceOptions o;
+  o.poolDepth = spec.poolDepth;
+  auto s = RecordedSource::open(spec.path, o);
+  if (!s.ok()) return s.error();
+  return std::unique_ptr<CaptureSource>(std::move(s.value()));
+}
+
+}  // namespace nasion::hal
