@@ -58,6 +58,8 @@ struct Parts {
   hal::gpio::EdgeSink* replayedTriggers = nullptr;
   std::unique_ptr<hal::gpio::PulseLog> pulseLog;
   std::unique_ptr<TriggerStage> triggers;
+  std::unique_ptr<hal::usb::KinectMonitor> usb;  // live only
+  std::unique_ptr<hal::gpio::OutputLine> sync;    // live only, where the board has a sync line
   std::FILE* csv = nullptr;
   ~Parts() {
     if (csv) std::fclose(csv);
@@ -159,6 +161,20 @@ core::Status openOutputs(const ApplianceConfig& cfg, Parts& p) {
   return core::Ok{};
 }
 
+// Live devices only: the USB monitor and, where the board has the line, the sync output.
+core::Status openLive(const ApplianceConfig& cfg, Parts& p) {
+  if (!cfg.input.replayDir.empty()) return core::Ok{};
+  auto m = hal::usb::KinectMonitor::create();
+  if (!m.ok()) return m.error();
+  p.usb = std::move(m.value());
+  if (p.gpio != nullptr && !p.board->syncLine.empty()) {
+    auto l = p.gpio->requestOutput(std::string(p.board->syncLine));
+    if (!l.ok()) return l.error();
+    p.sync = std::move(l.value());
+  }
+  return core::Ok{};
+}
+
 core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, StateMachine& sm,
                   Parts& p) {
   if (core::Status s = validate(cfg); !s.ok()) return s;
@@ -169,11 +185,12 @@ core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, State
   if (core::Status s = openPublisher(cfg, p); !s.ok()) return s;
   if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok()) return s;
   if (core::Status s = openOutputs(cfg, p); !s.ok()) return s;
+  if (core::Status s = openLive(cfg, p); !s.ok()) return s;
   sm.devicesReady();
   return core::Ok{};
 }
 
-TopologyParts topologyParts(Parts& p, StateMachine& sm) {
+TopologyParts topologyParts(const ApplianceConfig& cfg, Parts& p, StateMachine& sm) {
   TopologyParts t;
   t.board = p.board;
   t.sources[0] = p.sources[0].get();
@@ -184,6 +201,11 @@ TopologyParts topologyParts(Parts& p, StateMachine& sm) {
   t.publisher = p.publisher.get();
   t.triggers = p.triggers.get();
   t.lines = {p.trigger.get(), p.interlock.get(), p.led.get()};
+  t.syncLine = p.sync.get();
+  t.syncTrain.periodNs = 1'000'000'000 / p.sources[0]->info().config.fps;
+  t.usb = p.usb.get();
+  t.serials[0] = cfg.input.masterSerial;
+  t.serials[1] = cfg.input.subordinateSerial;
   return t;
 }
 
@@ -294,7 +316,7 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   const std::int64_t startNs = monotonicNs();
   const double cpu0 = cpuSeconds();
   ApplianceReport report;
-  Topology top(topologyParts(parts, sm), topologyConfig(cfg, hooks, parts), startNs);
+  Topology top(topologyParts(cfg, parts, sm), topologyConfig(cfg, hooks, parts), startNs);
   top.start();
   sdNotify("READY=1");
   supervise(top, sm, parts.interlock.get(), stop, report);

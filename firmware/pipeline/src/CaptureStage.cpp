@@ -50,6 +50,7 @@ bool CaptureStage::pastDuration(std::int64_t deviceUs, std::int64_t t0) const no
 
 void CaptureStage::waitUntil(std::int64_t dueNs, const std::atomic<bool>& stop) noexcept {
   for (std::int64_t now = monotonicNs(); !stop.load() && now < dueNs; now = monotonicNs()) {
+    m_heartbeat.beat();  // waiting for the recorded time (a gap in the recording) is not a stall
     const timespec ts{0, std::min<long>(2'000'000, static_cast<long>(dueNs - now))};
     nanosleep(&ts, nullptr);
   }

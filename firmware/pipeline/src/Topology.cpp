@@ -13,6 +13,7 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
               {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, p.triggers}, c.publish,
               c.onPose),
       gpio(gpioPoses, *p.triggers, p.lines, c.gpio),
+      usb(p.serials[0], p.serials[1]),
       watchdog(c.stallNs),
       m_parts(p) {
   if (p.syncLine != nullptr)
@@ -45,6 +46,7 @@ void Topology::start() {
     m_publishDone.store(true);
   });
   thread(ThreadId::Gpio, [this] { gpio.run(m_publishDone); });
+  if (m_parts.usb != nullptr) thread(ThreadId::Usb, [this] { usb.run(*m_parts.usb, m_stop); });
   if (m_sync) m_sync->start();  // ThreadId::SyncOut, started by SyncOutput itself
   watchdog.start(monotonicNs());
 }

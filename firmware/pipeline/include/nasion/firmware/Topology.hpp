@@ -8,7 +8,8 @@
 //   publish         PublishStage ◄─────────────────────────┘   (DDS, pose CSV, live view)
 //                        │ GpioQueue
 //   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED)
-//   sync.out        SyncOutput (only where the board has a sync line and the config enables it)
+//   sync.out        SyncOutput (live, where the board has a sync line)
+//   usb             UsbMonitorStage (live: Kinect hotplug)
 //   main thread     Watchdog over every heartbeat above
 #pragma once
 
@@ -24,6 +25,7 @@
 #include "nasion/firmware/RunStats.hpp"
 #include "nasion/firmware/SyncOutput.hpp"
 #include "nasion/firmware/Threads.hpp"
+#include "nasion/firmware/UsbMonitorStage.hpp"
 #include "nasion/firmware/Watchdog.hpp"
 
 namespace nasion::firmware {
@@ -40,6 +42,8 @@ struct TopologyParts {
   GpioLines lines;
   hal::gpio::OutputLine* syncLine = nullptr;  // nullptr: no sync output
   hal::gpio::SyncPulseTrain syncTrain;
+  hal::usb::KinectMonitor* usb = nullptr;  // nullptr: no USB devices to follow (a replay)
+  std::string serials[2];                  // the roles' serials (empty: the first units seen)
 };
 
 struct TopologyConfig {
@@ -79,6 +83,7 @@ class Topology {
   PoseStage pose;
   PublishStage publish;
   GpioStage gpio;
+  UsbMonitorStage usb;
   SyncOutput* sync() noexcept { return m_sync.get(); }
   Watchdog watchdog;
 

@@ -63,7 +63,7 @@ core::Expected<RolesAssigned> assignRoles(const std::vector<KinectUnit>& units,
                                           const std::string& subordinateSerial);
 
 struct UnitChange {
-  enum class Kind : std::uint8_t { Added, Removed } kind;
+  enum class Kind : std::uint8_t { Added, Removed } kind = Kind::Added;
   KinectUnit unit;
 };
 
