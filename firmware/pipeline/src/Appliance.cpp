@@ -43,6 +43,10 @@ hal::gpio::BackendKind backendKind(GpioBackendKind k) noexcept {
   return hal::gpio::BackendKind::None;
 }
 
+// Capture buffers per device: 8 queued (a detection frame's worth at 30 Hz), 2 held by the pairer,
+// 1 being tracked, 1 being read.
+constexpr std::size_t kPoolDepth = 12;
+
 // Everything BOOT makes, owned for the run.
 struct Parts {
   const board::BoardSpec* board = nullptr;
@@ -59,7 +63,7 @@ struct Parts {
   std::unique_ptr<hal::gpio::PulseLog> pulseLog;
   std::unique_ptr<TriggerStage> triggers;
   std::unique_ptr<hal::usb::KinectMonitor> usb;  // live only
-  std::unique_ptr<hal::gpio::OutputLine> sync;    // live only, where the board has a sync line
+  std::unique_ptr<hal::gpio::OutputLine> sync;   // live only, where the board has a sync line
   std::FILE* csv = nullptr;
   ~Parts() {
     if (csv) std::fclose(csv);
@@ -75,7 +79,7 @@ core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
     spec.kind = dir.empty() ? hal::SourceKind::Live : hal::SourceKind::Recorded;
     spec.path = paths[d];
     spec.serial = d == 0 ? cfg.input.masterSerial : cfg.input.subordinateSerial;
-    spec.poolDepth = 12;  // 8 queued (a detection frame's worth at 30 Hz), 2 being paired, 2 spare
+    spec.poolDepth = kPoolDepth;
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);
     p.sources[d] = std::move(s.value());
@@ -216,6 +220,9 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   t.pairing.fps = p.sources[0]->info().config.fps;
   t.pairing.subordinateDelayUs = p.sources[1]->info().config.subordinateDelayOffMasterUs;
   t.pairing.fast = cfg.input.fast;
+  // Of a device's kPoolDepth buffers: the queue's 8, the pair being tracked and the one being
+  // read; the pairer holds the rest. As fast as possible, a full pool would drop a capture.
+  t.pairing.holdPerDevice = kPoolDepth - CaptureQueue::capacity() - 2;
   t.pose = {cfg.tracker.method, hooks.stallTrackAfter};
   t.publish = {cfg.liveView, p.csv};
   t.gpio.interlock = cfg.gpio.interlock;

@@ -37,7 +37,14 @@ void CapturePairer::push(int device, PooledCapture&& c) noexcept {
   }
   q.haveLast = true;
   q.last = t;
-  if (q.size == m_config.queueDepth) dropFront(device);  // its partner never came
+  if (q.size == m_config.queueDepth) {
+    if (m_config.policy == PairPolicy::Newest && device == 0) {
+      releaseFront(0);  // a newer master is here: the oldest is skipped, as pop() would
+      ++m_counters.skippedPairs;
+    } else {
+      dropFront(device);  // its partner never came
+    }
+  }
   q.items[(q.head + q.size) % m_config.queueDepth] = std::move(c);
   ++q.size;
 }

@@ -126,6 +126,14 @@ TEST(CapturePairer, NewestTakesTheNewestPairAndCountsTheOlderAsSkipped) {
   EXPECT_EQ(r.subPool.inUse(), 1u);
 }
 
+TEST(CapturePairer, NewestSkipsTheOldestMasterWhenItHoldsNoMore) {
+  Rig r({30, kSubDelay, 2, PairPolicy::Newest, true});
+  for (int k = 0; k < 5; ++k) r.master(k * kPeriod);
+  EXPECT_EQ(r.pairer.held(0), 2u);
+  EXPECT_EQ(r.pairer.counters().skippedPairs, 3u) << "skipped, as a newer pair would skip them";
+  EXPECT_EQ(r.pairer.counters().unmatchedMaster, 0u);
+}
+
 TEST(CapturePairer, NewestWaitsForAPartnerThatMayStillCome) {
   Rig r(newest());
   r.master(0);

@@ -15,8 +15,8 @@ namespace nasion::firmware {
 struct PairingStageConfig {
   int fps = 30;
   std::int64_t subordinateDelayUs = 0;
-  bool fast = false;               // every capture in order, none skipped
-  std::size_t holdPerDevice = 12;  // captures held while waiting for a partner (the pool depth)
+  bool fast = false;              // every capture in order, none skipped
+  std::size_t holdPerDevice = 2;  // captures held per device while waiting for a partner
 };
 
 enum class PairingOutcome : std::uint8_t { Work, Idle, Ended };
