@@ -36,6 +36,15 @@ bool isLevel1(std::uint32_t id) {
          id == kInfo || id == kSeekHead || id == kChapters;
 }
 
+// The level-1 elements whose first copy is parsed (index into a seen[] array), or -1.
+int metadataSlot(std::uint32_t i) {
+  return i == id::kInfo          ? 0
+         : i == id::kTracks      ? 1
+         : i == id::kAttachments ? 2
+         : i == id::kTags        ? 3
+                                 : -1;
+}
+
 std::uint64_t beUint(const std::uint8_t* p, std::size_t n) {
   std::uint64_t v = 0;
   for (std::size_t i = 0; i < n; ++i) v = (v << 8) | p[i];
@@ -202,6 +211,239 @@ struct ReaderParsing {
     while (!s.empty() && s.back() == '\0') s.pop_back();  // EBML strings may be NUL-padded
     return s;
   }
+
+  // The EBML header: DocType matroska, DocTypeReadVersion at most 2 (what the SDK reads).
+  Status ebmlHeader(const MkvReader::Element& head) {
+    std::string docType;
+    std::uint64_t readVersion = 1;
+    Status s = children(head, "EBML header", [&](const MkvReader::Element& c) -> Status {
+      if (c.id == id::kDocType) {
+        auto v = str(c);
+        if (!v.ok()) return v.error();
+        docType = *v;
+      } else if (c.id == id::kDocTypeReadVersion) {
+        auto v = uint(c);
+        if (!v.ok()) return v.error();
+        readVersion = *v;
+      }
+      return Ok{};
+    });
+    if (!s.ok()) return s;
+    if (docType != "matroska")
+      return fail(head.offset, "DocType is '" + docType + "', not matroska");
+    if (readVersion > 2) {
+      return fail(head.offset, "DocTypeReadVersion " + std::to_string(readVersion) + " > 2");
+    }
+    return Ok{};
+  }
+
+  // A SeekHead: the file offsets of the metadata elements it points to (Info, Tracks, Attachments,
+  // Tags), which may lie past the first cluster.
+  Status seekHead(const MkvReader::Element& e, std::vector<std::uint64_t>& seekTargets) {
+    return children(e, "SeekHead", [&](const MkvReader::Element& seek) -> Status {
+      if (seek.id != 0x4DBB) return Ok{};
+      std::uint32_t target = 0;
+      std::uint64_t where = 0;
+      Status cs = children(seek, "Seek", [&](const MkvReader::Element& f) -> Status {
+        if (f.id == 0x53AB && f.size <= 4) {  // SeekID
+          std::uint8_t b[4];
+          if (!r.readBytes(f.dataOffset, b, f.size)) return fail(f.offset, "unreadable SeekID");
+          target = static_cast<std::uint32_t>(beUint(b, f.size));
+        } else if (f.id == 0x53AC) {  // SeekPosition
+          auto v = uint(f);
+          if (!v.ok()) return v.error();
+          where = *v;
+        }
+        return Ok{};
+      });
+      if (!cs.ok()) return cs;
+      if (metadataSlot(target) >= 0) seekTargets.push_back(r.m_segmentData + where);
+      return Ok{};
+    });
+  }
+
+  Status info(const MkvReader::Element& e) {
+    return children(e, "Info", [&](const MkvReader::Element& c) -> Status {
+      if (c.id == id::kTimecodeScale) {
+        auto v = uint(c);
+        if (!v.ok()) return v.error();
+        if (*v == 0) return fail(c.offset, "TimecodeScale is 0");
+        r.m_timecodeScaleNs = *v;
+      } else if (c.id == id::kDuration) {
+        auto v = flt(c);
+        if (!v.ok()) return v.error();
+        r.m_info.durationUs = *v;
+      }
+      return Ok{};
+    });
+  }
+
+  Status video(const MkvReader::Element& c, TrackInfo& t) {
+    return children(c, "Video", [&](const MkvReader::Element& v) -> Status {
+      if (v.id != id::kPixelWidth && v.id != id::kPixelHeight) return Ok{};
+      auto n = uint(v);
+      if (!n.ok()) return n.error();
+      if (*n > 65536) return fail(v.offset, "pixel size " + std::to_string(*n));
+      (v.id == id::kPixelWidth ? t.pixelWidth : t.pixelHeight) = static_cast<int>(*n);
+      return Ok{};
+    });
+  }
+
+  Status trackEntryField(const MkvReader::Element& c, TrackInfo& t) {
+    switch (c.id) {
+      case id::kTrackNumber:
+      case id::kTrackUid:
+      case id::kTrackType:
+      case id::kDefaultDuration: {
+        auto v = uint(c);
+        if (!v.ok()) return v.error();
+        if (c.id == id::kTrackNumber) t.number = *v;
+        if (c.id == id::kTrackUid) t.uid = *v;
+        if (c.id == id::kTrackType) t.type = static_cast<std::uint8_t>(*v);
+        if (c.id == id::kDefaultDuration) t.defaultDurationNs = *v;
+        return Ok{};
+      }
+      case id::kTrackName:
+      case id::kCodecId: {
+        auto v = str(c);
+        if (!v.ok()) return v.error();
+        (c.id == id::kTrackName ? t.name : t.codecId) = *v;
+        return Ok{};
+      }
+      case id::kCodecPrivate: {
+        if (c.size > 1 << 20) return fail(c.offset, "CodecPrivate too large");
+        t.codecPrivate.resize(c.size);
+        if (!r.readBytes(c.dataOffset, t.codecPrivate.data(), c.size)) {
+          return fail(c.offset, "unreadable CodecPrivate");
+        }
+        return Ok{};
+      }
+      case id::kVideo:
+        return video(c, t);
+      default:
+        return Ok{};
+    }
+  }
+
+  Status tracks(const MkvReader::Element& e) {
+    return children(e, "Tracks", [&](const MkvReader::Element& te) -> Status {
+      if (te.id != id::kTrackEntry) return Ok{};
+      TrackInfo t;
+      Status s = children(te, "TrackEntry",
+                          [&](const MkvReader::Element& c) { return trackEntryField(c, t); });
+      if (!s.ok()) return s;
+      if (t.number == 0) return fail(te.offset, "TrackEntry without TrackNumber");
+      r.m_info.tracks.push_back(std::move(t));
+      return Ok{};
+    });
+  }
+
+  Status targets(const MkvReader::Element& c, TagInfo& target) {
+    return children(c, "Targets", [&](const MkvReader::Element& t) -> Status {
+      if (t.id == id::kTargetType) {
+        auto v = str(t);
+        if (!v.ok()) return v.error();
+        target.targetType = *v;
+      } else if (t.id == id::kTagTrackUid || t.id == id::kTagAttachmentUid) {
+        auto v = uint(t);
+        if (!v.ok()) return v.error();
+        (t.id == id::kTagTrackUid ? target.trackUid : target.attachmentUid) = *v;
+      }
+      return Ok{};
+    });
+  }
+
+  Status simpleTag(const MkvReader::Element& c, TagInfo& one) {
+    return children(c, "SimpleTag", [&](const MkvReader::Element& t) -> Status {
+      if (t.id != id::kTagName && t.id != id::kTagString) return Ok{};
+      auto v = str(t);
+      if (!v.ok()) return v.error();
+      (t.id == id::kTagName ? one.name : one.value) = *v;
+      return Ok{};
+    });
+  }
+
+  // One Tag: its SimpleTags, each given the Tag's target (whole file, a track or an attachment).
+  Status tagElement(const MkvReader::Element& tg) {
+    TagInfo target;
+    std::vector<TagInfo> simple;
+    Status s = children(tg, "Tag", [&](const MkvReader::Element& c) -> Status {
+      if (c.id == id::kTargets) return targets(c, target);
+      if (c.id == id::kSimpleTag) {
+        TagInfo one;
+        if (Status ss = simpleTag(c, one); !ss.ok()) return ss;
+        simple.push_back(std::move(one));
+      }
+      return Ok{};
+    });
+    if (!s.ok()) return s;
+    for (TagInfo& one : simple) {
+      one.targetType = target.targetType;
+      one.trackUid = target.trackUid;
+      one.attachmentUid = target.attachmentUid;
+      r.m_info.tags.push_back(std::move(one));
+    }
+    return Ok{};
+  }
+
+  Status tags(const MkvReader::Element& e) {
+    return children(e, "Tags", [&](const MkvReader::Element& tg) -> Status {
+      if (tg.id != id::kTag) return Ok{};
+      return tagElement(tg);
+    });
+  }
+
+  // Attachments: names, types and where the data lies (read later, only the calibration).
+  Status attachments(const MkvReader::Element& e) {
+    return children(e, "Attachments", [&](const MkvReader::Element& af) -> Status {
+      if (af.id != id::kAttachedFile) return Ok{};
+      AttachmentInfo a;
+      Status s = children(af, "AttachedFile", [&](const MkvReader::Element& c) -> Status {
+        if (c.id == id::kFileName || c.id == id::kFileMime) {
+          auto v = str(c);
+          if (!v.ok()) return v.error();
+          (c.id == id::kFileName ? a.fileName : a.mimeType) = *v;
+        } else if (c.id == id::kFileUid) {
+          auto v = uint(c);
+          if (!v.ok()) return v.error();
+          a.uid = *v;
+        } else if (c.id == id::kFileData) {
+          a.dataOffset = c.dataOffset;
+          a.dataSize = c.size;
+        }
+        return Ok{};
+      });
+      if (!s.ok()) return s;
+      r.m_info.attachments.push_back(std::move(a));
+      return Ok{};
+    });
+  }
+
+  // The calibration: the attachment the K4A_CALIBRATION_FILE tag targets, else the one named
+  // calibration.json; none is not an error here (RecordedSource decides whether it needs one).
+  Status calibration() {
+    RecordingInfo& in = r.m_info;
+    const AttachmentInfo* cal = nullptr;
+    if (const TagInfo* t = in.findTag(tag::kCalibrationFile);
+        t != nullptr && t->targetType == "ATTACHMENT") {
+      for (const auto& a : in.attachments) {
+        if (a.uid == t->attachmentUid) cal = &a;
+      }
+    }
+    for (const auto& a : in.attachments) {
+      if (cal == nullptr && a.fileName == kCalibrationFileName) cal = &a;
+    }
+    if (cal == nullptr) return Ok{};
+    if (cal->dataSize > kMaxMetadataElement)
+      return fail(cal->dataOffset, "calibration.json too large");
+    in.calibrationJson.resize(cal->dataSize);
+    if (!r.readBytes(cal->dataOffset, in.calibrationJson.data(), cal->dataSize)) {
+      return fail(cal->dataOffset, "calibration.json attachment is cut off");
+    }
+    while (!in.calibrationJson.empty() && in.calibrationJson.back() == '\0')
+      in.calibrationJson.pop_back();
+    return Ok{};
+  }
 };
 
 Status MkvReader::parseHeader() {
@@ -210,29 +452,7 @@ Status MkvReader::parseHeader() {
   if (readElement(0, m_fileSize, head) != HeaderStatus::Ok || head.id != id::kEbml) {
     return p.fail(0, "not a Matroska file (no EBML header)");
   }
-  std::string docType;
-  std::uint64_t readVersion = 1;
-  if (Status s = p.children(head, "EBML header",
-                            [&](const Element& c) -> Status {
-                              if (c.id == id::kDocType) {
-                                auto v = p.str(c);
-                                if (!v.ok()) return v.error();
-                                docType = *v;
-                              } else if (c.id == id::kDocTypeReadVersion) {
-                                auto v = p.uint(c);
-                                if (!v.ok()) return v.error();
-                                readVersion = *v;
-                              }
-                              return Ok{};
-                            });
-      !s.ok()) {
-    return s;
-  }
-  if (docType != "matroska")
-    return p.fail(head.offset, "DocType is '" + docType + "', not matroska");
-  if (readVersion > 2) {
-    return p.fail(head.offset, "DocTypeReadVersion " + std::to_string(readVersion) + " > 2");
-  }
+  if (Status s = p.ebmlHeader(head); !s.ok()) return s;
   Element seg;
   std::uint64_t pos = head.end();
   // Skip Void/CRC between the header and the Segment.
@@ -255,13 +475,6 @@ Status MkvReader::parseHeader() {
   // Level-1 elements up to the first cluster; then those the SeekHead points to past it.
   std::vector<std::uint64_t> seekTargets;
   bool seen[4] = {false, false, false, false};  // Info, Tracks, Attachments, Tags
-  auto slot = [](std::uint32_t i) {
-    return i == id::kInfo          ? 0
-           : i == id::kTracks      ? 1
-           : i == id::kAttachments ? 2
-           : i == id::kTags        ? 3
-                                   : -1;
-  };
   pos = m_segmentData;
   while (pos < m_segmentEnd) {
     Element e;
@@ -274,32 +487,10 @@ Status MkvReader::parseHeader() {
     }
     if (e.unknownSize) return p.fail(pos, "top-level element " + hexId(e.id) + " of unknown size");
     if (e.id == id::kSeekHead) {
-      Status s = p.children(e, "SeekHead", [&](const Element& seek) -> Status {
-        if (seek.id != 0x4DBB) return Ok{};
-        std::uint32_t target = 0;
-        std::uint64_t where = 0;
-        Status cs = p.children(seek, "Seek", [&](const Element& f) -> Status {
-          if (f.id == 0x53AB && f.size <= 4) {  // SeekID
-            std::uint8_t b[4];
-            if (!readBytes(f.dataOffset, b, f.size)) return p.fail(f.offset, "unreadable SeekID");
-            target = static_cast<std::uint32_t>(beUint(b, f.size));
-          } else if (f.id == 0x53AC) {  // SeekPosition
-            auto v = p.uint(f);
-            if (!v.ok()) return v.error();
-            where = *v;
-          }
-          return Ok{};
-        });
-        if (!cs.ok()) return cs;
-        if (slot(target) >= 0) seekTargets.push_back(m_segmentData + where);
-        return Ok{};
-      });
-      if (!s.ok()) return s;
-    } else if (slot(e.id) >= 0) {
-      if (!seen[slot(e.id)]) {
-        if (Status s = parseLevel1(e); !s.ok()) return s;
-        seen[slot(e.id)] = true;
-      }
+      if (Status s = p.seekHead(e, seekTargets); !s.ok()) return s;
+    } else if (metadataSlot(e.id) >= 0 && !seen[metadataSlot(e.id)]) {
+      if (Status s = parseLevel1(e); !s.ok()) return s;
+      seen[metadataSlot(e.id)] = true;
     }
     pos = e.end();
   }
@@ -307,12 +498,12 @@ Status MkvReader::parseHeader() {
   for (std::uint64_t t : seekTargets) {
     Element e;
     if (t >= m_segmentEnd || readElement(t, m_segmentEnd, e) != HeaderStatus::Ok ||
-        slot(e.id) < 0 || e.unknownSize) {
+        metadataSlot(e.id) < 0 || e.unknownSize) {
       continue;  // a stale SeekHead entry (e.g. a writer that died) is not fatal
     }
-    if (!seen[slot(e.id)]) {
+    if (!seen[metadataSlot(e.id)]) {
       if (Status s = parseLevel1(e); !s.ok()) return s;
-      seen[slot(e.id)] = true;
+      seen[metadataSlot(e.id)] = true;
     }
   }
   if (!seen[1]) return p.fail(m_segmentData, "no Tracks element");
@@ -324,142 +515,18 @@ Status MkvReader::parseLevel1(const Element& e) {
   if (e.size > kMaxMetadataElement && e.id != id::kAttachments) {
     return p.fail(e.offset, "element " + hexId(e.id) + " of " + std::to_string(e.size) + " bytes");
   }
-  if (e.id == id::kInfo) {
-    return p.children(e, "Info", [&](const Element& c) -> Status {
-      if (c.id == id::kTimecodeScale) {
-        auto v = p.uint(c);
-        if (!v.ok()) return v.error();
-        if (*v == 0) return p.fail(c.offset, "TimecodeScale is 0");
-        m_timecodeScaleNs = *v;
-      } else if (c.id == id::kDuration) {
-        auto v = p.flt(c);
-        if (!v.ok()) return v.error();
-        m_info.durationUs = *v;
-      }
+  switch (e.id) {
+    case id::kInfo:
+      return p.info(e);
+    case id::kTracks:
+      return p.tracks(e);
+    case id::kTags:
+      return p.tags(e);
+    case id::kAttachments:
+      return p.attachments(e);
+    default:
       return Ok{};
-    });
   }
-  if (e.id == id::kTracks) {
-    return p.children(e, "Tracks", [&](const Element& te) -> Status {
-      if (te.id != id::kTrackEntry) return Ok{};
-      TrackInfo t;
-      Status s = p.children(te, "TrackEntry", [&](const Element& c) -> Status {
-        switch (c.id) {
-          case id::kTrackNumber:
-          case id::kTrackUid:
-          case id::kTrackType:
-          case id::kDefaultDuration: {
-            auto v = p.uint(c);
-            if (!v.ok()) return v.error();
-            if (c.id == id::kTrackNumber) t.number = *v;
-            if (c.id == id::kTrackUid) t.uid = *v;
-            if (c.id == id::kTrackType) t.type = static_cast<std::uint8_t>(*v);
-            if (c.id == id::kDefaultDuration) t.defaultDurationNs = *v;
-            return Ok{};
-          }
-          case id::kTrackName:
-          case id::kCodecId: {
-            auto v = p.str(c);
-            if (!v.ok()) return v.error();
-            (c.id == id::kTrackName ? t.name : t.codecId) = *v;
-            return Ok{};
-          }
-          case id::kCodecPrivate: {
-            if (c.size > 1 << 20) return p.fail(c.offset, "CodecPrivate too large");
-            t.codecPrivate.resize(c.size);
-            if (!readBytes(c.dataOffset, t.codecPrivate.data(), c.size)) {
-              return p.fail(c.offset, "unreadable CodecPrivate");
-            }
-            return Ok{};
-          }
-          case id::kVideo:
-            return p.children(c, "Video", [&](const Element& v) -> Status {
-              if (v.id != id::kPixelWidth && v.id != id::kPixelHeight) return Ok{};
-              auto n = p.uint(v);
-              if (!n.ok()) return n.error();
-              if (*n > 65536) return p.fail(v.offset, "pixel size " + std::to_string(*n));
-              (v.id == id::kPixelWidth ? t.pixelWidth : t.pixelHeight) = static_cast<int>(*n);
-              return Ok{};
-            });
-          default:
-            return Ok{};
-        }
-      });
-      if (!s.ok()) return s;
-      if (t.number == 0) return p.fail(te.offset, "TrackEntry without TrackNumber");
-      m_info.tracks.push_back(std::move(t));
-      return Ok{};
-    });
-  }
-  if (e.id == id::kTags) {
-    return p.children(e, "Tags", [&](const Element& tg) -> Status {
-      if (tg.id != id::kTag) return Ok{};
-      TagInfo target;
-      std::vector<TagInfo> simple;
-      Status s = p.children(tg, "Tag", [&](const Element& c) -> Status {
-        if (c.id == id::kTargets) {
-          return p.children(c, "Targets", [&](const Element& t) -> Status {
-            if (t.id == id::kTargetType) {
-              auto v = p.str(t);
-              if (!v.ok()) return v.error();
-              target.targetType = *v;
-            } else if (t.id == id::kTagTrackUid || t.id == id::kTagAttachmentUid) {
-              auto v = p.uint(t);
-              if (!v.ok()) return v.error();
-              (t.id == id::kTagTrackUid ? target.trackUid : target.attachmentUid) = *v;
-            }
-            return Ok{};
-          });
-        }
-        if (c.id == id::kSimpleTag) {
-          TagInfo one;
-          Status ss = p.children(c, "SimpleTag", [&](const Element& t) -> Status {
-            if (t.id != id::kTagName && t.id != id::kTagString) return Ok{};
-            auto v = p.str(t);
-            if (!v.ok()) return v.error();
-            (t.id == id::kTagName ? one.name : one.value) = *v;
-            return Ok{};
-          });
-          if (!ss.ok()) return ss;
-          simple.push_back(std::move(one));
-        }
-        return Ok{};
-      });
-      if (!s.ok()) return s;
-      for (TagInfo& one : simple) {
-        one.targetType = target.targetType;
-        one.trackUid = target.trackUid;
-        one.attachmentUid = target.attachmentUid;
-        m_info.tags.push_back(std::move(one));
-      }
-      return Ok{};
-    });
-  }
-  if (e.id == id::kAttachments) {
-    return p.children(e, "Attachments", [&](const Element& af) -> Status {
-      if (af.id != id::kAttachedFile) return Ok{};
-      AttachmentInfo a;
-      Status s = p.children(af, "AttachedFile", [&](const Element& c) -> Status {
-        if (c.id == id::kFileName || c.id == id::kFileMime) {
-          auto v = p.str(c);
-          if (!v.ok()) return v.error();
-          (c.id == id::kFileName ? a.fileName : a.mimeType) = *v;
-        } else if (c.id == id::kFileUid) {
-          auto v = p.uint(c);
-          if (!v.ok()) return v.error();
-          a.uid = *v;
-        } else if (c.id == id::kFileData) {
-          a.dataOffset = c.dataOffset;
-          a.dataSize = c.size;
-        }
-        return Ok{};
-      });
-      if (!s.ok()) return s;
-      m_info.attachments.push_back(std::move(a));
-      return Ok{};
-    });
-  }
-  return Ok{};
 }
 
 namespace {
@@ -475,30 +542,31 @@ core::Expected<std::int64_t> parseInt(const RecordingInfo& info, const TagInfo& 
   return v;
 }
 
-}  // namespace
-
-Status MkvReader::interpret() {
-  RecordingInfo& in = m_info;
-  ReaderParsing p{*this};
-  auto findTrack = [&](std::string_view tagName, std::initializer_list<std::string_view> names) {
-    if (const TagInfo* t = in.findTag(tagName)) {
-      std::uint64_t uid = t->targetType == "TRACK" ? t->trackUid : 0;
-      if (uid == 0) std::from_chars(t->value.data(), t->value.data() + t->value.size(), uid);
-      for (std::size_t i = 0; i < in.tracks.size(); ++i) {
-        if (uid != 0 && in.tracks[i].uid == uid) return static_cast<int>(i);
-      }
-    }
+// The track a K4A_*_TRACK tag names (by the UID it targets, else the UID in its value), else the
+// first track with one of the SDK's default names; -1 if none.
+int findTrack(const RecordingInfo& in, std::string_view tagName,
+              std::initializer_list<std::string_view> names) {
+  if (const TagInfo* t = in.findTag(tagName)) {
+    std::uint64_t uid = t->targetType == "TRACK" ? t->trackUid : 0;
+    if (uid == 0) std::from_chars(t->value.data(), t->value.data() + t->value.size(), uid);
     for (std::size_t i = 0; i < in.tracks.size(); ++i) {
-      for (auto n : names) {
-        if (in.tracks[i].name == n) return static_cast<int>(i);
-      }
+      if (uid != 0 && in.tracks[i].uid == uid) return static_cast<int>(i);
     }
-    return -1;
-  };
-  in.colorTrack = findTrack(tag::kColorTrack, {kTrackColor});
-  in.depthTrack = findTrack(tag::kDepthTrack, {kTrackDepth});
-  in.irTrack = findTrack(tag::kIrTrack, {kTrackIr, kTrackIrLegacy});
-  in.imuTrack = findTrack(tag::kImuTrack, {kTrackImu});
+  }
+  for (std::size_t i = 0; i < in.tracks.size(); ++i) {
+    for (auto n : names) {
+      if (in.tracks[i].name == n) return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+// Color, depth, IR and IMU tracks, and every K4A_CUSTOM_TRACK_<name>.
+void locateTracks(RecordingInfo& in) {
+  in.colorTrack = findTrack(in, tag::kColorTrack, {kTrackColor});
+  in.depthTrack = findTrack(in, tag::kDepthTrack, {kTrackDepth});
+  in.irTrack = findTrack(in, tag::kIrTrack, {kTrackIr, kTrackIrLegacy});
+  in.imuTrack = findTrack(in, tag::kImuTrack, {kTrackImu});
   for (const TagInfo& t : in.tags) {
     if (t.name.rfind(kCustomTrackTagPrefix, 0) != 0) continue;
     std::uint64_t uid = t.trackUid;
@@ -510,10 +578,15 @@ Status MkvReader::interpret() {
       }
     }
   }
+}
 
-  DeviceConfig& c = in.config;
-  std::uint64_t frameDurationNs = 0;
-  auto videoTrack = [&](int index, const char* what) -> core::Expected<BitmapInfoHeader> {
+// The SDK reader's checks shared by every video track: a V_MS/VFW/FOURCC video track with a
+// BITMAPINFOHEADER and a DefaultDuration equal to the other video tracks'.
+struct VideoTracks {
+  const RecordingInfo& in;
+  std::uint64_t frameDurationNs = 0;  // 0 until the first video track
+
+  core::Expected<BitmapInfoHeader> check(int index, const char* what) {
     const TrackInfo& t = in.tracks[static_cast<std::size_t>(index)];
     const std::string where = std::string(what) + " track '" + t.name + "'";
     if (t.type != kTrackVideo) return makeError(in.path + ": " + where + " is not a video track");
@@ -534,62 +607,81 @@ Status MkvReader::interpret() {
     }
     frameDurationNs = t.defaultDurationNs;
     return *h;
-  };
-
-  c.colorEnabled = in.colorTrack >= 0;
-  if (c.colorEnabled) {
-    auto h = videoTrack(in.colorTrack, "COLOR");
-    if (!h.ok()) return h.error();
-    const auto fmt = colorFormatFromFourcc(h->compression);
-    if (!fmt) {
-      return makeError(in.path + ": COLOR track: unsupported FOURCC 0x" +
-                       hexId(h->compression).substr(2));
-    }
-    c.colorFormat = *fmt;
-    const TrackInfo& t = in.tracks[static_cast<std::size_t>(in.colorTrack)];
-    const auto res = colorResolutionFromSize(t.pixelWidth, t.pixelHeight);
-    if (!res) {
-      return makeError(in.path + ": COLOR track: " + std::to_string(t.pixelWidth) + "x" +
-                       std::to_string(t.pixelHeight) + " is not an Azure Kinect color resolution");
-    }
-    c.colorResolution = *res;
   }
+};
+
+// The color track's format (from its FOURCC) and resolution (from its size).
+Status interpretColor(RecordingInfo& in, VideoTracks& video) {
+  DeviceConfig& c = in.config;
+  c.colorEnabled = in.colorTrack >= 0;
+  if (!c.colorEnabled) return Ok{};
+  auto h = video.check(in.colorTrack, "COLOR");
+  if (!h.ok()) return h.error();
+  const auto fmt = colorFormatFromFourcc(h->compression);
+  if (!fmt) {
+    return makeError(in.path + ": COLOR track: unsupported FOURCC 0x" +
+                     hexId(h->compression).substr(2));
+  }
+  c.colorFormat = *fmt;
+  const TrackInfo& t = in.tracks[static_cast<std::size_t>(in.colorTrack)];
+  const auto res = colorResolutionFromSize(t.pixelWidth, t.pixelHeight);
+  if (!res) {
+    return makeError(in.path + ": COLOR track: " + std::to_string(t.pixelWidth) + "x" +
+                     std::to_string(t.pixelHeight) + " is not an Azure Kinect color resolution");
+  }
+  c.colorResolution = *res;
+  return Ok{};
+}
+
+// The depth mode (K4A_DEPTH_MODE), and depth and IR tracks in b16g of the mode's size.
+Status interpretDepthAndIr(RecordingInfo& in, VideoTracks& video) {
+  DeviceConfig& c = in.config;
   c.depthEnabled = in.depthTrack >= 0;
   c.irEnabled = in.irTrack >= 0;
-  if (c.depthEnabled || c.irEnabled) {
-    const TagInfo* mode = in.findTag(tag::kDepthMode);
-    if (mode == nullptr) return makeError(in.path + ": K4A_DEPTH_MODE tag is missing");
-    const auto m = depthModeFromString(mode->value);
-    if (!m) return makeError(in.path + ": unsupported depth mode '" + mode->value + "'");
-    c.depthMode = *m;
-    const auto want = core::imageSize(*m);
-    for (int idx : {in.depthTrack, in.irTrack}) {
-      if (idx < 0) continue;
-      const char* what = idx == in.depthTrack ? "DEPTH" : "IR";
-      auto h = videoTrack(idx, what);
-      if (!h.ok()) return h.error();
-      const TrackInfo& t = in.tracks[static_cast<std::size_t>(idx)];
-      if (h->compression != kFourccB16g) {
-        return makeError(in.path + ": " + what + " track: FOURCC 0x" +
-                         hexId(h->compression).substr(2) + ", expected b16g");
-      }
-      if (t.pixelWidth != want.width || t.pixelHeight != want.height) {
-        return makeError(in.path + ": " + what + " track is " + std::to_string(t.pixelWidth) + "x" +
-                         std::to_string(t.pixelHeight) + ", depth mode " + mode->value + " needs " +
-                         std::to_string(want.width) + "x" + std::to_string(want.height));
-      }
+  if (!c.depthEnabled && !c.irEnabled) return Ok{};
+  const TagInfo* mode = in.findTag(tag::kDepthMode);
+  if (mode == nullptr) return makeError(in.path + ": K4A_DEPTH_MODE tag is missing");
+  const auto m = depthModeFromString(mode->value);
+  if (!m) return makeError(in.path + ": unsupported depth mode '" + mode->value + "'");
+  c.depthMode = *m;
+  const auto want = core::imageSize(*m);
+  for (int idx : {in.depthTrack, in.irTrack}) {
+    if (idx < 0) continue;
+    const char* what = idx == in.depthTrack ? "DEPTH" : "IR";
+    auto h = video.check(idx, what);
+    if (!h.ok()) return h.error();
+    const TrackInfo& t = in.tracks[static_cast<std::size_t>(idx)];
+    if (h->compression != kFourccB16g) {
+      return makeError(in.path + ": " + what + " track: FOURCC 0x" +
+                       hexId(h->compression).substr(2) + ", expected b16g");
+    }
+    if (t.pixelWidth != want.width || t.pixelHeight != want.height) {
+      return makeError(in.path + ": " + what + " track is " + std::to_string(t.pixelWidth) + "x" +
+                       std::to_string(t.pixelHeight) + ", depth mode " + mode->value + " needs " +
+                       std::to_string(want.width) + "x" + std::to_string(want.height));
     }
   }
+  return Ok{};
+}
+
+// The frame rate from the video tracks' common DefaultDuration: 5, 15 or 30 fps.
+Status interpretFrameRate(RecordingInfo& in, std::uint64_t frameDurationNs) {
   if (frameDurationNs == 0) {
-    c.fps = 30;  // no video track: the SDK's default
-  } else {
-    const std::uint64_t fps = 1'000'000'000ULL / frameDurationNs;
-    if (fps != 5 && fps != 15 && fps != 30) {
-      return makeError(in.path + ": unsupported frame period " + std::to_string(frameDurationNs) +
-                       " ns (" + std::to_string(fps) + " fps; the Kinect records 5, 15 or 30)");
-    }
-    c.fps = static_cast<int>(fps);
+    in.config.fps = 30;  // no video track: the SDK's default
+    return Ok{};
   }
+  const std::uint64_t fps = 1'000'000'000ULL / frameDurationNs;
+  if (fps != 5 && fps != 15 && fps != 30) {
+    return makeError(in.path + ": unsupported frame period " + std::to_string(frameDurationNs) +
+                     " ns (" + std::to_string(fps) + " fps; the Kinect records 5, 15 or 30)");
+  }
+  in.config.fps = static_cast<int>(fps);
+  return Ok{};
+}
+
+// Timing and sync tags (delays, start offset, wired sync mode), the IMU track, device facts.
+Status interpretDeviceTags(RecordingInfo& in) {
+  DeviceConfig& c = in.config;
   auto intTag = [&](std::string_view name, std::int64_t& out) -> Status {
     if (const TagInfo* t = in.findTag(name)) {
       auto v = parseInt(in, *t);
@@ -617,29 +709,21 @@ Status MkvReader::interpret() {
   if (const TagInfo* t = in.findTag(tag::kSerial)) in.device.serial = t->value;
   if (const TagInfo* t = in.findTag(tag::kColorFirmware)) in.device.colorFirmware = t->value;
   if (const TagInfo* t = in.findTag(tag::kDepthFirmware)) in.device.depthFirmware = t->value;
-
-  // Calibration: the attachment the K4A_CALIBRATION_FILE tag targets, else by file name.
-  const AttachmentInfo* cal = nullptr;
-  if (const TagInfo* t = in.findTag(tag::kCalibrationFile);
-      t != nullptr && t->targetType == "ATTACHMENT") {
-    for (const auto& a : in.attachments) {
-      if (a.uid == t->attachmentUid) cal = &a;
-    }
-  }
-  for (const auto& a : in.attachments) {
-    if (cal == nullptr && a.fileName == kCalibrationFileName) cal = &a;
-  }
-  if (cal != nullptr) {
-    if (cal->dataSize > kMaxMetadataElement)
-      return p.fail(cal->dataOffset, "calibration.json too large");
-    in.calibrationJson.resize(cal->dataSize);
-    if (!readBytes(cal->dataOffset, in.calibrationJson.data(), cal->dataSize)) {
-      return p.fail(cal->dataOffset, "calibration.json attachment is cut off");
-    }
-    while (!in.calibrationJson.empty() && in.calibrationJson.back() == '\0')
-      in.calibrationJson.pop_back();
-  }
   return Ok{};
+}
+
+}  // namespace
+
+// From the parsed tracks, tags and attachments to the recording's configuration, applying the
+// SDK reader's checks in its order; the first failure is the error.
+Status MkvReader::interpret() {
+  locateTracks(m_info);
+  VideoTracks video{m_info};
+  if (Status s = interpretColor(m_info, video); !s.ok()) return s;
+  if (Status s = interpretDepthAndIr(m_info, video); !s.ok()) return s;
+  if (Status s = interpretFrameRate(m_info, video.frameDurationNs); !s.ok()) return s;
+  if (Status s = interpretDeviceTags(m_info); !s.ok()) return s;
+  return ReaderParsing{*this}.calibration();
 }
 
 core::Expected<std::unique_ptr<MkvReader>> MkvReader::open(const std::string& path) {
