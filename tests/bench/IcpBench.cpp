@@ -3,7 +3,8 @@
 // perturbed start, three ways:
 //   ours      the tracker's depth term (projective association, Huber, gate 15 -> 3.75 mm);
 //   ours-kd   the same Gauss-Newton with nearest-neighbour association through a KD-tree
-//             (nanoflann) over the depth points: the association the issue asks us to choose;
+//             (nanoflann) over the depth points: the alternative to projective association,
+//             measured here to choose between the two;
 //   open3d    Open3D 0.16's RegistrationICP, point-to-plane with a Huber kernel, the PHM face as
 //             source and the depth cloud (normals estimated by Open3D) as target.
 // Prints the error against the truth (head origin mm, rotation deg) and the time per frame of
