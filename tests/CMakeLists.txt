@@ -14,8 +14,8 @@ if(NOT NASION_FUZZ)
   target_compile_options(nasion_fuzz_replay PRIVATE ${NASION_WARNINGS})
 endif()
 
-# The layering rules of ARCHITECTURE.md, section 2, checked over the source tree, and the checker
-# checked against a tree that breaks them.
+# The layering rules of docs/architecture.md, section 2, checked over the source tree, and the
+# checker checked against a tree that breaks them.
 add_test(NAME unit.layering COMMAND ${PROJECT_SOURCE_DIR}/toolchain/check-layers.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME unit.layering_detects_violations
          COMMAND ${PROJECT_SOURCE_DIR}/toolchain/test-check-layers.sh ${PROJECT_SOURCE_DIR})

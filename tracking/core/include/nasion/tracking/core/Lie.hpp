@@ -1,6 +1,6 @@
 // Rigid transforms on SO(3) and SE(3), with analytic Jacobians.
 //
-// Conventions (ARCHITECTURE.md, section 4):
+// Conventions (docs/architecture.md, section 3):
 // - a_T_b maps a point expressed in frame b into frame a; composition reads right to left:
 //   ref_T_head = ref_T_sub * sub_T_head.
 // - Translations in millimetres, angles in radians.

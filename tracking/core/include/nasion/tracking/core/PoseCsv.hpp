@@ -1,4 +1,4 @@
-// The Pose CSV format (ARCHITECTURE.md, section 5): poses written by the box and ground truth
+// The Pose CSV format (docs/architecture.md, section 6): poses written by the box and ground truth
 // alike. One header line, then one row per capture; these columns first and in this order, more
 // may follow (ignored by the reader):
 //   t_us,seq,valid,status,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz

@@ -1,4 +1,4 @@
-// The study's evaluation (ARCHITECTURE.md, section 1): per sequence, translation RMSD (mm) and
+// The study's evaluation (docs/architecture.md, section 1): per sequence, translation RMSD (mm) and
 // rotation RMSD (deg) of the estimated ref_T_head against a reference, the failure rate (% of
 // frames without a valid pose), and a per-DoF breakdown (the reference's `segment` column:
 // sway, surge, heave, roll, pitch, yaw, ...).
