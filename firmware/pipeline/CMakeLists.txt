@@ -16,7 +16,8 @@ nasion_add_unit_test(firmware.sync_output SOURCES test/SyncOutputTest.cpp LIBS n
 nasion_add_unit_test(firmware.state_machine SOURCES test/StateMachineTest.cpp LIBS nasion::firmware_pipeline)
 nasion_add_unit_test(firmware.stages
   SOURCES test/CaptureStageTest.cpp test/PairingStageTest.cpp test/PublishStageTest.cpp
-          test/GpioStageTest.cpp test/UsbMonitorStageTest.cpp test/WatchdogTest.cpp test/RunStatsTest.cpp test/ThreadsTest.cpp
+          test/GpioStageTest.cpp test/PoseStageTest.cpp test/UsbMonitorStageTest.cpp
+          test/WatchdogTest.cpp test/RunStatsTest.cpp test/ThreadsTest.cpp
   LIBS nasion::firmware_pipeline nasion::hal_camera_sources nasion::hal_gpio_sim nasion_test_alloc)
 if(TARGET test_firmware.stages)
   target_compile_definitions(test_firmware.stages PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
