@@ -18,7 +18,6 @@ tracker:
   landmarks: eyes-nose-brows-mouth  # eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth | all
   face_detector: blazeface      # blazeface (then dlib HOG if it finds nothing) | hog
   iterations: 8                 # Gauss-Newton iterations per frame
-  max_coast_s: 0.5              # the tracker's prediction is used at most this long
   filter:                       # constant-velocity Kalman smoothing of the published pose
     enabled: false
     accel_mm_s2: 100            # white-noise acceleration density: smoothing vs lag
@@ -32,7 +31,7 @@ tracker:
     max_jump_deg: 25.0
 
 state:
-  max_coast_s: 0.3              # COASTING at most this long after the last valid pose, then LOST
+  max_coast_s: 0.3              # COASTING (the tracker predicts) at most this long after the last valid pose, then LOST
 
 dds:
   domain: 0

@@ -31,6 +31,7 @@ constexpr const char* kUsage =
     "  pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
     "  overrides: --domain D  --dds-config XML  --duration-s T  --pulse-log CSV  --quiet\n"
     "             (--quiet: no live view)\n"
+    "  --print-config-keys: the configuration's keys (the table in firmware/README.md)\n"
     "  Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage,\n"
     "        3 a stage stalled (FAULT; systemd restarts the service).\n";
 
@@ -46,6 +47,10 @@ int runMain(int argc, char** argv) {
     const bool more = i + 1 < argc;
     if (a == "--help" || a == "-h") {
       std::printf("%s", kUsage);
+      return 0;
+    }
+    if (a == "--print-config-keys") {
+      std::printf("%s", firmware::configKeysMarkdown().c_str());
       return 0;
     }
     if (a == "--config" && more) {

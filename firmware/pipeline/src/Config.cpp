@@ -1,13 +1,20 @@
-// The YAML configuration (yaml-cpp, Debian libyaml-cpp-dev 0.7). Every key is known: a misspelt
-// key is an error, not a silent default. Errors read "FILE:LINE:COL: key 'a.b': why".
+// The YAML configuration (yaml-cpp, Debian libyaml-cpp-dev 0.7). One table (`keys()`) lists every
+// key with where it goes in ApplianceConfig, its type and range, and one line of documentation;
+// the parser, the range checks and firmware/README.md's table (`configKeysMarkdown`) all come from
+// it. Every key is known: a misspelt key is an error, not a silent default. Errors read
+// "FILE:LINE:COL: key 'a.b': why".
 #include "nasion/firmware/Config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
-#include <functional>
+#include <span>
 #include <sstream>
+#include <type_traits>
+#include <variant>
 
 #include "nasion/board/Board.hpp"
 
@@ -43,6 +50,252 @@ bool tooDeep(std::string_view s, std::size_t& offset) {
   return false;
 }
 
+// ---- The key table ----------------------------------------------------------------------------
+
+// The field a chain of member pointers names: at<&ApplianceConfig::gpio, &GpioConfig::chip>(c).
+template <auto... kMembers, class C>
+constexpr auto& at(C& c) {
+  return (c.*....*kMembers);
+}
+
+// A number in [lo, hi]; `whole`: it must be an integer. get and set convert between the value
+// written and the field (gpio.trigger.debounce_us is kept in ns).
+struct NumberKey {
+  double lo, hi;
+  bool whole;
+  double (*get)(const ApplianceConfig&);
+  void (*set)(ApplianceConfig&, double);
+};
+struct TextKey {
+  std::string& (*ref)(ApplianceConfig&);
+  const char* what;        // the values column: "a directory", "a file", ...
+  const char* emptyMeans;  // the default column when the default is empty ("—": none)
+};
+struct FlagKey {
+  bool& (*ref)(ApplianceConfig&);
+};
+// One of `names`, in the order of the field's enum values (or false, true for a bool).
+struct ChoiceKey {
+  std::span<const char* const> names;
+  std::size_t (*get)(const ApplianceConfig&);
+  void (*set)(ApplianceConfig&, std::size_t);
+};
+struct PointKey {  // [x, y, z], each in [lo, hi]
+  double lo, hi;
+  core::Vec3& (*ref)(ApplianceConfig&);
+};
+
+struct Key {
+  const char* name;  // dotted path in the YAML file
+  std::variant<NumberKey, TextKey, FlagKey, ChoiceKey, PointKey> kind;
+  const char* doc;  // one line: what it means (units, what the default stands for)
+};
+
+template <auto... kMembers>
+Key number(const char* name, double lo, double hi, const char* doc, bool whole = false) {
+  return {
+      name,
+      NumberKey{lo, hi, whole,
+                [](const ApplianceConfig& c) { return static_cast<double>(at<kMembers...>(c)); },
+                [](ApplianceConfig& c, double v) {
+                  auto& f = at<kMembers...>(c);
+                  f = static_cast<std::remove_reference_t<decltype(f)>>(v);
+                }},
+      doc};
+}
+template <auto... kMembers>
+Key integer(const char* name, double lo, double hi, const char* doc) {
+  return number<kMembers...>(name, lo, hi, doc, true);
+}
+template <auto... kMembers>
+Key text(const char* name, const char* what, const char* emptyMeans, const char* doc) {
+  return {name,
+          TextKey{[](ApplianceConfig& c) -> std::string& { return at<kMembers...>(c); }, what,
+                  emptyMeans},
+          doc};
+}
+template <auto... kMembers>
+Key flag(const char* name, const char* doc) {
+  return {name, FlagKey{[](ApplianceConfig& c) -> bool& { return at<kMembers...>(c); }}, doc};
+}
+template <auto... kMembers>
+Key choice(const char* name, std::span<const char* const> names, const char* doc) {
+  return {name,
+          ChoiceKey{
+              names,
+              [](const ApplianceConfig& c) { return static_cast<std::size_t>(at<kMembers...>(c)); },
+              [](ApplianceConfig& c, std::size_t i) {
+                auto& f = at<kMembers...>(c);
+                f = static_cast<std::remove_reference_t<decltype(f)>>(i);
+              }},
+          doc};
+}
+
+constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
+constexpr const char* kEdges[] = {"rising", "falling", "both"};
+constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
+constexpr const char* kDetectors[] = {"hog", "blazeface"};  // ApplianceConfig::blazeFace
+
+// track::Method's names in its enum's order (toString is not constexpr).
+static_assert([] {
+  for (std::size_t i = 0; i < std::size(track::kAllMethods); ++i)
+    if (static_cast<std::size_t>(track::kAllMethods[i]) != i) return false;
+  return true;
+}());
+const std::array<const char*, std::size(track::kAllMethods)>& methodNames() {
+  static const auto names = [] {
+    std::array<const char*, std::size(track::kAllMethods)> n{};
+    for (std::size_t i = 0; i < n.size(); ++i) n[i] = track::toString(track::kAllMethods[i]);
+    return n;
+  }();
+  return names;
+}
+
+using A = ApplianceConfig;
+using T = track::TrackerConfig;
+using G = GpioConfig;
+
+std::span<const Key> keys() {
+  static const Key kKeys[] = {
+      text<&A::board>("board", nullptr, "—",
+                      "the box: GPIO line names, thread CPUs, DDS profile (`board/README.md`)"),
+      text<&A::input, &SourceConfig::replayDir>(
+          "source.replay", "a directory", "—",
+          "a session directory: master.mkv, subordinate.mkv, rig.json, subject.phm (relative "
+          "to the working directory)"),
+      flag<&A::input, &SourceConfig::fast>("source.fast",
+                                           "replay as fast as possible (replays only)"),
+      number<&A::input, &SourceConfig::durationS>("source.duration_s", 0, 1e6,
+                                                  "stop after this much recorded time, s (0: all)"),
+      text<&A::input, &SourceConfig::masterSerial>("source.master_serial", "a serial", "—",
+                                                   "a live rig's master device; not with `replay`"),
+      text<&A::input, &SourceConfig::subordinateSerial>(
+          "source.subordinate_serial", "a serial", "—",
+          "a live rig's subordinate device (distinct from the master)"),
+      text<&A::rigPath>("calibration.rig", "a file", "`<replay>/rig.json`",
+                        "the rig calibration: ref_T_sub"),
+      text<&A::phmPath>("phm", "a file", "`<replay>/subject.phm`", "the personalized head model"),
+      {"tracker.method",
+       ChoiceKey{methodNames(),
+                 [](const A& c) { return static_cast<std::size_t>(c.tracker.method); },
+                 [](A& c, std::size_t i) { c.tracker.method = track::kAllMethods[i]; }},
+       "the study's method (`tracking/track/README.md`); a live rig runs `fused` only"},
+      choice<&A::tracker, &T::subset>("tracker.landmarks", landmarks::kSubsetNames,
+                                      "the landmarks the tracker uses"),
+      choice<&A::blazeFace>("tracker.face_detector", kDetectors,
+                            "how the face is acquired: MediaPipe BlazeFace on OpenCV DNN, then "
+                            "dlib's HOG if it finds nothing; or HOG alone"),
+      integer<&A::tracker, &T::iterations>("tracker.iterations", 1, 50,
+                                           "Gauss–Newton iterations per frame"),
+      integer<&A::tracker, &T::maxDepthPoints>("tracker.max_depth_points", 0, 20000,
+                                               "PHM face points per depth camera"),
+      number<&A::tracker, &T::landmarkSigmaPx>("tracker.landmark_sigma_px", 0.1, 50,
+                                               "landmark noise in the fused solve, 1080p pixels"),
+      number<&A::tracker, &T::depthSigmaMm>("tracker.depth_sigma_mm", 0.1, 50,
+                                            "point-to-plane noise in the fused solve, mm"),
+      flag<&A::tracker, &T::filter, &track::FilterConfig::enabled>(
+          "tracker.filter.enabled",
+          "the constant-velocity Kalman smoothing of the published pose "
+          "(`tracking/track/Filter.hpp`)"),
+      number<&A::tracker, &T::filter, &track::FilterConfig::accelMmPerS2>(
+          "tracker.filter.accel_mm_s2", 10, 1e6,
+          "its white-noise acceleration density, mm/s²/√Hz: smoothing against lag"),
+      number<&A::tracker, &T::filter, &track::FilterConfig::accelDegPerS2>(
+          "tracker.filter.accel_deg_s2", 1, 1e6, "the same for rotation, deg/s²/√Hz"),
+      number<&A::tracker, &T::maxReprojRmsPx>(
+          "tracker.gates.max_reproj_rms_px", 0.1, 100,
+          "landmark reprojection RMS, px (a pose failing any gate is published as not valid)"),
+      number<&A::tracker, &T::maxIcpRmsMm>("tracker.gates.max_icp_rms_mm", 0.1, 100,
+                                           "point-to-plane RMS, mm"),
+      number<&A::tracker, &T::minInlierRatio>("tracker.gates.min_inlier_ratio", 0, 1,
+                                              "fraction of depth points within the gate"),
+      number<&A::tracker, &T::maxSigmaMm>("tracker.gates.max_sigma_mm", 0.01, 100,
+                                          "1-σ position from the covariance, mm"),
+      number<&A::tracker, &T::maxJumpMm>("tracker.gates.max_jump_mm", 0.1, 1000,
+                                         "translation from the prediction, mm"),
+      number<&A::tracker, &T::maxJumpDeg>("tracker.gates.max_jump_deg", 0.1, 180,
+                                          "rotation from the prediction, deg"),
+      // One setting for both ends of a brief loss: the tracker searches around its prediction
+      // for as long as the state machine reports COASTING.
+      {"state.max_coast_s",
+       NumberKey{0, 5, false, [](const A& c) { return c.state.maxCoastS; },
+                 [](A& c, double v) { c.state.maxCoastS = c.tracker.maxCoastS = v; }},
+       "COASTING (the tracker's prediction stands in) at most this long after the last valid "
+       "pose, s; then LOST, and the tracker acquires again by detection"},
+      integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
+      text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
+                           "the Cyclone DDS XML profile"),
+      choice<&A::gpio, &G::backend>(
+          "gpio.backend", kBackends,
+          "`sim`: simulated lines (a replay's trigger track drives the trigger); `libgpiod`: the "
+          "board's chip; `none`: no trigger, no interlock"),
+      text<&A::gpio, &G::chip>("gpio.chip", "text", "the board's",
+                               "libgpiod chip: name, number, label or path"),
+      text<&A::gpio, &G::triggerLine>("gpio.trigger.line", "a line name", "the board's",
+                                      "the TMS trigger input (lines distinct)"),
+      choice<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::edge>("gpio.trigger.edge", kEdges,
+                                                                     "the edge that is a pulse"),
+      {"gpio.trigger.debounce_us",
+       NumberKey{0, 100000, false,
+                 [](const A& c) { return static_cast<double>(c.gpio.trigger.debounceNs) / 1000; },
+                 [](A& c, double us) {
+                   c.gpio.trigger.debounceNs = static_cast<std::int64_t>(us * 1000);
+                 }},
+       "edges closer than this to the last pulse are bounce, µs"},
+      number<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::stormRateHz>(
+          "gpio.trigger.storm_rate_hz", 10, 1e6,
+          "above this sustained rate the line is storming (FAULT reported), Hz"),
+      text<&A::gpio, &G::interlockLine>("gpio.interlock.line", "a line name", "the board's",
+                                        "the interlock output"),
+      choice<&A::gpio, &G::targetCheck>(
+          "gpio.interlock.target_check", kTargetChecks,
+          "`operator` (clinical: high only after the operator's confirmation) or `on-tracking` "
+          "(the first valid pose after each acquisition; replays, demos)"),
+      number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionMm>(
+          "gpio.interlock.max_motion_mm", 0.1, 50,
+          "motion of the target point since the check, mm"),
+      number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionDeg>(
+          "gpio.interlock.max_motion_deg", 0.1, 45, "rotation since the check, deg"),
+      {"gpio.interlock.target_in_head_mm",
+       PointKey{-500, 500, [](A& c) -> core::Vec3& { return c.gpio.interlock.targetInHeadMm; }},
+       "the target point in S_head, mm"},
+      text<&A::gpio, &G::ledLine>("gpio.led.line", "a line name", "the board's",
+                                  "the status LED output"),
+      text<&A::gpio, &G::pulseLog>("gpio.pulse_log", "a file", "—",
+                                   "CSV of every pulse and its pose, flushed per pulse "
+                                   "(`hal/gpio/PulsePose.hpp`)"),
+      text<&A::posesCsv>("output.poses_csv", "a file", "—",
+                         "every published pose (Pose CSV + `state`, `latency_ms`)"),
+      flag<&A::liveView>("output.live_view", "the one-line terminal view"),
+      number<&A::stallS>("watchdog.stall_s", 0.1, 60,
+                         "heartbeat timeout per stage, s: a silent stage is a FAULT"),
+  };
+  return kKeys;
+}
+
+const Key* findKey(std::string_view name) {
+  for (const Key& k : keys())
+    if (name == k.name) return &k;
+  return nullptr;
+}
+
+// A mapping that holds keys: "tracker", "tracker.gates", ...
+bool isSection(std::string_view path) {
+  for (const Key& k : keys()) {
+    const std::string_view n = k.name;
+    if (n.size() > path.size() && n.starts_with(path) && n[path.size()] == '.') return true;
+  }
+  return false;
+}
+
+std::string formatNumber(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+// ---- The parser -------------------------------------------------------------------------------
+
 class Reader {
  public:
   explicit Reader(const std::string& name) : m_name(name) {}
@@ -56,298 +309,131 @@ class Reader {
     return core::makeError(o.str());
   }
 
-  // Calls f(key, value, dotted path) for each entry of a map; f returns false for an unknown key.
-  core::Status map(const YAML::Node& n, const std::string& path,
-                   const std::function<core::Status(const std::string&, const YAML::Node&,
-                                                    const std::string&, bool&)>& f) const {
+  // A mapping at `path` ("" for the top level): each entry is a key of the table or a section.
+  core::Status section(const YAML::Node& n, const std::string& path, ApplianceConfig& c) const {
     if (n.IsNull()) return core::Ok{};
     if (!n.IsMap()) return error(n, path.empty() ? "(top level)" : path, "expected a mapping");
     for (auto it = n.begin(); it != n.end(); ++it) {
       if (!it->first.IsScalar()) return error(it->first, path, "keys must be plain words");
-      const std::string key = it->first.Scalar();
-      std::string full = path;
-      if (!full.empty()) full += '.';
-      full += key;
-      bool known = true;
-      core::Status s = f(key, it->second, full, known);
-      if (!known) return error(it->first, full, "unknown key");
+      const std::string full = path.empty() ? it->first.Scalar() : path + '.' + it->first.Scalar();
+      core::Status s = core::Ok{};
+      if (const Key* k = findKey(full)) {
+        s = std::visit([&](const auto& kind) { return value(kind, it->second, full, c); }, k->kind);
+      } else if (isSection(full)) {
+        s = section(it->second, full, c);
+      } else {
+        return error(it->first, full, "unknown key");
+      }
       if (!s.ok()) return s;
     }
     return core::Ok{};
   }
 
-  core::Status text(const YAML::Node& n, const std::string& key, std::string& out) const {
-    if (n.IsNull()) {
-      out.clear();
-      return core::Ok{};
-    }
-    if (!n.IsScalar()) return error(n, key, "expected a string");
-    out = n.Scalar();
-    return core::Ok{};
-  }
-
-  core::Status number(const YAML::Node& n, const std::string& key, double& out, double lo,
-                      double hi) const {
+ private:
+  core::Status number(const YAML::Node& n, const std::string& key, double lo, double hi,
+                      double& out) const {
     double v = 0;
     if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v))
       return error(n, key, "expected a number");
-    if (v < lo || v > hi) {
-      std::ostringstream o;
-      o << v << " is outside [" << lo << ", " << hi << "]";
-      return error(n, key, o.str());
-    }
+    if (v < lo || v > hi)
+      return error(
+          n, key,
+          formatNumber(v) + " is outside [" + formatNumber(lo) + ", " + formatNumber(hi) + "]");
     out = v;
     return core::Ok{};
   }
 
-  template <class Int>
-  core::Status integer(const YAML::Node& n, const std::string& key, Int& out, double lo,
-                       double hi) const {
+  core::Status value(const NumberKey& k, const YAML::Node& n, const std::string& key,
+                     ApplianceConfig& c) const {
     double v = 0;
-    core::Status s = number(n, key, v, lo, hi);
-    if (!s.ok()) return s;
-    if (v != std::floor(v)) return error(n, key, "expected a whole number");
-    out = static_cast<Int>(v);
+    if (auto s = number(n, key, k.lo, k.hi, v); !s.ok()) return s;
+    if (k.whole && v != std::floor(v)) return error(n, key, "expected a whole number");
+    k.set(c, v);
     return core::Ok{};
   }
 
-  core::Status boolean(const YAML::Node& n, const std::string& key, bool& out) const {
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, out))
+  core::Status value(const TextKey& k, const YAML::Node& n, const std::string& key,
+                     ApplianceConfig& c) const {
+    if (n.IsNull()) {
+      k.ref(c).clear();
+      return core::Ok{};
+    }
+    if (!n.IsScalar()) return error(n, key, "expected a string");
+    k.ref(c) = n.Scalar();
+    return core::Ok{};
+  }
+
+  core::Status value(const FlagKey& k, const YAML::Node& n, const std::string& key,
+                     ApplianceConfig& c) const {
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, k.ref(c)))
       return error(n, key, "expected true or false");
     return core::Ok{};
   }
 
-  // One of `names` (in order of the enum's values).
-  template <class E, std::size_t N>
-  core::Status choice(const YAML::Node& n, const std::string& key, E& out,
-                      const char* const (&names)[N]) const {
+  core::Status value(const ChoiceKey& k, const YAML::Node& n, const std::string& key,
+                     ApplianceConfig& c) const {
     if (n.IsScalar()) {
-      for (std::size_t i = 0; i < N; ++i) {
-        if (n.Scalar() == names[i]) {
-          out = static_cast<E>(i);
+      for (std::size_t i = 0; i < k.names.size(); ++i) {
+        if (n.Scalar() == k.names[i]) {
+          k.set(c, i);
           return core::Ok{};
         }
       }
     }
     std::string list;
-    for (std::size_t i = 0; i < N; ++i) list += (i ? ", " : "") + std::string(names[i]);
+    for (std::size_t i = 0; i < k.names.size(); ++i)
+      list += (i ? ", " : "") + std::string(k.names[i]);
     return error(n, key, "expected one of " + list);
   }
 
- private:
+  core::Status value(const PointKey& k, const YAML::Node& n, const std::string& key,
+                     ApplianceConfig& c) const {
+    if (!n.IsSequence() || n.size() != 3) return error(n, key, "expected [x, y, z] in mm");
+    for (std::size_t i = 0; i < 3; ++i) {
+      double x = 0;
+      if (auto s = number(n[i], key, k.lo, k.hi, x); !s.ok()) return s;
+      k.ref(c)[static_cast<Eigen::Index>(i)] = x;
+    }
+    return core::Ok{};
+  }
+
   const std::string& m_name;
 };
 
-constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
-constexpr const char* kEdges[] = {"rising", "falling", "both"};
-constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
+// ---- The README's table -----------------------------------------------------------------------
 
-core::Status parseTracker(const Reader& r, const YAML::Node& n, ApplianceConfig& c) {
-  track::TrackerConfig& t = c.tracker;
-  return r.map(n, "tracker",
-               [&](const std::string& k, const YAML::Node& v, const std::string& full,
-                   bool& known) -> core::Status {
-                 if (k == "method") {
-                   std::string m;
-                   if (auto s = r.text(v, full, m); !s.ok()) return s;
-                   auto p = track::parseMethod(m);
-                   if (!p.ok()) return r.error(v, full, p.error().message);
-                   t.method = p.value();
-                   return core::Ok{};
-                 }
-                 if (k == "landmarks") {
-                   return r.choice(v, full, t.subset, landmarks::kSubsetNames);
-                 }
-                 if (k == "iterations") return r.integer(v, full, t.iterations, 1, 50);
-                 if (k == "max_depth_points") return r.integer(v, full, t.maxDepthPoints, 0, 20000);
-                 if (k == "landmark_sigma_px") return r.number(v, full, t.landmarkSigmaPx, 0.1, 50);
-                 if (k == "depth_sigma_mm") return r.number(v, full, t.depthSigmaMm, 0.1, 50);
-                 if (k == "max_coast_s") return r.number(v, full, t.maxCoastS, 0, 5);
-                 if (k == "face_detector") {
-                   static constexpr const char* kDetectors[] = {"hog", "blazeface"};
-                   int d = 0;
-                   if (auto st = r.choice(v, full, d, kDetectors); !st.ok()) return st;
-                   c.blazeFace = d == 1;
-                   return core::Ok{};
-                 }
-                 if (k == "filter") {
-                   return r.map(v, full,
-                                [&](const std::string& g, const YAML::Node& gv,
-                                    const std::string& gf, bool& gk) -> core::Status {
-                                  if (g == "enabled") return r.boolean(gv, gf, t.filter.enabled);
-                                  if (g == "accel_mm_s2")
-                                    return r.number(gv, gf, t.filter.accelMmPerS2, 10, 1e6);
-                                  if (g == "accel_deg_s2")
-                                    return r.number(gv, gf, t.filter.accelDegPerS2, 1, 1e6);
-                                  gk = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "gates") {
-                   return r.map(v, full,
-                                [&](const std::string& g, const YAML::Node& gv,
-                                    const std::string& gf, bool& gk) -> core::Status {
-                                  if (g == "max_reproj_rms_px")
-                                    return r.number(gv, gf, t.maxReprojRmsPx, 0.1, 100);
-                                  if (g == "max_icp_rms_mm")
-                                    return r.number(gv, gf, t.maxIcpRmsMm, 0.1, 100);
-                                  if (g == "min_inlier_ratio")
-                                    return r.number(gv, gf, t.minInlierRatio, 0, 1);
-                                  if (g == "max_sigma_mm")
-                                    return r.number(gv, gf, t.maxSigmaMm, 0.01, 100);
-                                  if (g == "max_jump_mm")
-                                    return r.number(gv, gf, t.maxJumpMm, 0.1, 1000);
-                                  if (g == "max_jump_deg")
-                                    return r.number(gv, gf, t.maxJumpDeg, 0.1, 180);
-                                  gk = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 known = false;
-                 return core::Ok{};
-               });
+struct Columns {
+  std::string values, def;
+};
+
+Columns columns(const NumberKey& k, const ApplianceConfig& d) {
+  return {
+      (k.whole ? "whole number, " : "number, ") + formatNumber(k.lo) + " .. " + formatNumber(k.hi),
+      "`" + formatNumber(k.get(d)) + "`"};
 }
-
-core::Status parseGpio(const Reader& r, const YAML::Node& n, GpioConfig& g) {
-  return r.map(n, "gpio",
-               [&](const std::string& k, const YAML::Node& v, const std::string& full,
-                   bool& known) -> core::Status {
-                 if (k == "backend") return r.choice(v, full, g.backend, kBackends);
-                 if (k == "chip") return r.text(v, full, g.chip);
-                 if (k == "pulse_log") return r.text(v, full, g.pulseLog);
-                 if (k == "trigger") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "line") return r.text(av, af, g.triggerLine);
-                                  if (a == "edge") return r.choice(av, af, g.trigger.edge, kEdges);
-                                  if (a == "debounce_us") {
-                                    double us = 0;
-                                    if (auto s = r.number(av, af, us, 0, 100000); !s.ok()) return s;
-                                    g.trigger.debounceNs = static_cast<std::int64_t>(us * 1000);
-                                    return core::Ok{};
-                                  }
-                                  if (a == "storm_rate_hz")
-                                    return r.number(av, af, g.trigger.stormRateHz, 10, 1e6);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "interlock") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "line") return r.text(av, af, g.interlockLine);
-                                  if (a == "max_motion_mm")
-                                    return r.number(av, af, g.interlock.maxMotionMm, 0.1, 50);
-                                  if (a == "max_motion_deg")
-                                    return r.number(av, af, g.interlock.maxMotionDeg, 0.1, 45);
-                                  if (a == "target_check")
-                                    return r.choice(av, af, g.targetCheck, kTargetChecks);
-                                  if (a == "target_in_head_mm") {
-                                    if (!av.IsSequence() || av.size() != 3)
-                                      return r.error(av, af, "expected [x, y, z] in mm");
-                                    for (std::size_t i = 0; i < 3; ++i) {
-                                      double x = 0;
-                                      if (auto s = r.number(av[i], af, x, -500, 500); !s.ok())
-                                        return s;
-                                      g.interlock.targetInHeadMm[static_cast<Eigen::Index>(i)] = x;
-                                    }
-                                    return core::Ok{};
-                                  }
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "led") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "line") return r.text(av, af, g.ledLine);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 known = false;
-                 return core::Ok{};
-               });
+Columns columns(const TextKey& k, ApplianceConfig& d) {
+  std::string values = k.what != nullptr ? k.what : "";
+  if (k.what == nullptr) {  // the board: one of the boards this build knows
+    for (std::size_t i = 0; i < board::boardCount(); ++i)
+      values += (i ? ", `" : "`") + std::string(board::boardAt(i).name) + "`";
+  }
+  const std::string& v = k.ref(d);
+  return {values, v.empty() ? std::string(k.emptyMeans) : "`" + v + "`"};
 }
-
-core::Status parseRoot(const Reader& r, const YAML::Node& root, ApplianceConfig& c) {
-  return r.map(root, "",
-               [&](const std::string& k, const YAML::Node& v, const std::string& full,
-                   bool& known) -> core::Status {
-                 if (k == "board") return r.text(v, full, c.board);
-                 if (k == "source") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "replay") return r.text(av, af, c.input.replayDir);
-                                  if (a == "fast") return r.boolean(av, af, c.input.fast);
-                                  if (a == "duration_s")
-                                    return r.number(av, af, c.input.durationS, 0, 1e6);
-                                  if (a == "master_serial")
-                                    return r.text(av, af, c.input.masterSerial);
-                                  if (a == "subordinate_serial")
-                                    return r.text(av, af, c.input.subordinateSerial);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "calibration") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "rig") return r.text(av, af, c.rigPath);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "phm") return r.text(v, full, c.phmPath);
-                 if (k == "tracker") return parseTracker(r, v, c);
-                 if (k == "state") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "max_coast_s")
-                                    return r.number(av, af, c.state.maxCoastS, 0, 5);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "dds") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "domain") return r.integer(av, af, c.ddsDomain, 0, 232);
-                                  if (a == "profile") return r.text(av, af, c.ddsProfile);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "gpio") return parseGpio(r, v, c.gpio);
-                 if (k == "output") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "poses_csv") return r.text(av, af, c.posesCsv);
-                                  if (a == "live_view") return r.boolean(av, af, c.liveView);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 if (k == "watchdog") {
-                   return r.map(v, full,
-                                [&](const std::string& a, const YAML::Node& av,
-                                    const std::string& af, bool& ak) -> core::Status {
-                                  if (a == "stall_s") return r.number(av, af, c.stallS, 0.1, 60);
-                                  ak = false;
-                                  return core::Ok{};
-                                });
-                 }
-                 known = false;
-                 return core::Ok{};
-               });
+Columns columns(const FlagKey& k, ApplianceConfig& d) {
+  return {"`true`, `false`", k.ref(d) ? "`true`" : "`false`"};
+}
+Columns columns(const ChoiceKey& k, const ApplianceConfig& d) {
+  std::string values;
+  for (std::size_t i = 0; i < k.names.size(); ++i)
+    values += (i ? ", `" : "`") + std::string(k.names[i]) + "`";
+  return {values, "`" + std::string(k.names[k.get(d)]) + "`"};
+}
+Columns columns(const PointKey& k, ApplianceConfig& d) {
+  const core::Vec3& p = k.ref(d);
+  return {
+      "[x, y, z], each " + formatNumber(k.lo) + " .. " + formatNumber(k.hi),
+      "`[" + formatNumber(p.x()) + ", " + formatNumber(p.y()) + ", " + formatNumber(p.z()) + "]`"};
 }
 
 }  // namespace
@@ -373,7 +459,7 @@ core::Expected<ApplianceConfig> parseConfig(std::string_view yaml, const std::st
   const Reader r(name);
   try {
     const YAML::Node root = YAML::Load(std::string(yaml));
-    core::Status s = parseRoot(r, root, c);
+    core::Status s = r.section(root, "", c);
     if (!s.ok()) return s.error();
   } catch (const YAML::Exception& e) {
     std::ostringstream o;
@@ -393,6 +479,18 @@ core::Expected<ApplianceConfig> loadConfig(const std::string& path) {
   std::ostringstream text;
   text << f.rdbuf();
   return parseConfig(text.str(), path);
+}
+
+std::string configKeysMarkdown() {
+  ApplianceConfig defaults;
+  std::string out = "| key | values | default | meaning |\n|---|---|---|---|\n";
+  for (const Key& k : keys()) {
+    const Columns col =
+        std::visit([&](const auto& kind) { return columns(kind, defaults); }, k.kind);
+    out += "| `" + std::string(k.name) + "` | " + col.values + " | " + col.def + " | " + k.doc +
+           " |\n";
+  }
+  return out;
 }
 
 core::Status validate(const ApplianceConfig& c) {
@@ -429,18 +527,22 @@ core::Status validate(const ApplianceConfig& c) {
       c.gpio.triggerLine.empty() ? std::string(b->triggerLine) : c.gpio.triggerLine,
       c.gpio.interlockLine.empty() ? std::string(b->interlockLine) : c.gpio.interlockLine,
       c.gpio.ledLine.empty() ? std::string(b->ledLine) : c.gpio.ledLine};
-  const char* keys[] = {"gpio.trigger.line", "gpio.interlock.line", "gpio.led.line"};
+  const char* lineKeys[] = {"gpio.trigger.line", "gpio.interlock.line", "gpio.led.line"};
   for (int i = 0; i < 3; ++i) {
     for (int j = i + 1; j < 3; ++j) {
       if (c.gpio.backend != GpioBackendKind::None && !lines[i].empty() && lines[i] == lines[j])
-        return core::makeError(n + ": key '" + keys[j] + "': line '" + lines[j] +
-                               "' is already the " + keys[i]);
+        return core::makeError(n + ": key '" + lineKeys[j] + "': line '" + lines[j] +
+                               "' is already the " + lineKeys[i]);
     }
   }
   if (c.tracker.method != track::Method::Fused && live)
     return core::makeError(n +
                            ": key 'tracker.method': the box runs 'fused'; other methods are "
                            "for `nasion track` and the benchmarks");
+  if (c.tracker.maxCoastS != c.state.maxCoastS)
+    return core::makeError(n +
+                           ": key 'state.max_coast_s': the tracker's prediction and COASTING "
+                           "must end together (set state.maxCoastS and tracker.maxCoastS alike)");
   return core::Ok{};
 }
 

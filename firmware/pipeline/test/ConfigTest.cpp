@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "nasion/board/Board.hpp"
@@ -114,6 +116,66 @@ TEST(Config, DeepNestingIsRefusedBeforeParsing) {
   const std::string deep = "board: " + std::string(10000, '[') + std::string(10000, ']') + "\n";
   const std::string e = errorOf(deep);
   EXPECT_NE(e.find("nested more than 32 levels"), std::string::npos) << e;
+}
+
+TEST(Config, OneMaxCoastSettingForTheTrackerAndTheStateMachine) {
+  const ApplianceConfig d;
+  EXPECT_DOUBLE_EQ(d.tracker.maxCoastS, d.state.maxCoastS);
+  auto c = parseConfig("source: {replay: x}\nstate: {max_coast_s: 0.4}\n", "t.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->state.maxCoastS, 0.4);
+  EXPECT_DOUBLE_EQ(c->tracker.maxCoastS, 0.4);
+  EXPECT_TRUE(validate(*c).ok());
+  EXPECT_NE(errorOf("tracker: {max_coast_s: 0.5}\n").find("'tracker.max_coast_s': unknown key"),
+            std::string::npos);
+  ApplianceConfig byHand = replayDefaults("x");
+  byHand.tracker.maxCoastS = 1.0;
+  EXPECT_FALSE(validate(byHand).ok());
+}
+
+// firmware/README.md's table of keys is the parser's table (`nasion run --print-config-keys`).
+TEST(Config, TheReadmeTableIsTheParsersTable) {
+  std::ifstream f(std::string(NASION_SOURCE_DIR) + "/firmware/README.md");
+  ASSERT_TRUE(f) << "firmware/README.md";
+  std::stringstream text;
+  text << f.rdbuf();
+  const std::string readme = text.str();
+  const std::string begin = "<!-- config-keys: begin -->\n", end = "<!-- config-keys: end -->";
+  const std::size_t b = readme.find(begin), e = readme.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  EXPECT_EQ(readme.substr(b + begin.size(), e - b - begin.size()), configKeysMarkdown())
+      << "regenerate the table with `nasion run --print-config-keys`";
+}
+
+// Each key of the table, written at the default the table shows, parses.
+TEST(Config, EveryKeyParsesAtItsDocumentedDefault) {
+  std::istringstream table(configKeysMarkdown());
+  std::string row;
+  std::size_t checked = 0;
+  while (std::getline(table, row)) {
+    if (!row.starts_with("| `")) continue;
+    const std::size_t k0 = 3, k1 = row.find('`', k0);
+    const std::string key = row.substr(k0, k1 - k0);
+    // Columns: key | values | default | meaning.
+    std::size_t col = row.find(" | ", k1);
+    col = row.find(" | ", col + 3);
+    const std::size_t d0 = col + 3, d1 = row.find(" | ", d0);
+    const std::string def = row.substr(d0, d1 - d0);
+    if (def.size() < 2 || def.front() != '`' || def.find('<') != std::string::npos) continue;
+    std::string yaml, close;
+    std::size_t from = 0;
+    for (std::size_t dot = key.find('.'); dot != std::string::npos; dot = key.find('.', from)) {
+      yaml += key.substr(from, dot - from) + ": {";
+      close += "}";
+      from = dot + 1;
+    }
+    yaml += key.substr(from) + ": " + def.substr(1, def.size() - 2) + close + "\n";
+    auto c = parseConfig(yaml, "t.yaml");
+    ASSERT_TRUE(c.ok()) << yaml << c.error().message;
+    ++checked;
+  }
+  EXPECT_GE(checked, 30u);
 }
 
 TEST(Config, ReplayDefaultsNeedNoFile) {

@@ -17,7 +17,6 @@ tracker:
   method: fused                 # fused (the box) | stereo | stereo-phm | mono | mono-phm | depth-phm | marle
   landmarks: eyes-nose-brows-mouth  # eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth | all
   iterations: 8                 # Gauss-Newton iterations per frame
-  max_coast_s: 0.5              # the tracker's prediction is used at most this long
   gates:                        # a pose failing any gate is published as not valid
     max_reproj_rms_px: 5.0
     max_icp_rms_mm: 3.5
@@ -27,7 +26,7 @@ tracker:
     max_jump_deg: 25.0
 
 state:
-  max_coast_s: 0.3              # COASTING at most this long after the last valid pose, then LOST
+  max_coast_s: 0.3              # COASTING (the tracker predicts) at most this long after the last valid pose, then LOST
 
 dds:
   domain: 0

@@ -44,13 +44,21 @@ struct GpioConfig {
   std::string pulseLog;  // CSV of every pulse's pose, flushed per pulse; empty: none
 };
 
+// The appliance's tracker: the library's defaults, but its prediction lasts exactly as long as
+// COASTING (one key, `state.max_coast_s`, sets both; validate() checks they agree).
+inline track::TrackerConfig applianceTrackerDefaults() {
+  track::TrackerConfig t;
+  t.maxCoastS = StateConfig{}.maxCoastS;
+  return t;
+}
+
 struct ApplianceConfig {
   std::string source;  // where the configuration came from (file name or "defaults")
   std::string board = "loopback";
   SourceConfig input;
   std::string rigPath;  // empty: <replay>/rig.json
   std::string phmPath;  // empty: <replay>/subject.phm
-  track::TrackerConfig tracker;
+  track::TrackerConfig tracker = applianceTrackerDefaults();
   bool blazeFace = true;  // acquire with BlazeFace first (dlib HOG the fallback); false: HOG only
   StateConfig state;
   std::uint32_t ddsDomain = 0;
@@ -68,6 +76,11 @@ ApplianceConfig replayDefaults(const std::string& dir);
 // Parses YAML text. `name` is used in messages ("FILE:LINE:COL: key 'a.b': why").
 core::Expected<ApplianceConfig> parseConfig(std::string_view yaml, const std::string& name);
 core::Expected<ApplianceConfig> loadConfig(const std::string& path);
+
+// firmware/README.md's table of keys (Markdown: key, values, default, meaning), from the table the
+// parser reads; `nasion run --print-config-keys` prints it and unit.firmware.config checks the
+// README against it.
+std::string configKeysMarkdown();
 
 // Checks ranges and combinations (a source, a known board, lines named for libgpiod, ...).
 core::Status validate(const ApplianceConfig& c);
