@@ -1,7 +1,10 @@
-// nasion bench core | jpeg | playback: benchmarks. Print figures; never assert on time.
+// nasion bench core | jpeg | playback | dds | synth | accuracy | pipeline | speed: benchmarks, one
+// subcommand each with its own options. Print figures; never assert on time.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,86 +57,128 @@ volatile double g_sink;  // keeps results alive
 
 }  // namespace
 
-int benchMain(int argc, char** argv) {
-  long n = 0;
-  std::string what;
-  std::string dir = "/tmp";
-  int subjects = 10;
-  double durationS = 0;  // 0: the benchmark's own default
-  bool reuse = false;
-  bool discard = false;
-  int from = 0;
+namespace {
+
+// One benchmark's options (each subcommand has its own, with its own defaults).
+struct BenchArgs {
+  long iterations = 0;
+  std::string dir = "/tmp/nasion-bench";
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion bench core|jpeg|playback|dds [--iterations N] [--dir DIR] [--config XML]\n"
-          "  core      camera model and SE(3) operations of tracking/core (ns per call)\n"
-          "  jpeg      MJPEG decode, full / DCT-scaled / 512x512 ROI, 2160p and 720p frames\n"
-          "  playback  captures/s reading a 2160p MJPEG + NFOV depth recording (written to DIR)\n"
-          "  dds       HeadPose latency p50/p99 and highest rate between two processes on "
-          "loopback\n"
-          "            (Cyclone profile --config, default board/loopback/cyclonedds.xml)\n"
-          "  synth     synthetic session generation: capture pairs/s at 720p, 1080p, 2160p\n"
-          "            (render, sensor model, MJPEG encode, Matroska write; one core)\n"
-          "  accuracy  every method on --subjects N (10) protocol sessions of --duration-s T (61)\n"
-          "            cached in --dir, exact and perturbed PHM: the study's Table II, JSON and a\n"
-          "            per-DoF plot (--reuse: evaluate the poses already tracked in --dir;\n"
-          "            --from K: only subjects K.., to share the work between processes;\n"
-          "            --discard-recordings: delete a subject's .mkv files once it is tracked)\n"
-          "  pipeline  the appliance on a cached 1080p protocol session of --duration-s T (24):\n"
-          "            paced (latency p50/p99, drops, CPU) and as fast as possible (pairs/s)\n"
-          "  speed     per-stage time per capture pair on one core (decode, detect, landmarks,\n"
-          "            triangulate, ICP, fuse) on the same cached session\n");
-      return 0;
+  int subjects = 10, from = 0;
+  double durationS = 24;
+  bool reuse = false, discard = false;
+};
+
+void iterationsOption(CLI::App& b, BenchArgs& a, long n) {
+  a.iterations = n;
+  b.add_option("--iterations", a.iterations, "repetitions per figure")
+      ->type_name("N")
+      ->check(positive());
+}
+void dirOption(CLI::App& b, BenchArgs& a, const char* dir) {
+  a.dir = dir;
+  b.add_option("--dir", a.dir, "where recordings are written or cached")->type_name("DIR");
+}
+void durationOption(CLI::App& b, BenchArgs& a, double s) {
+  a.durationS = s;
+  b.add_option("--duration-s", a.durationS, "protocol session length, s")
+      ->type_name("T")
+      ->check(positive());
+}
+
+void accuracyOptions(CLI::App& b, BenchArgs& a) {
+  b.add_option("--subjects", a.subjects, "subjects 0..N-1")
+      ->type_name("N")
+      ->check(within(1, 10000));
+  durationOption(b, a, 61);
+  dirOption(b, a, "/tmp/nasion-bench");
+  b.add_flag("--reuse", a.reuse, "evaluate the poses already tracked in --dir");
+  b.add_option("--from", a.from, "only subjects K.., to share the work between processes")
+      ->type_name("K")
+      ->check(within(0, 10000));
+  b.add_flag("--discard-recordings", a.discard,
+             "delete a subject's .mkv files once every method has tracked it");
+}
+
+}  // namespace
+
+Run addBench(CLI::App& cmd) {
+  cmd.footer("Benchmarks print figures and never fail on speed.");
+  std::vector<std::pair<CLI::App*, Run>> runs;
+  // A benchmark: its subcommand, its options and what runs it.
+  const auto bench = [&](const char* name, const char* what,
+                         const std::function<void(CLI::App&, BenchArgs&)>& options,
+                         int (*run)(const BenchArgs&)) {
+    auto a = std::make_shared<BenchArgs>();
+    CLI::App* b = cmd.add_subcommand(name, what);
+    options(*b, *a);
+    runs.emplace_back(b, [a, run] { return run(*a); });
+  };
+  bench(
+      "core", "camera model and SE(3) operations of tracking/core (ns per call)",
+      [](CLI::App& b, BenchArgs& a) { iterationsOption(b, a, 200000); },
+      [](const BenchArgs& a) { return benchCore(a.iterations); });
+  bench(
+      "jpeg", "MJPEG decode, full / DCT-scaled / 512x512 ROI, 2160p and 720p frames",
+      [](CLI::App& b, BenchArgs& a) { iterationsOption(b, a, 20); },
+      [](const BenchArgs& a) { return benchJpeg(a.iterations); });
+  bench(
+      "playback", "captures/s reading a 2160p MJPEG + NFOV depth recording (written to DIR)",
+      [](CLI::App& b, BenchArgs& a) {
+        iterationsOption(b, a, 300);
+        dirOption(b, a, "/tmp");
+      },
+      [](const BenchArgs& a) { return benchPlayback(a.iterations, a.dir); });
+  bench(
+      "dds", "HeadPose latency p50/p99 and highest rate between two processes on loopback",
+      [](CLI::App& b, BenchArgs& a) {
+        iterationsOption(b, a, 2000);
+        b.add_option("--config", a.config, "the Cyclone DDS profile")->type_name("XML");
+      },
+      [](const BenchArgs& a) { return benchDds(a.iterations, a.config); });
+  bench(
+      "synth",
+      "synthetic session generation: capture pairs/s at 720p, 1080p, 2160p (render, sensor "
+      "model, MJPEG encode, Matroska write; one core)",
+      [](CLI::App& b, BenchArgs& a) {
+        iterationsOption(b, a, 60);
+        dirOption(b, a, "/tmp");
+      },
+      [](const BenchArgs& a) { return benchSynth(a.iterations, a.dir); });
+  bench("accuracy",
+        "every method on --subjects protocol sessions cached in --dir, exact and perturbed PHM: "
+        "the study's Table II, JSON and a per-DoF plot",
+        accuracyOptions, [](const BenchArgs& a) {
+          return benchAccuracy(a.subjects, a.durationS, a.dir, a.reuse, a.from, a.discard);
+        });
+  bench(
+      "pipeline",
+      "the appliance on a cached 1080p protocol session: paced (latency p50/p99, drops, CPU) "
+      "and as fast as possible (pairs/s)",
+      [](CLI::App& b, BenchArgs& a) {
+        durationOption(b, a, 24);
+        dirOption(b, a, "/tmp/nasion-bench");
+      },
+      [](const BenchArgs& a) { return benchPipeline(a.durationS, a.dir); });
+  bench(
+      "speed",
+      "per-stage time per capture pair on one core (decode, detect, landmarks, triangulate, "
+      "ICP, fuse) on the same cached session",
+      [](CLI::App& b, BenchArgs& a) {
+        durationOption(b, a, 24);
+        dirOption(b, a, "/tmp/nasion-bench");
+      },
+      [](const BenchArgs& a) { return benchSpeed(a.durationS, a.dir); });
+  // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
+  // one ("nasion bench frob").
+  return [runs] {
+    std::string names;
+    for (const auto& [b, run] : runs) {
+      if (b->parsed()) return run();
+      names += (names.empty() ? "" : ", ") + b->get_name();
     }
-    if (a == "--iterations" && i + 1 < argc) {
-      n = std::strtol(argv[++i], nullptr, 10);
-      if (n <= 0) {
-        std::fprintf(stderr, "nasion bench: --iterations must be > 0\n");
-        return 2;
-      }
-    } else if (a == "--from" && i + 1 < argc) {
-      from = std::max(0, std::atoi(argv[++i]));
-    } else if (a == "--reuse") {
-      reuse = true;
-    } else if (a == "--discard-recordings") {
-      discard = true;
-    } else if (a == "--subjects" && i + 1 < argc) {
-      subjects = std::atoi(argv[++i]);
-    } else if (a == "--duration-s" && i + 1 < argc) {
-      durationS = std::atof(argv[++i]);
-    } else if (a == "--dir" && i + 1 < argc) {
-      dir = argv[++i];
-    } else if (a == "--config" && i + 1 < argc) {
-      config = argv[++i];
-    } else if (what.empty() &&
-               (a == "core" || a == "jpeg" || a == "playback" || a == "dds" || a == "synth" ||
-                a == "accuracy" || a == "pipeline" || a == "speed")) {
-      what = a;
-    } else {
-      std::fprintf(stderr, "nasion bench: unexpected argument '%s'\n", a.c_str());
-      return 2;
-    }
-  }
-  if (what.empty()) {
-    std::fprintf(stderr, "usage: nasion bench core|jpeg|playback [--iterations N]\n");
-    return 2;
-  }
-  if (what == "jpeg") return benchJpeg(n > 0 ? n : 20);
-  if (what == "playback") return benchPlayback(n > 0 ? n : 300, dir);
-  if (what == "dds") return benchDds(n > 0 ? n : 2000, config);
-  if (what == "synth") return benchSynth(n > 0 ? n : 60, dir);
-  if (what == "speed")
-    return benchSpeed(durationS > 0 ? durationS : 24.0, dir == "/tmp" ? "/tmp/nasion-bench" : dir);
-  if (what == "pipeline")
-    return benchPipeline(durationS > 0 ? durationS : 24.0,
-                         dir == "/tmp" ? "/tmp/nasion-bench" : dir);
-  if (what == "accuracy")
-    return benchAccuracy(subjects, durationS > 0 ? durationS : 61.0,
-                         dir == "/tmp" ? "/tmp/nasion-bench" : dir, reuse, from, discard);
-  return benchCore(n > 0 ? n : 200000);
+    return usageError("bench", "give a benchmark: " + names);
+  };
 }
 
 int benchCore(long n) {

@@ -67,7 +67,7 @@ std::vector<eval::Sample> oraclePoses(const phm::HeadModel& exact, const phm::He
 }
 
 // One item of the JSON's "runs" (a leading comma unless it is the first).
-std::string runJson(bool& first, int subject, const char* method, const char* phmKind,
+std::string runJson(bool first, int subject, const char* method, const char* phmKind,
                     const eval::Report& r, const eval::Report& ra) {
   char item[384];
   std::snprintf(item, sizeof item,
@@ -77,7 +77,6 @@ std::string runJson(bool& first, int subject, const char* method, const char* ph
                 first ? "" : ",", subject, method, phmKind, r.overall.translationRmsdMm,
                 r.overall.rotationRmsdDeg, r.overall.failureRatePct, ra.overall.translationRmsdMm,
                 ra.overall.rotationRmsdDeg);
-  first = false;
   return item;
 }
 
@@ -211,128 +210,159 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   return session;
 }
 
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from,
-                  bool discardRecordings) {
-  auto det = landmarks::Detector::create();
-  if (!det.ok()) {
-    std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
-    return 1;
-  }
+namespace {
+
+bool usesPhm(track::Method m) {
+  return m == track::Method::Fused || m == track::Method::StereoPhm ||
+         m == track::Method::MonoPhm || m == track::Method::DepthPhm;
+}
+
+// What `nasion bench accuracy` gathers over the subjects: per run key ("method/phm") the
+// per-subject figures, the per-DoF errors, and the JSON's items.
+class AccuracyRun {
+ public:
+  AccuracyRun(int subjects, double durationS, const std::string& dir, bool reuse)
+      : m_subjects(subjects), m_durationS(durationS), m_dir(dir), m_reuse(reuse) {}
+
+  // Tracks subject `id`'s cached session with every method (exact and perturbed PHM) and adds
+  // the results; errors are printed.
+  bool subject(int id, landmarks::Detector& det, bool discardRecordings);
+  void writeJson() const;
+  void printTable() const;
+
+ private:
   struct Acc {
     std::vector<double> t, r, f, ta, ra;
   };
-  std::map<std::string, Acc> acc;  // "method/phm"
-  DofTable dof;
-  std::string json = "{\"subjects\":" + std::to_string(subjects) +
-                     ",\"duration_s\":" + std::to_string(durationS) + ",\"runs\":[";
-  bool first = true;
-  std::string rigidItems;
-  const auto record = [&](const std::string& key, const eval::Report& r, const eval::Report& ra) {
-    acc[key].t.push_back(r.overall.translationRmsdMm);
-    acc[key].r.push_back(r.overall.rotationRmsdDeg);
-    acc[key].f.push_back(r.overall.failureRatePct);
-    acc[key].ta.push_back(ra.overall.translationRmsdMm);
-    acc[key].ra.push_back(ra.overall.rotationRmsdDeg);
+  void record(int id, const std::string& key, const char* method, const char* phmKind,
+              const eval::Report& r, const eval::Report& ra);
+  bool method(int id, const std::string& session, track::Method m, bool perturbed,
+              const std::vector<eval::Sample>& truth);
+
+  int m_subjects;
+  double m_durationS;
+  std::string m_dir;
+  bool m_reuse;
+  std::map<std::string, Acc> m_acc;  // "method/phm"
+  DofTable m_dof;
+  std::string m_runs, m_rigid;  // the JSON's "runs" and "perturbed_phm" items
+};
+
+void AccuracyRun::record(int id, const std::string& key, const char* method, const char* phmKind,
+                         const eval::Report& r, const eval::Report& ra) {
+  Acc& a = m_acc[key];
+  a.t.push_back(r.overall.translationRmsdMm);
+  a.r.push_back(r.overall.rotationRmsdDeg);
+  a.f.push_back(r.overall.failureRatePct);
+  a.ta.push_back(ra.overall.translationRmsdMm);
+  a.ra.push_back(ra.overall.rotationRmsdDeg);
+  m_runs += runJson(m_runs.empty(), id, method, phmKind, r, ra);
+}
+
+bool AccuracyRun::method(int id, const std::string& session, track::Method m, bool perturbed,
+                         const std::vector<eval::Sample>& truth) {
+  TrackSessionOptions to;
+  to.sessionDir = session;
+  to.phmPath = perturbed ? session + "/perturbed.phm" : std::string();
+  to.config.method = m;
+  const std::string out =
+      session + "/poses-" + track::toString(m) + (perturbed ? "-perturbed" : "") + ".csv";
+  if (!m_reuse || !std::filesystem::exists(out)) {
+    std::string csv;
+    if (auto s = trackSession(to, csv, nullptr); !s.ok()) {
+      std::fprintf(stderr, "nasion bench accuracy: %s\n", s.error().message.c_str());
+      return false;
+    }
+    std::ofstream(out) << csv;
+  }
+  auto est = eval::loadSamples(out);
+  if (!est.ok()) {
+    std::fprintf(stderr, "nasion bench accuracy: %s\n", est.error().message.c_str());
+    return false;
+  }
+  const eval::Report r = eval::compare(*est, truth);
+  // As the study compared with its NDI reference: after the spatial alignment, which absorbs a
+  // constant offset between the model's head frame and the true one (what a PHM built from a
+  // face scan has, and what registration to the MRI removes in use).
+  const eval::Report ra = eval::compareAligned(*est, truth, 100.0);
+  const bool phm = usesPhm(m);
+  const std::string key =
+      std::string(track::toString(m)) + (phm ? (perturbed ? "/perturbed" : "/exact") : "/-");
+  for (const eval::DofErrors& d : ra.perDof) {
+    if (d.errors.valid == 0) continue;
+    m_dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
+    m_dof[key][d.segment][1].push_back(d.errors.rotationRmsdDeg);
+  }
+  record(id, key, track::toString(m), phm ? (perturbed ? "perturbed" : "exact") : "none", r, ra);
+  std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg %.2f %%; aligned %.3f mm %.3f deg\n",
+               id, key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
+               r.overall.failureRatePct, ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
+  return true;
+}
+
+bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordings) {
+  const auto fail = [](const core::Error& e) {
+    std::fprintf(stderr, "nasion bench accuracy: %s\n", e.message.c_str());
+    return false;
   };
-  for (int id = from; id < subjects; ++id) {
-    auto cached = protocolSession(dir, id, durationS, *det.value());
-    if (!cached.ok()) {
-      std::fprintf(stderr, "nasion bench accuracy: %s\n", cached.error().message.c_str());
-      return 1;
-    }
-    const std::string session = cached.value();
-    auto exact = phm::loadPhm(session + "/subject.phm");
-    if (!exact.ok()) return 1;
-    // Made again every run (cheap): what was removed is reported.
-    const std::string perturbedPath = session + "/perturbed.phm";
-    phm::RigidPart rigid;
-    phm::HeadModel pertModel =
-        phm::perturbShape(*exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
-    pertModel.provenance =
-        R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
-    if (!phm::savePhm(pertModel, perturbedPath).ok()) return 1;
-    std::fprintf(stderr,
-                 "  subject %d perturbed PHM: 1.5 mm RMS shape error; rigid part removed %.3f mm "
-                 "%.3f deg\n",
-                 id, rigid.translationMm, rigid.rotationDeg);
-    char rigidJson[160];
-    std::snprintf(
-        rigidJson, sizeof rigidJson,
-        "%s{\"subject\":%d,\"rigid_part_removed_mm\":%.4f,\"rigid_part_removed_deg\":%.4f}",
-        rigidItems.empty() ? "" : ",", id, rigid.translationMm, rigid.rotationDeg);
-    rigidItems += rigidJson;
-    auto truth = eval::loadSamples(session + "/truth.csv");
-    if (!truth.ok()) return 1;
-    auto rig = core::loadRig(session + "/rig.json");
-    if (!rig.ok()) {
-      std::fprintf(stderr, "nasion bench accuracy: %s\n", rig.error().message.c_str());
-      return 1;
-    }
-    {
-      // The oracle: what the perturbed PHM's shape error alone costs a depth fit.
-      const std::vector<eval::Sample> oracle = oraclePoses(*exact, pertModel, *rig, *truth);
-      const eval::Report r = eval::compare(oracle, *truth);
-      const eval::Report ra = eval::compareAligned(oracle, *truth, 100.0);
-      const std::string key = "oracle-depth/perturbed";
-      record(key, r, ra);
-      std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
-                   key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
-                   ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
-      json += runJson(first, id, "oracle-depth", "perturbed", r, ra);
-    }
-    for (const track::Method m : track::kAllMethods) {
-      for (const bool pert : {false, true}) {
-        const bool usesPhm = m == track::Method::Fused || m == track::Method::StereoPhm ||
-                             m == track::Method::MonoPhm || m == track::Method::DepthPhm;
-        if (pert && !usesPhm) continue;
-        TrackSessionOptions to;
-        to.sessionDir = session;
-        to.phmPath = pert ? perturbedPath : std::string();
-        to.config.method = m;
-        const std::string out =
-            session + "/poses-" + track::toString(m) + (pert ? "-perturbed" : "") + ".csv";
-        if (!reuse || !std::filesystem::exists(out)) {
-          std::string csv;
-          if (auto s = trackSession(to, csv, nullptr); !s.ok()) {
-            std::fprintf(stderr, "nasion bench accuracy: %s\n", s.error().message.c_str());
-            return 1;
-          }
-          std::ofstream(out) << csv;
-        }
-        auto est = eval::loadSamples(out);
-        if (!est.ok()) return 1;
-        const eval::Report r = eval::compare(*est, *truth);
-        // As the study compared with its NDI reference: after the spatial alignment, which absorbs
-        // a constant offset between the model's head frame and the true one (what a PHM built from
-        // a face scan has, and what registration to the MRI removes in use).
-        const eval::Report ra = eval::compareAligned(*est, *truth, 100.0);
-        const std::string key =
-            std::string(track::toString(m)) + (usesPhm ? (pert ? "/perturbed" : "/exact") : "/-");
-        for (const eval::DofErrors& d : ra.perDof) {
-          if (d.errors.valid == 0) continue;
-          dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
-          dof[key][d.segment][1].push_back(d.errors.rotationRmsdDeg);
-        }
-        record(key, r, ra);
-        json += runJson(first, id, track::toString(m),
-                        usesPhm ? (pert ? "perturbed" : "exact") : "none", r, ra);
-        std::fprintf(
-            stderr, "  subject %d %-22s %.3f mm %.3f deg %.2f %%; aligned %.3f mm %.3f deg\n", id,
-            key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
-            r.overall.failureRatePct, ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
-      }
-    }
-    if (discardRecordings) {
-      // Every method's poses are written: the recordings (5.4 GB per 61 s subject) are no longer
-      // needed for --reuse, which reads subject.phm, truth.csv and the poses.
-      std::error_code ec;
-      for (const char* f : {"/master.mkv", "/subordinate.mkv"})
-        std::filesystem::remove(session + f, ec);
+  auto cached = protocolSession(m_dir, id, m_durationS, det);
+  if (!cached.ok()) return fail(cached.error());
+  const std::string session = cached.value();
+  auto exact = phm::loadPhm(session + "/subject.phm");
+  if (!exact.ok()) return fail(exact.error());
+  // Made again every run (cheap): what was removed is reported.
+  phm::RigidPart rigid;
+  phm::HeadModel pertModel =
+      phm::perturbShape(*exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
+  pertModel.provenance =
+      R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
+  if (auto s = phm::savePhm(pertModel, session + "/perturbed.phm"); !s.ok()) return fail(s.error());
+  std::fprintf(stderr,
+               "  subject %d perturbed PHM: 1.5 mm RMS shape error; rigid part removed %.3f mm "
+               "%.3f deg\n",
+               id, rigid.translationMm, rigid.rotationDeg);
+  char rigidJson[160];
+  std::snprintf(rigidJson, sizeof rigidJson,
+                "%s{\"subject\":%d,\"rigid_part_removed_mm\":%.4f,\"rigid_part_removed_deg\":%.4f}",
+                m_rigid.empty() ? "" : ",", id, rigid.translationMm, rigid.rotationDeg);
+  m_rigid += rigidJson;
+  auto truth = eval::loadSamples(session + "/truth.csv");
+  if (!truth.ok()) return fail(truth.error());
+  auto rig = core::loadRig(session + "/rig.json");
+  if (!rig.ok()) return fail(rig.error());
+  {
+    // The oracle: what the perturbed PHM's shape error alone costs a depth fit.
+    const std::vector<eval::Sample> oracle = oraclePoses(*exact, pertModel, *rig, *truth);
+    const eval::Report r = eval::compare(oracle, *truth);
+    const eval::Report ra = eval::compareAligned(oracle, *truth, 100.0);
+    const std::string key = "oracle-depth/perturbed";
+    std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
+                 key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
+                 ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
+    record(id, key, "oracle-depth", "perturbed", r, ra);
+  }
+  for (const track::Method m : track::kAllMethods) {
+    for (const bool pert : {false, true}) {
+      if (pert && !usesPhm(m)) continue;
+      if (!method(id, session, m, pert, *truth)) return false;
     }
   }
-  json += "],\"perturbed_phm\":[" + rigidItems + "],\"per_dof_aligned_median\":[";
-  first = true;
-  for (const auto& [key, segs] : dof) {
+  if (discardRecordings) {
+    // Every method's poses are written: the recordings (5.4 GB per 61 s subject) are no longer
+    // needed for --reuse, which reads subject.phm, truth.csv and the poses.
+    std::error_code ec;
+    for (const char* f : {"/master.mkv", "/subordinate.mkv"})
+      std::filesystem::remove(session + f, ec);
+  }
+  return true;
+}
+
+void AccuracyRun::writeJson() const {
+  std::string json = "{\"subjects\":" + std::to_string(m_subjects) +
+                     ",\"duration_s\":" + std::to_string(m_durationS) + ",\"runs\":[" + m_runs +
+                     "],\"perturbed_phm\":[" + m_rigid + "],\"per_dof_aligned_median\":[";
+  bool first = true;
+  for (const auto& [key, segs] : m_dof) {
     for (const auto& [seg, v] : segs) {
       char item[256];
       std::snprintf(item, sizeof item,
@@ -344,12 +374,15 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     }
   }
   json += "]}\n";
-  std::ofstream(dir + "/bench-accuracy.json") << json;
-  writeDofPlot(dof, dir + "/bench-accuracy-dof.svg");
+  std::ofstream(m_dir + "/bench-accuracy.json") << json;
+  writeDofPlot(m_dof, m_dir + "/bench-accuracy-dof.svg");
+}
+
+void AccuracyRun::printTable() const {
   std::printf(
       "%d subjects x protocol (%.0f s each), 1080p; statistics over subjects (log space, "
       "back-transformed)\n",
-      subjects, durationS);
+      m_subjects, m_durationS);
   std::printf("%-24s %28s %28s %20s\n", "method / PHM", "translation RMSD mm", "rotation RMSD deg",
               "failure %");
   std::printf("%-24s %28s %28s %20s\n", "", "mean  median  [IQR]", "mean  median  [IQR]",
@@ -358,7 +391,7 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     std::printf(
         aligned ? "\nafter the study's spatial alignment (constant head-frame offset removed):\n"
                 : "\ndirect, in the true head frame:\n");
-    for (const auto& [key, a] : acc) {
+    for (const auto& [key, a] : m_acc) {
       const Stats t = logStats(aligned ? a.ta : a.t), r = logStats(aligned ? a.ra : a.r),
                   f = plainStats(a.f);
       std::printf("%-24s %6.3f %6.3f [%5.3f-%5.3f] %6.3f %6.3f [%5.3f-%5.3f] %6.3f [%5.3f-%5.3f]\n",
@@ -367,7 +400,24 @@ int benchAccuracy(int subjects, double durationS, const std::string& dir, bool r
     }
   }
   std::printf("JSON: %s/bench-accuracy.json; per-DoF plot: %s/bench-accuracy-dof.svg\n",
-              dir.c_str(), dir.c_str());
+              m_dir.c_str(), m_dir.c_str());
+}
+
+}  // namespace
+
+int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from,
+                  bool discardRecordings) {
+  auto det = landmarks::Detector::create();
+  if (!det.ok()) {
+    std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
+    return 1;
+  }
+  AccuracyRun run(subjects, durationS, dir, reuse);
+  for (int id = from; id < subjects; ++id) {
+    if (!run.subject(id, *det.value(), discardRecordings)) return 1;
+  }
+  run.writeJson();
+  run.printTable();
   return 0;
 }
 

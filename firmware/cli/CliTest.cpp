@@ -3,8 +3,11 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -143,6 +146,80 @@ TEST(Cli, BenchPrintsFigures) {
 }
 
 }  // namespace
+
+// The subcommands a `--help` lists (the lines after "Subcommands:").
+std::vector<std::string> subcommands(const std::string& help) {
+  std::vector<std::string> names;
+  std::istringstream in(help.substr(help.find("Subcommands:") + 12));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.size() < 3 || line[0] != ' ' || line[2] == ' ') continue;
+    names.push_back(line.substr(2, line.find(' ', 2) - 2));
+  }
+  return names;
+}
+
+TEST(Cli, EverySubcommandHasHelpAndTheReadmeListsIt) {
+  std::ifstream f(std::string(NASION_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(f);
+  std::stringstream readme;
+  readme << f.rdbuf();
+  const std::string text = readme.str();
+  const CmdResult top = run("--help");
+  std::vector<std::string> commands;
+  for (const std::string& c : subcommands(top.out)) {
+    if (c != "bench") commands.push_back(c);
+  }
+  ASSERT_GE(commands.size(), 7u) << top.out;
+  const CmdResult bench = run("bench --help");
+  for (const std::string& b : subcommands(bench.out)) commands.push_back("bench " + b);
+  ASSERT_GE(commands.size(), 15u) << bench.out;
+  for (const std::string& c : commands) {
+    const CmdResult help = run(c + " --help");
+    EXPECT_EQ(help.exitCode, 0) << c << "\n" << help.out;
+    EXPECT_NE(help.out.find("Usage: nasion " + c), std::string::npos) << help.out;
+    EXPECT_NE(text.find("\nnasion " + c + " "), std::string::npos)
+        << "README.md lists no `nasion " << c << "` line";
+  }
+}
+
+TEST(Cli, UsageErrorsExitTwoNamingTheFlag) {
+  struct Case {
+    const char* args;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"run", "--replay"},
+      {"run --replay x --config y", "--config"},
+      {"run --replay x --domain 300", "--domain"},
+      {"run --replay x --duration-s -1", "--duration-s"},
+      {"run --replay x --fats", "--fats"},
+      {"track /tmp/s", "--out"},
+      {"track /tmp/s --out p.csv --method kalman", "--method"},
+      {"track /tmp/s --out p.csv --subset nose", "--subset"},
+      {"track /tmp/s --out p.csv --detector eyes", "--detector"},
+      {"track /tmp/s --out p.csv --landmark-sigma-px 0", "--landmark-sigma-px"},
+      {"eval a.csv", "REFERENCE"},
+      {"eval a.csv b.csv --max-offset-ms 70000", "--max-offset-ms"},
+      {"echo frob", "frob"},
+      {"echo --count 0", "--count"},
+      {"echo --timeout-s -1", "--timeout-s"},
+      {"inspect", "FILE"},
+      {"inspect a.json --yaml", "--yaml"},
+      {"landmarks a.png --upsample x", "--upsample"},
+      {"bench accuracy --subjects 0", "--subjects"},
+      {"bench speed --duration-s 0", "--duration-s"},
+      {"bench frob", "frob"},
+  };
+  for (const Case& c : cases) {
+    const CmdResult r = run(c.args);
+    EXPECT_EQ(r.exitCode, 2) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.args << "\n" << r.out;
+  }
+  const CmdResult keys = run("run --print-config-keys");
+  EXPECT_EQ(keys.exitCode, 0);
+  EXPECT_NE(keys.out.find("| `state.max_coast_s` |"), std::string::npos) << keys.out;
+}
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);

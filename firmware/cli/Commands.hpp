@@ -1,16 +1,18 @@
-// Subcommands of the `nasion` binary. Each takes its own arguments (argv[0] is the subcommand's
-// name) and returns the process exit code: 0 only on success.
+// Subcommands of the `nasion` binary, all on the one parser of Main.cpp: each registers its
+// options on its CLI11 subcommand and returns what runs it (Cli.hpp).
 #pragma once
+
+#include "Cli.hpp"
 
 namespace nasion::cli {
 
-int inspectMain(int argc, char** argv);
-int benchMain(int argc, char** argv);
-int echoMain(int argc, char** argv);
-int landmarksMain(int argc, char** argv);
-int synthMain(int argc, char** argv);
-int trackMain(int argc, char** argv);
-int evalMain(int argc, char** argv);
-int runMain(int argc, char** argv);
+Run addRun(CLI::App& cmd);
+Run addInspect(CLI::App& cmd);
+Run addLandmarks(CLI::App& cmd);
+Run addSynth(CLI::App& cmd);
+Run addTrack(CLI::App& cmd);
+Run addEval(CLI::App& cmd);
+Run addEcho(CLI::App& cmd);
+Run addBench(CLI::App& cmd);
 
 }  // namespace nasion::cli

@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <iterator>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -158,62 +160,30 @@ void printText(const Sample& s) {
   }
 }
 
-}  // namespace
-
-int echoMain(int argc, char** argv) {
-  std::vector<Topic> topics;
+struct EchoArgs {
+  std::vector<std::string> topicNames;
   bool json = false, watch = false;
-  long count = -1;
-  double timeoutS = -1;
-  DdsConfig config;
-  if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion echo [TOPIC] [--json] [--count N] [--timeout-s T] [--domain D] [--config "
-          "FILE]\n"
-          "                   [--watch-liveliness]\n"
-          "  TOPIC  head_pose (default), trigger_event, device_status, head_model, ros_head_pose,\n"
-          "         ros_tf, or all\n"
-          "  exit 0 once N samples arrived; 1 when --timeout-s passes first\n"
-          "  --watch-liveliness prints {\"event\":\"writer_lost\",...} when a publisher dies\n");
-      return 0;
-    }
-    if (a == "--json") {
-      json = true;
-    } else if (a == "--watch-liveliness") {
-      watch = true;
-    } else if (a == "--count") {
-      const char* v = value();
-      count = v ? std::strtol(v, nullptr, 10) : 0;
-      if (count <= 0)
-        return std::fprintf(stderr, "nasion echo: --count needs a positive number\n"), 2;
-    } else if (a == "--timeout-s") {
-      const char* v = value();
-      timeoutS = v ? std::strtod(v, nullptr) : 0;
-      if (timeoutS <= 0)
-        return std::fprintf(stderr, "nasion echo: --timeout-s needs a positive number\n"), 2;
-    } else if (a == "--domain") {
-      const char* v = value();
-      if (v == nullptr) return std::fprintf(stderr, "nasion echo: --domain needs a number\n"), 2;
-      config.domainId = static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10));
-    } else if (a == "--config") {
-      const char* v = value();
-      if (v == nullptr) return std::fprintf(stderr, "nasion echo: --config needs a file\n"), 2;
-      config.cycloneConfig = std::string("file://") + v;
-    } else if (a == "all") {
-      topics.assign(std::begin(kAllTopics), std::end(kAllTopics));
-    } else {
-      bool found = false;
-      for (Topic t : kAllTopics) {
-        if (a == topicKey(t)) topics.push_back(t), found = true;
-      }
-      if (!found)
-        return std::fprintf(stderr, "nasion echo: unknown topic or option '%s'\n", a.c_str()), 2;
+  long count = -1;       // -1: until interrupted
+  double timeoutS = -1;  // -1: none
+  std::uint32_t domain = DdsConfig{}.domainId;
+  std::string configFile;
+};
+
+int runEcho(const EchoArgs& args) {
+  std::vector<Topic> topics;
+  for (const std::string& n : args.topicNames) {
+    if (n == "all") topics.assign(std::begin(kAllTopics), std::end(kAllTopics));
+    for (Topic t : kAllTopics) {
+      if (n == topicKey(t)) topics.push_back(t);
     }
   }
+  const bool json = args.json, watch = args.watch;
+  const long count = args.count;
+  const double timeoutS = args.timeoutS;
+  DdsConfig config;
+  if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
+  if (!args.configFile.empty()) config.cycloneConfig = "file://" + args.configFile;
+  config.domainId = args.domain;
   if (topics.empty()) topics.push_back(Topic::HeadPose);
   auto sub = Subscriber::create(config, topics);
   if (!sub.ok()) {
@@ -258,6 +228,38 @@ int echoMain(int argc, char** argv) {
     }
   }
   return 0;
+}
+
+}  // namespace
+
+Run addEcho(CLI::App& cmd) {
+  auto a = std::make_shared<EchoArgs>();
+  cmd.footer(
+      "Subscribes to the box's topics and prints the samples, like `ros2 topic echo`.\n"
+      "Exit 0 once --count samples arrived; 1 when --timeout-s passes first. JSON keys:\n"
+      "comms/README.md.");
+  std::vector<std::string> names;
+  for (Topic t : kAllTopics) names.emplace_back(topicKey(t));
+  names.emplace_back("all");
+  cmd.add_option("TOPIC", a->topicNames, "the topics (default head_pose), or all")
+      ->default_str("")
+      ->check(CLI::IsMember(names));
+  cmd.add_flag("--json", a->json, "one JSON object per sample");
+  cmd.add_option("--count", a->count, "stop after N samples")
+      ->type_name("N")
+      ->default_str("")
+      ->check(positive());
+  cmd.add_option("--timeout-s", a->timeoutS, "give up after T seconds (exit 1)")
+      ->type_name("T")
+      ->default_str("")
+      ->check(positive());
+  cmd.add_option("--domain", a->domain, "the DDS domain")->type_name("D")->check(within(0, 232));
+  cmd.add_option("--config", a->configFile,
+                 "the Cyclone DDS profile (default: CYCLONEDDS_URI, else Cyclone's own)")
+      ->type_name("FILE");
+  cmd.add_flag("--watch-liveliness", a->watch,
+               "print {\"event\":\"writer_lost\",...} when a publisher dies");
+  return [a] { return runEcho(*a); };
 }
 
 }  // namespace nasion::cli

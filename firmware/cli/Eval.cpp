@@ -1,6 +1,7 @@
 // nasion eval POSES.csv REFERENCE.csv [--align] [--json] [--plot OUT.svg]: the study's metrics.
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "Commands.hpp"
@@ -40,60 +41,22 @@ void writeSvg(const eval::Report& r, const std::string& path) {
   plot(r.rotationErrorDeg, maxR, 395, "firebrick", "rotation error, deg");
   f << "</svg>\n";
 }
-}  // namespace
 
-int evalMain(int argc, char** argv) {
+struct EvalArgs {
   std::string poses, reference, plot;
   bool json = false, align = false;
   double maxOffsetMs = 3000;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion eval POSES.csv REFERENCE.csv [--align] [--max-offset-ms MS] [--json]\n"
-          "                  [--plot OUT.svg]\n"
-          "  Translation RMSD (mm), rotation RMSD (deg), failure rate (%% of frames without a "
-          "valid\n"
-          "  pose) and a per-DoF breakdown (the reference's segment column). Poses are matched to\n"
-          "  the reference by device time; with --align (automatic when fewer than half match) "
-          "the\n"
-          "  reference is first aligned in time (cross-correlation) and space (trajectory fit), "
-          "as\n"
-          "  the study did; --max-offset-ms bounds the time offset searched (default 3000; on\n"
-          "  a periodic motion a wide window can lock onto a wrong period). JSON keys:\n"
-          "  firmware/cli/README.md.\n");
-      return 0;
-    }
-    if (a == "--json")
-      json = true;
-    else if (a == "--align")
-      align = true;
-    else if (a == "--max-offset-ms" && i + 1 < argc) {
-      maxOffsetMs = std::atof(argv[++i]);
-      if (!(maxOffsetMs >= 0 && maxOffsetMs <= 60000)) {
-        std::fprintf(stderr, "nasion eval: --max-offset-ms: expected 0..60000\n");
-        return 2;
-      }
-      align = true;
-    } else if (a == "--plot" && i + 1 < argc)
-      plot = argv[++i];
-    else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "nasion eval: unknown option '%s'\n", a.c_str());
-      return 2;
-    } else if (poses.empty())
-      poses = a;
-    else if (reference.empty())
-      reference = a;
-    else {
-      std::fprintf(stderr, "nasion eval: unexpected argument '%s'\n", a.c_str());
-      return 2;
-    }
-  }
-  if (poses.empty() || reference.empty()) {
-    std::fprintf(
-        stderr, "usage: nasion eval POSES.csv REFERENCE.csv [--align] [--json] [--plot OUT.svg]\n");
-    return 2;
-  }
+  CLI::Option* maxOffset = nullptr;
+};
+
+int runEval(const EvalArgs& a) {
+  const std::string& poses = a.poses;
+  const std::string& reference = a.reference;
+  const std::string& plot = a.plot;
+  const bool json = a.json;
+  // --max-offset-ms implies --align.
+  const bool align = a.align || a.maxOffset->count() > 0;
+  const double maxOffsetMs = a.maxOffsetMs;
   auto est = eval::loadSamples(poses);
   if (!est.ok()) {
     std::fprintf(stderr, "nasion eval: %s\n", est.error().message.c_str());
@@ -138,6 +101,31 @@ int evalMain(int argc, char** argv) {
                   d.errors.rotationRmsdDeg, d.errors.failureRatePct);
   }
   return 0;
+}
+
+}  // namespace
+
+Run addEval(CLI::App& cmd) {
+  auto a = std::make_shared<EvalArgs>();
+  cmd.footer(
+      "Translation RMSD (mm), rotation RMSD (deg), failure rate (% of frames without a valid\n"
+      "pose) and a per-DoF breakdown (the reference's segment column). Poses are matched to\n"
+      "the reference by device time; with --align (automatic when fewer than half match) the\n"
+      "reference is first aligned in time (cross-correlation) and space (trajectory fit), as\n"
+      "the study did. JSON keys: firmware/cli/README.md.");
+  cmd.add_option("POSES", a->poses, "the poses, Pose CSV")->required()->type_name("POSES.csv");
+  cmd.add_option("REFERENCE", a->reference, "the reference (ground truth or a marker tracker)")
+      ->required()
+      ->type_name("REFERENCE.csv");
+  cmd.add_flag("--align", a->align, "align the reference in time and space first");
+  a->maxOffset = cmd.add_option("--max-offset-ms", a->maxOffsetMs,
+                                "the time offset the alignment searches, ms (implies --align); on "
+                                "a periodic motion a wide window can lock onto a wrong period")
+                     ->type_name("MS")
+                     ->check(within(0, 60000));
+  cmd.add_flag("--json", a->json, "one JSON document instead of text");
+  cmd.add_option("--plot", a->plot, "an SVG of the errors over time")->type_name("OUT.svg");
+  return [a] { return runEval(*a); };
 }
 
 }  // namespace nasion::cli

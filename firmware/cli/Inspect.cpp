@@ -1,11 +1,14 @@
 // nasion inspect FILE [--json]: describes an Azure Kinect recording (.mkv) or a device
 // calibration (calibration.json). JSON keys are stable; see firmware/cli/README.md.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "Commands.hpp"
 #include "nasion/hal/camera/mkv/K4aFormat.hpp"
@@ -75,17 +78,8 @@ void printText(const json& doc) {
   }
 }
 
-int inspectRecording(const std::string& path, bool asJson) {
-  using namespace nasion::hal;  // NOLINT(google-build-using-namespace)
-  auto src = RecordedSource::open(
-      path, {.poolDepth = 2, .eventCapacity = 4096, .requireCalibration = false});
-  if (!src.ok()) {
-    std::fprintf(stderr, "nasion inspect: %s\n", src.error().message.c_str());
-    return 1;
-  }
-  RecordedSource& s = **src;
-  const mkv::RecordingInfo& rec = s.recording();
-  const DeviceConfig& c = rec.config;
+json tracksJson(const hal::mkv::RecordingInfo& rec) {
+  namespace mkv = hal::mkv;
   json tracks = json::array();
   for (const auto& t : rec.tracks) {
     json tj = {{"number", t.number},
@@ -108,47 +102,63 @@ int inspectRecording(const std::string& path, bool asJson) {
     }
     tracks.push_back(tj);
   }
-  // Walk every capture: frame count, depth/IR ranges, events.
+  return tracks;
+}
+
+// What walking every capture of a recording finds: frame count, depth/IR ranges, events.
+struct CaptureStats {
   std::uint64_t captures = 0;
   int dMin = 65536, dMax = -1, iMin = 65536, iMax = -1;
   std::int64_t first = 0, last = 0;
   std::uint64_t imuSamples = 0;
-  std::vector<std::uint64_t> customBlocks(rec.customTracks.size(), 0);
+  std::vector<std::uint64_t> customBlocks;  // per custom track
+};
+
+void widenRange(const hal::ImageView& v, int& lo, int& hi) {
+  if (!v.present()) return;
+  const std::uint16_t* p = v.u16();
+  for (std::size_t i = 0; i < v.size / 2; ++i) {
+    if (p[i] == 0) continue;  // 0 = invalid
+    lo = std::min<int>(lo, p[i]);
+    hi = std::max<int>(hi, p[i]);
+  }
+}
+
+CaptureStats walkCaptures(hal::RecordedSource& s) {
+  using namespace nasion::hal;  // NOLINT(google-build-using-namespace)
+  CaptureStats st;
+  st.customBlocks.assign(s.recording().customTracks.size(), 0);
   PooledCapture pc;
   DataEvent events[256];
   for (;;) {
-    const ReadStatus st = s.next(pc);
+    const ReadStatus r = s.next(pc);
     const std::size_t n = s.drainEvents(events);
     for (std::size_t i = 0; i < n; ++i) {
       if (events[i].track == kImuTrack) {
-        ++imuSamples;
+        ++st.imuSamples;
       } else if (events[i].track >= 0 &&
-                 static_cast<std::size_t>(events[i].track) < customBlocks.size()) {
-        ++customBlocks[static_cast<std::size_t>(events[i].track)];
+                 static_cast<std::size_t>(events[i].track) < st.customBlocks.size()) {
+        ++st.customBlocks[static_cast<std::size_t>(events[i].track)];
       }
     }
-    if (st == ReadStatus::EndOfStream || st == ReadStatus::Failed) break;
-    if (st != ReadStatus::Ok) continue;
-    if (captures == 0) first = pc.capture.deviceTimestampUs;
-    last = pc.capture.deviceTimestampUs;
-    ++captures;
-    auto range = [](const ImageView& v, int& lo, int& hi) {
-      if (!v.present()) return;
-      const std::uint16_t* p = v.u16();
-      for (std::size_t i = 0; i < v.size / 2; ++i) {
-        if (p[i] == 0) continue;  // 0 = invalid
-        lo = std::min<int>(lo, p[i]);
-        hi = std::max<int>(hi, p[i]);
-      }
-    };
-    range(pc.capture.depth, dMin, dMax);
-    range(pc.capture.ir, iMin, iMax);
+    if (r == ReadStatus::EndOfStream || r == ReadStatus::Failed) break;
+    if (r != ReadStatus::Ok) continue;
+    if (st.captures == 0) st.first = pc.capture.deviceTimestampUs;
+    st.last = pc.capture.deviceTimestampUs;
+    ++st.captures;
+    widenRange(pc.capture.depth, st.dMin, st.dMax);
+    widenRange(pc.capture.ir, st.iMin, st.iMax);
     pc.frame.reset();
   }
-  const SourceCounters k = s.counters();
+  return st;
+}
+
+json recordingJson(const std::string& path, const hal::mkv::RecordingInfo& rec,
+                   const CaptureStats& st, const hal::SourceCounters& k) {
+  const hal::DeviceConfig& c = rec.config;
   json doc = {{"file", path},
               {"kind", "recording"},
-              {"tracks", tracks},
+              {"tracks", tracksJson(rec)},
               {"color", c.colorEnabled ? json{{"format", hal::toString(c.colorFormat)},
                                               {"resolution", core::toString(c.colorResolution)}}
                                        : json(nullptr)},
@@ -158,8 +168,8 @@ int inspectRecording(const std::string& path, bool asJson) {
               {"ir", c.irEnabled},
               {"imu", c.imuEnabled},
               {"fps", c.fps},
-              {"frame_count", captures},
-              {"duration_us", captures > 0 ? last - first + framePeriodUs(c.fps) : 0},
+              {"frame_count", st.captures},
+              {"duration_us", st.captures > 0 ? st.last - st.first + hal::framePeriodUs(c.fps) : 0},
               {"serial", rec.device.serial},
               {"color_firmware", rec.device.colorFirmware},
               {"depth_firmware", rec.device.depthFirmware},
@@ -167,48 +177,52 @@ int inspectRecording(const std::string& path, bool asJson) {
               {"depth_delay_us", c.depthDelayOffColorUs},
               {"subordinate_delay_us", c.subordinateDelayOffMasterUs},
               {"start_offset_us", rec.startOffsetUs},
-              {"first_timestamp_us", first},
-              {"imu_samples", imuSamples},
+              {"first_timestamp_us", st.first},
+              {"imu_samples", st.imuSamples},
               {"corrupt_blocks", k.corruptBlocks},
               {"incomplete_captures", k.incompleteCaptures},
               {"timestamp_gaps", k.timestampGaps},
               {"finalized", rec.segmentSizeKnown}};
   json custom = json::array();
   for (std::size_t i = 0; i < rec.customTracks.size(); ++i) {
-    custom.push_back({{"name", rec.customTracks[i].first}, {"blocks", customBlocks[i]}});
+    custom.push_back({{"name", rec.customTracks[i].first}, {"blocks", st.customBlocks[i]}});
   }
   doc["custom_tracks"] = custom;
-  doc["depth_range_mm"] = dMax >= 0 ? json{{"min", dMin}, {"max", dMax}} : json(nullptr);
-  doc["ir_range"] = iMax >= 0 ? json{{"min", iMin}, {"max", iMax}} : json(nullptr);
-  int rc = 0;
-  if (rec.calibrationJson.empty()) {
-    doc["calibration"] = nullptr;
-  } else if (auto cal = parseK4aCalibration(rec.calibrationJson, path + ":calibration.json");
-             !cal.ok()) {
+  doc["depth_range_mm"] = st.dMax >= 0 ? json{{"min", st.dMin}, {"max", st.dMax}} : json(nullptr);
+  doc["ir_range"] = st.iMax >= 0 ? json{{"min", st.iMin}, {"max", st.iMax}} : json(nullptr);
+  return doc;
+}
+
+// The calibration attachment in the recording's modes; false when it does not parse.
+bool calibrationJson(const std::string& path, const hal::mkv::RecordingInfo& rec, json& out) {
+  out = nullptr;
+  if (rec.calibrationJson.empty()) return true;
+  auto cal = parseK4aCalibration(rec.calibrationJson, path + ":calibration.json");
+  if (!cal.ok()) {
     std::fprintf(stderr, "nasion inspect: %s\n", cal.error().message.c_str());
-    doc["calibration"] = nullptr;
-    rc = 1;
-  } else {
-    json cj = {{"serial", cal->serial}};
-    auto cam = [](const Intrinsics& K) {
-      return json{{"fx", K.fx}, {"fy", K.fy},       {"cx", K.cx},
-                  {"cy", K.cy}, {"width", K.width}, {"height", K.height}};
-    };
-    if (c.colorEnabled) {
-      if (auto K = colorModeIntrinsics(cal->color, c.colorResolution); K.ok())
-        cj["color"] = cam(*K);
-    }
-    if (c.depthEnabled || c.irEnabled) {
-      if (auto K = depthModeIntrinsics(cal->depth, c.depthMode); K.ok()) cj["depth"] = cam(*K);
-    }
-    cj["color_T_depth"] = poseJson(cal->color_T_depth());
-    doc["calibration"] = cj;
+    return false;
   }
-  if (asJson) {
-    std::printf("%s\n", doc.dump(2).c_str());
-    return rc;
+  const hal::DeviceConfig& c = rec.config;
+  json cj = {{"serial", cal->serial}};
+  auto cam = [](const Intrinsics& K) {
+    return json{{"fx", K.fx}, {"fy", K.fy},       {"cx", K.cx},
+                {"cy", K.cy}, {"width", K.width}, {"height", K.height}};
+  };
+  if (c.colorEnabled) {
+    if (auto K = colorModeIntrinsics(cal->color, c.colorResolution); K.ok()) cj["color"] = cam(*K);
   }
-  std::printf("%s: Azure Kinect recording%s\n", path.c_str(),
+  if (c.depthEnabled || c.irEnabled) {
+    if (auto K = depthModeIntrinsics(cal->depth, c.depthMode); K.ok()) cj["depth"] = cam(*K);
+  }
+  cj["color_T_depth"] = poseJson(cal->color_T_depth());
+  out = cj;
+  return true;
+}
+
+void printRecording(const json& doc, const hal::mkv::RecordingInfo& rec, const CaptureStats& st,
+                    const hal::SourceCounters& k) {
+  const hal::DeviceConfig& c = rec.config;
+  std::printf("%s: Azure Kinect recording%s\n", doc["file"].get<std::string>().c_str(),
               rec.segmentSizeKnown ? "" : " (not finalized: the writer did not finish)");
   for (const auto& t : doc["tracks"]) {
     std::printf("  track %d %-12s %-16s %s", t["number"].get<int>(),
@@ -226,8 +240,8 @@ int inspectRecording(const std::string& path, bool asJson) {
           ? (std::string(hal::toString(c.colorFormat)) + " " + core::toString(c.colorResolution))
                 .c_str()
           : "no color",
-      c.fps, static_cast<unsigned long long>(captures), doc["duration_us"].get<double>() / 1e6,
-      c.imuEnabled ? "on" : "off", static_cast<unsigned long long>(imuSamples));
+      c.fps, static_cast<unsigned long long>(st.captures), doc["duration_us"].get<double>() / 1e6,
+      c.imuEnabled ? "on" : "off", static_cast<unsigned long long>(st.imuSamples));
   if (c.depthEnabled || c.irEnabled) {
     std::printf("  depth mode %s, depth %s, IR %s\n", core::toString(c.depthMode),
                 c.depthEnabled ? "on" : "off", c.irEnabled ? "on" : "off");
@@ -249,8 +263,8 @@ int inspectRecording(const std::string& path, bool asJson) {
                   K["cy"].get<double>(), K["width"].get<int>(), K["height"].get<int>());
     }
   }
-  if (dMax >= 0) std::printf("  depth valid range %d..%d mm\n", dMin, dMax);
-  if (iMax >= 0) std::printf("  IR range %d..%d\n", iMin, iMax);
+  if (st.dMax >= 0) std::printf("  depth valid range %d..%d mm\n", st.dMin, st.dMax);
+  if (st.iMax >= 0) std::printf("  IR range %d..%d\n", st.iMin, st.iMax);
   for (const auto& t : doc["custom_tracks"]) {
     std::printf("  custom track %s: %llu blocks\n", t["name"].get<std::string>().c_str(),
                 static_cast<unsigned long long>(t["blocks"].get<std::uint64_t>()));
@@ -261,42 +275,28 @@ int inspectRecording(const std::string& path, bool asJson) {
                 static_cast<unsigned long long>(k.incompleteCaptures),
                 static_cast<unsigned long long>(k.timestampGaps));
   }
+}
+
+int inspectRecording(const std::string& path, bool asJson) {
+  auto src = hal::RecordedSource::open(
+      path, {.poolDepth = 2, .eventCapacity = 4096, .requireCalibration = false});
+  if (!src.ok()) {
+    std::fprintf(stderr, "nasion inspect: %s\n", src.error().message.c_str());
+    return 1;
+  }
+  hal::RecordedSource& s = **src;
+  const CaptureStats st = walkCaptures(s);
+  const hal::SourceCounters k = s.counters();
+  json doc = recordingJson(path, s.recording(), st, k);
+  const int rc = calibrationJson(path, s.recording(), doc["calibration"]) ? 0 : 1;
+  if (asJson)
+    std::printf("%s\n", doc.dump(2).c_str());
+  else
+    printRecording(doc, s.recording(), st, k);
   return rc;
 }
 
-}  // namespace
-
-int inspectMain(int argc, char** argv) {
-  std::string path;
-  bool asJson = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion inspect FILE [--json]\n"
-          "  FILE.mkv  an Azure Kinect recording: tracks, modes, fps, frame count, duration,\n"
-          "            device and sync facts, calibration in the recording's modes, and the\n"
-          "            min/max of valid depth and IR values over all frames\n"
-          "  FILE      an Azure Kinect calibration.json: per-mode intrinsics for every depth mode\n"
-          "            and color resolution, with an unproject->project round-trip check\n");
-      return 0;
-    }
-    if (a == "--json") {
-      asJson = true;
-    } else if (path.empty() && !a.starts_with("-")) {
-      path = a;
-    } else {
-      std::fprintf(stderr, "nasion inspect: unexpected argument '%s'\n", a.c_str());
-      return 2;
-    }
-  }
-  if (path.empty()) {
-    std::fprintf(stderr, "usage: nasion inspect FILE [--json]\n");
-    return 2;
-  }
-  if (path.size() > 4 && path.compare(path.size() - 4, 4, ".mkv") == 0) {
-    return inspectRecording(path, asJson);
-  }
+int inspectCalibration(const std::string& path, bool asJson) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     std::fprintf(stderr, "nasion inspect: %s: cannot open\n", path.c_str());
@@ -309,7 +309,6 @@ int inspectMain(int argc, char** argv) {
     std::fprintf(stderr, "nasion inspect: %s\n", cal.error().message.c_str());
     return 1;
   }
-
   json doc = {
       {"file", path},
       {"kind", "calibration"},
@@ -340,6 +339,31 @@ int inspectMain(int argc, char** argv) {
     printText(doc);
   }
   return 0;
+}
+
+}  // namespace
+
+Run addInspect(CLI::App& cmd) {
+  struct Args {
+    std::string path;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd.footer(
+      "FILE.mkv  an Azure Kinect recording: tracks, modes, fps, frame count, duration,\n"
+      "          device and sync facts, calibration in the recording's modes, and the\n"
+      "          min/max of valid depth and IR values over all frames\n"
+      "FILE      an Azure Kinect calibration.json: per-mode intrinsics for every depth mode\n"
+      "          and color resolution, with an unproject->project round-trip check\n"
+      "JSON keys: firmware/cli/README.md.");
+  cmd.add_option("FILE", a->path, "a recording (.mkv) or a calibration.json")->required();
+  cmd.add_flag("--json", a->json, "one JSON document instead of text");
+  return [a] {
+    const std::string& p = a->path;
+    if (p.size() > 4 && p.compare(p.size() - 4, 4, ".mkv") == 0)
+      return inspectRecording(p, a->json);
+    return inspectCalibration(p, a->json);
+  };
 }
 
 }  // namespace nasion::cli

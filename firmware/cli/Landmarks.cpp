@@ -2,6 +2,7 @@
 // JSON keys are stable: firmware/cli/README.md.
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -10,42 +11,20 @@
 
 namespace nasion::cli {
 
-int landmarksMain(int argc, char** argv) {
+namespace {
+
+struct LandmarksArgs {
   std::vector<std::string> images;
   bool json = false;
   std::string model = landmarks::kDefaultModel;
   int upsample = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion landmarks IMAGE... [--json] [--upsample N] [--model FILE]\n"
-          "  Detects faces (dlib HOG) and their 68 Multi-PIE landmarks (dlib shape predictor) in\n"
-          "  PNG or JPEG images. Points are pixels, 0-based, (0,0) = centre of the top-left "
-          "pixel.\n"
-          "  --upsample N  double the image N times first, to find faces smaller than ~80 px\n"
-          "  --model FILE  shape predictor (default %s)\n",
-          landmarks::kDefaultModel);
-      return 0;
-    }
-    if (a == "--json") {
-      json = true;
-    } else if (a == "--upsample" && i + 1 < argc) {
-      upsample = std::atoi(argv[++i]);
-    } else if (a == "--model" && i + 1 < argc) {
-      model = argv[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "nasion landmarks: unknown option '%s'\n", a.c_str());
-      return 2;
-    } else {
-      images.push_back(a);
-    }
-  }
-  if (images.empty()) {
-    std::fprintf(stderr, "usage: nasion landmarks IMAGE... [--json]\n");
-    return 2;
-  }
-  auto det = landmarks::Detector::create(model);
+};
+
+int runLandmarks(const LandmarksArgs& a) {
+  const std::vector<std::string>& images = a.images;
+  const bool json = a.json;
+  const int upsample = a.upsample;
+  auto det = landmarks::Detector::create(a.model);
   if (!det.ok()) {
     std::fprintf(stderr, "nasion landmarks: %s\n", det.error().message.c_str());
     return 1;
@@ -89,6 +68,24 @@ int landmarksMain(int argc, char** argv) {
   }
   if (json) std::printf("]}\n");
   return rc;
+}
+
+}  // namespace
+
+Run addLandmarks(CLI::App& cmd) {
+  auto a = std::make_shared<LandmarksArgs>();
+  cmd.footer(
+      "Detects faces (dlib HOG) and their 68 Multi-PIE landmarks (dlib shape predictor) in\n"
+      "PNG or JPEG images. Points are pixels, 0-based, (0,0) = centre of the top-left pixel.\n"
+      "Exit 1 when an image cannot be read (the others are still processed).");
+  cmd.add_option("IMAGE", a->images, "PNG or JPEG images")->required();
+  cmd.add_flag("--json", a->json, "one JSON document (keys: firmware/cli/README.md)");
+  cmd.add_option("--upsample", a->upsample,
+                 "double the image N times first, to find faces smaller than ~80 px")
+      ->type_name("N")
+      ->check(within(0, 8));
+  cmd.add_option("--model", a->model, "the shape predictor")->type_name("FILE");
+  return [a] { return runLandmarks(*a); };
 }
 
 }  // namespace nasion::cli

@@ -1,57 +1,114 @@
-// nasion: one binary, one subcommand per job (ARCHITECTURE.md, section 7).
+// nasion: one binary, one subcommand per job (ARCHITECTURE.md, section 7), and one command-line
+// parser (CLI11) for all of them: `nasion <command> --help` is generated from it. Exit codes: 0
+// success, 1 bad input (the message names the file), 2 bad usage (the message names the flag).
 #include <cstdio>
-#include <cstring>
+#include <exception>
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "Commands.hpp"
 
 namespace {
 
+using nasion::cli::Run;
+
 struct Command {
   const char* name;
   const char* summary;
-  int (*main)(int, char**);
+  Run (*add)(CLI::App&);
 };
 
 constexpr Command kCommands[] = {
-    {"run", "the appliance: a recorded session (--replay) through the tracker to DDS",
-     nasion::cli::runMain},
-    {"inspect", "describe a device calibration (calibration.json): per-mode intrinsics",
-     nasion::cli::inspectMain},
+    {"run",
+     "the appliance: a recorded session (--replay) or a configuration through the tracker "
+     "to DDS",
+     nasion::cli::addRun},
+    {"inspect", "describe a recording (.mkv) or a device calibration (calibration.json)",
+     nasion::cli::addInspect},
     {"landmarks", "68-point face landmarks (dlib) in images: boxes and points, text or JSON",
-     nasion::cli::landmarksMain},
+     nasion::cli::addLandmarks},
     {"synth", "render a synthetic session (two Kinects, a moving head) with ground truth",
-     nasion::cli::synthMain},
+     nasion::cli::addSynth},
     {"track", "track a recorded session offline (any of the study's methods) into a Pose CSV",
-     nasion::cli::trackMain},
+     nasion::cli::addTrack},
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",
-     nasion::cli::evalMain},
-    {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::echoMain},
-    {"bench", "benchmarks: core (camera model, SE(3)), jpeg (MJPEG decode), playback",
-     nasion::cli::benchMain},
+     nasion::cli::addEval},
+    {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::addEcho},
+    {"bench", "benchmarks: core, jpeg, playback, dds, synth, accuracy, pipeline, speed",
+     nasion::cli::addBench},
 };
 
-void usage(std::FILE* out) {
-  std::fprintf(out, "usage: nasion <command> [options]   (nasion <command> --help)\n\ncommands:\n");
-  for (const Command& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+// "nasion bench core": the chain of subcommands the command line selected.
+std::string selected(const CLI::App& app) {
+  std::string name = app.get_name();
+  for (const CLI::App* a = &app;;) {
+    const auto subs = a->get_subcommands();
+    if (subs.empty()) return name;
+    a = subs.front();
+    name += " " + a->get_name();
+  }
+}
+
+int usageError(const CLI::App& app, const CLI::ParseError& e) {
+  const std::string who = selected(app);
+  std::fprintf(stderr, "%s: %s\n", who.c_str(), e.what());
+  if (who == app.get_name())
+    std::fprintf(stderr, "%s", app.help().c_str());
+  else
+    std::fprintf(stderr, "(%s --help)\n", who.c_str());
+  return 2;
+}
+
+int nasionMain(int argc, char** argv) {
+  CLI::App app("One binary for the box and its tools; `nasion <command> --help` describes each.",
+               "nasion");
+  app.get_formatter()->column_width(36);
+  // Options seen twice take the last value (as `--out a --out b` always did); every option shows
+  // its default in --help. Subcommands inherit both.
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app.option_defaults()->always_capture_default();
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, Run>> runs;
+  for (const Command& c : kCommands) {
+    CLI::App* sub = app.add_subcommand(c.name, c.summary);
+    runs.emplace_back(sub, c.add(*sub));
+  }
+  if (argc >= 2) {
+    const std::string_view first = argv[1];
+    if (first == "help") {
+      std::printf("%s", app.help().c_str());
+      return 0;
+    }
+    bool known = first.starts_with("-");
+    for (const Command& c : kCommands) known = known || first == c.name;
+    if (!known) {
+      std::fprintf(stderr, "nasion: unknown command '%s'\n%s", argv[1], app.help().c_str());
+      return 2;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help and the like: printed to stdout, exit 0
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return usageError(app, e);
+  }
+  for (auto& [sub, run] : runs) {
+    if (sub->parsed()) return run();
+  }
+  return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    usage(stderr);
-    return 2;
+  // Exceptions are for start-up and tools (STYLE.md): one that escapes a command is bad input.
+  try {
+    return nasionMain(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nasion: %s\n", e.what());
+    return 1;
   }
-  const std::string_view name = argv[1];
-  if (name == "--help" || name == "-h" || name == "help") {
-    usage(stdout);
-    return 0;
-  }
-  for (const Command& c : kCommands) {
-    if (name == c.name) return c.main(argc - 1, argv + 1);
-  }
-  std::fprintf(stderr, "nasion: unknown command '%s'\n", argv[1]);
-  usage(stderr);
-  return 2;
 }

@@ -1,9 +1,10 @@
 // nasion run --config FILE | --replay SESSION_DIR [--fast] [--poses-out POSES.csv]: the
 // appliance (firmware/pipeline/Appliance.hpp). Options given on the command line override the
 // configuration file's. SIGTERM and SIGINT stop it cleanly with the interlock low.
+#include <atomic>
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
+#include <memory>
 #include <string>
 
 #include "Commands.hpp"
@@ -18,97 +19,34 @@ void onSignal(int) {
   g_stop.store(true);
 }
 
-constexpr const char* kUsage =
-    "usage: nasion run --config FILE [overrides]\n"
-    "       nasion run --replay SESSION_DIR [--fast] [--poses-out POSES.csv] [overrides]\n"
-    "  The appliance. --config reads the YAML configuration documented in firmware/README.md\n"
-    "  (examples: board/*/nasion.yaml). --replay needs no file: a session directory (master.mkv,\n"
-    "  subordinate.mkv, rig.json, subject.phm) replayed on the loopback board with the simulated\n"
-    "  trigger driven by the recording's TMS_TRIGGER track, at the recorded timing\n"
-    "  (hardware-in-the-loop) or, with --fast, as fast as possible. Poses go on DDS\n"
-    "  (nasion/head_pose and its ROS 2 mirror), TMS pulses as nasion/trigger_event, the device\n"
-    "  status on every state change. Ends with a summary: poses, %% valid, latency, drops,\n"
-    "  pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
-    "  overrides: --domain D  --dds-config XML  --duration-s T  --pulse-log CSV  --quiet\n"
-    "             (--quiet: no live view)\n"
-    "  --print-config-keys: the configuration's keys (the table in firmware/README.md)\n"
-    "  Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage,\n"
-    "        3 a stage stalled (FAULT; systemd restarts the service).\n";
-
-}  // namespace
-
-int runMain(int argc, char** argv) {
+struct RunArgs {
   std::string configPath, replay, posesOut, ddsConfig, pulseLog;
   bool fast = false, quiet = false;
-  double duration = -1;
-  long domain = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool more = i + 1 < argc;
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return 0;
-    }
-    if (a == "--print-config-keys") {
-      std::printf("%s", firmware::configKeysMarkdown().c_str());
-      return 0;
-    }
-    if (a == "--config" && more) {
-      configPath = argv[++i];
-    } else if (a == "--replay" && more) {
-      replay = argv[++i];
-    } else if (a == "--fast") {
-      fast = true;
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--poses-out" && more) {
-      posesOut = argv[++i];
-    } else if (a == "--dds-config" && more) {
-      ddsConfig = argv[++i];
-    } else if (a == "--pulse-log" && more) {
-      pulseLog = argv[++i];
-    } else if (a == "--domain" && more) {
-      char* end = nullptr;
-      domain = std::strtol(argv[++i], &end, 10);
-      if (*end != '\0' || domain < 0 || domain > 232) {
-        std::fprintf(stderr, "nasion run: --domain: expected 0..232, got '%s'\n", argv[i]);
-        return 2;
-      }
-    } else if (a == "--duration-s" && more) {
-      char* end = nullptr;
-      duration = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(duration >= 0)) {
-        std::fprintf(stderr, "nasion run: --duration-s: expected seconds >= 0, got '%s'\n",
-                     argv[i]);
-        return 2;
-      }
-    } else {
-      std::fprintf(stderr, "nasion run: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    }
-  }
-  if (configPath.empty() == replay.empty()) {
-    std::fprintf(stderr, "nasion run: give --config FILE or --replay SESSION_DIR\n%s", kUsage);
-    return 2;
-  }
+  CLI::Option* duration = nullptr;
+  CLI::Option* domain = nullptr;
+  double durationS = 0;
+  std::uint32_t ddsDomain = 0;
+};
+
+int runAppliance(const RunArgs& a) {
   firmware::ApplianceConfig cfg;
-  if (!configPath.empty()) {
-    auto c = firmware::loadConfig(configPath);
+  if (!a.configPath.empty()) {
+    auto c = firmware::loadConfig(a.configPath);
     if (!c.ok()) {
       std::fprintf(stderr, "nasion run: %s\n", c.error().message.c_str());
       return 1;
     }
     cfg = std::move(c.value());
   } else {
-    cfg = firmware::replayDefaults(replay);
+    cfg = firmware::replayDefaults(a.replay);
   }
-  if (fast) cfg.input.fast = true;
-  if (quiet) cfg.liveView = false;
-  if (!posesOut.empty()) cfg.posesCsv = posesOut;
-  if (!ddsConfig.empty()) cfg.ddsProfile = ddsConfig;
-  if (!pulseLog.empty()) cfg.gpio.pulseLog = pulseLog;
-  if (domain >= 0) cfg.ddsDomain = static_cast<std::uint32_t>(domain);
-  if (duration >= 0) cfg.input.durationS = duration;
+  if (a.fast) cfg.input.fast = true;
+  if (a.quiet) cfg.liveView = false;
+  if (!a.posesOut.empty()) cfg.posesCsv = a.posesOut;
+  if (!a.ddsConfig.empty()) cfg.ddsProfile = a.ddsConfig;
+  if (!a.pulseLog.empty()) cfg.gpio.pulseLog = a.pulseLog;
+  if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
+  if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
 
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
@@ -121,6 +59,54 @@ int runMain(int argc, char** argv) {
   }
   std::printf("\n%s", firmware::formatReport(cfg, *r).c_str());
   return r->exitCode;
+}
+
+}  // namespace
+
+Run addRun(CLI::App& cmd) {
+  auto a = std::make_shared<RunArgs>();
+  cmd.footer(
+      "The appliance. --config reads the YAML configuration documented in firmware/README.md\n"
+      "(examples: board/*/nasion.yaml). --replay needs no file: a session directory (master.mkv,\n"
+      "subordinate.mkv, rig.json, subject.phm) replayed on the loopback board with the simulated\n"
+      "trigger driven by the recording's TMS_TRIGGER track, at the recorded timing\n"
+      "(hardware-in-the-loop) or, with --fast, as fast as possible. Poses go on DDS\n"
+      "(nasion/head_pose and its ROS 2 mirror), TMS pulses as nasion/trigger_event, the device\n"
+      "status on every state change. Ends with a summary: poses, % valid, latency, drops,\n"
+      "pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
+      "Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage,\n"
+      "      3 a stage stalled (FAULT; systemd restarts the service).");
+  CLI::Option_group* source = cmd.add_option_group("source", "what to run (one of)");
+  source->add_option("--config", a->configPath, "the YAML configuration")->type_name("FILE");
+  source->add_option("--replay", a->replay, "a session directory, on the defaults")
+      ->type_name("SESSION_DIR");
+  source->require_option(1);
+  cmd.add_flag_callback(
+      "--print-config-keys",
+      [] {
+        std::printf("%s", firmware::configKeysMarkdown().c_str());
+        throw CLI::Success();
+      },
+      "print the configuration's keys (firmware/README.md's table) and exit");
+  cmd.add_flag("--fast", a->fast, "replay as fast as possible (source.fast)");
+  cmd.add_option("--poses-out", a->posesOut,
+                 "every published pose: Pose CSV, then state and latency_ms (output.poses_csv)")
+      ->type_name("POSES.csv");
+  cmd.add_flag("--quiet", a->quiet, "no live view (output.live_view: false)");
+  a->domain = cmd.add_option("--domain", a->ddsDomain, "the DDS domain (dds.domain)")
+                  ->type_name("D")
+                  ->default_str("")
+                  ->check(within(0, 232));
+  cmd.add_option("--dds-config", a->ddsConfig, "the Cyclone DDS profile (dds.profile)")
+      ->type_name("XML");
+  a->duration = cmd.add_option("--duration-s", a->durationS,
+                               "stop after this much recorded time, s (source.duration_s)")
+                    ->type_name("T")
+                    ->default_str("")
+                    ->check(within(0, 1e9));
+  cmd.add_option("--pulse-log", a->pulseLog, "CSV of every TMS pulse (gpio.pulse_log)")
+      ->type_name("CSV");
+  return [a] { return runAppliance(*a); };
 }
 
 }  // namespace nasion::cli

@@ -2,9 +2,11 @@
 // hal/camera/synthetic/README.md). Every realism parameter is an option; --help lists them with
 // units and defaults.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,74 +20,6 @@ namespace nasion::cli {
 namespace {
 
 using hal::synth::SessionOptions;
-
-struct Option {
-  const char* name;
-  const char* arg;
-  const char* help;  // units and default
-};
-
-const Option kOptions[] = {
-    {"--out", "DIR", "output session directory (required)"},
-    {"--preset", "NAME", "facescan | protocol | random | still (default protocol)"},
-    {"--subject", "N", "synthetic subject id, 0..9999 (default 0: the scan's own proportions)"},
-    {"--seed", "S", "random seed of noise, drops and the random preset (default 1)"},
-    {"--color", "RES", "color resolution: 720p | 1080p | 2160p (default 1080p)"},
-    {"--distance-mm", "D", "nasion distance from the rig, 500..900 mm (default 700)"},
-    {"--duration-s", "T", "session length in s (default 0: the preset's own length)"},
-    {"--wall-mm", "Z", "wall behind the subject, mm from the rig (default 1600)"},
-    {"--depth-noise-a-mm", "A", "depth noise sigma(z) = A + B (z/1 m)^2: A in mm (default 0.5)"},
-    {"--depth-noise-b-mm", "B", "B in mm (default 0.5)"},
-    {"--depth-skin-bias-mm", "MM", "ToF bias on skin and hair, mm (default 2.0)"},
-    {"--depth-max-incidence-deg", "DEG", "invalid beyond this incidence angle (default 80)"},
-    {"--flying-jump-mm", "MM", "depth edge threshold for flying pixels, mm (default 30)"},
-    {"--flying-probability", "P", "probability an edge pixel flies, 0..1 (default 0.5)"},
-    {"--depth-min-mm", "MM", "operating range minimum, mm (default 500)"},
-    {"--depth-max-mm", "MM", "operating range maximum, mm (default 3860)"},
-    {"--color-read-noise", "DN", "color read noise sigma, 8-bit DN (default 1.5)"},
-    {"--color-shot-noise", "K", "color shot noise: sigma^2 = read^2 + K I (default 0.04)"},
-    {"--exposure", "G", "exposure gain, (0, 4] (default 1.0)"},
-    {"--jpeg-quality", "Q", "MJPEG quality 1..100 (default 90)"},
-    {"--motion-blur-ms", "MS", "exposure time integrated for motion blur, ms (default 0: off)"},
-    {"--occlusion", "S:D[:KIND]",
-     "occluder from S for D seconds; KIND hand | operator (repeatable)"},
-    {"--drop", "DEV:S:D",
-     "drop DEV (master | subordinate) frames from S for D seconds (repeatable)"},
-    {"--random-drops", "P", "probability of dropping each subordinate frame (default 0)"},
-    {"--triggers", "T1,T2,...", "simulated TMS pulse times in s (default: every 2 s from 2 s)"},
-    {"--reference", "", "also write reference.csv: an NDI-like marker tracker"},
-    {"--reference-clock-offset-ms", "MS", "its clock offset, ms (default 1234.5)"},
-    {"--reference-noise-mm", "MM", "its position noise RMS, mm (default 0.25)"},
-    {"--reference-noise-deg", "DEG", "its orientation noise RMS, deg (default 0.1)"},
-    {"--reference-rate-hz", "HZ", "its sample rate, Hz (default 20)"},
-    {"--reference-drops", "P", "its lost-frame probability (default 0.00672)"},
-    {"--head-scan", "FILE",
-     "head scan .glb (default assets/head-scan/LeePerrySmith.glb)"},
-    {"--face-photo", "FILE", "frontal face photograph (default: by subject id, see README)"},
-    {"--annotation-out", "FILE", "also write the annotated frontal render of the scan (PGM)"},
-    {"--quiet", "", "no progress output"},
-};
-
-void usage() {
-  std::printf(
-      "usage: nasion synth --out DIR [options]\n"
-      "  Renders a synthetic session of two wired-sync Azure Kinects (master = left = S_ref,\n"
-      "  355 mm baseline) looking at a moving synthetic subject: master.mkv, subordinate.mkv\n"
-      "  (Azure Kinect recordings: MJPEG color, NFOV unbinned depth + IR, 30 fps),\n"
-      "  truth.csv (ref_T_head per capture, Pose CSV), subject.phm, rig.json, session.json.\n"
-      "  The same options and seed give byte-identical files.\n\noptions:\n");
-  for (const Option& o : kOptions) std::printf("  %-28s %-10s %s\n", o.name, o.arg, o.help);
-}
-
-bool parseDouble(const std::string& opt, const std::string& text, double& out, std::string& err) {
-  char* end = nullptr;
-  out = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == nullptr || *end != '\0' || !std::isfinite(out)) {
-    err = opt + ": expected a number, got '" + text + "'";
-    return false;
-  }
-  return true;
-}
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -113,210 +47,211 @@ void writePgm(const landmarks::GrayImage& g,
   f.write(reinterpret_cast<const char*>(px.data()), static_cast<std::streamsize>(px.size()));
 }
 
-}  // namespace
+bool parseNumber(const std::string& text, double& out) {
+  char* end = nullptr;
+  out = std::strtod(text.c_str(), &end);
+  return !text.empty() && end != nullptr && *end == '\0' && std::isfinite(out);
+}
 
-int synthMain(int argc, char** argv) {
+// START_S:DURATION_S[:hand|operator]
+bool parseOcclusion(const std::string& v, hal::synth::Occlusion& oc) {
+  const auto parts = split(v, ':');
+  if (parts.size() != 2 && parts.size() != 3) return false;
+  if (!parseNumber(parts[0], oc.startS) || !parseNumber(parts[1], oc.durationS)) return false;
+  if (parts.size() == 2) return true;
+  if (parts[2] == "hand")
+    oc.kind = hal::synth::Occlusion::Kind::Hand;
+  else if (parts[2] == "operator")
+    oc.kind = hal::synth::Occlusion::Kind::Operator;
+  else
+    return false;
+  return true;
+}
+
+// master|subordinate:START_S:DURATION_S
+bool parseDrop(const std::string& v, hal::synth::DropWindow& dw) {
+  const auto parts = split(v, ':');
+  if (parts.size() != 3 || (parts[0] != "master" && parts[0] != "subordinate")) return false;
+  dw.device = parts[0] == "master" ? 0 : 1;
+  return parseNumber(parts[1], dw.startS) && parseNumber(parts[2], dw.durationS);
+}
+
+// T1,T2,... (empty items are skipped: "" is no pulse at all)
+bool parseTimes(const std::string& v, std::vector<double>& out) {
+  for (const auto& p : split(v, ',')) {
+    double t = 0;
+    if (p.empty()) continue;
+    if (!parseNumber(p, t)) return false;
+    out.push_back(t);
+  }
+  return true;
+}
+
+// A validator from one of the parsers above: the message says what was expected.
+template <class T>
+CLI::Validator parsedBy(bool (*parse)(const std::string&, T&), const char* expected) {
+  return {[parse, expected](std::string& v) {
+            T value{};
+            return parse(v, value) ? std::string()
+                                   : "expected " + std::string(expected) + ", got '" + v + "'";
+          },
+          ""};
+}
+
+constexpr std::pair<const char*, core::ColorResolution> kColors[] = {
+    {"720p", core::ColorResolution::R720p},
+    {"1080p", core::ColorResolution::R1080p},
+    {"2160p", core::ColorResolution::R2160p}};
+
+struct SynthArgs {
   SessionOptions o;
   synth::Assets assets = synth::defaultAssets();
+  std::string preset = hal::synth::toString(SessionOptions{}.preset);
+  std::string color;
+  std::vector<std::string> occlusions, drops;
+  std::string triggers;
   std::string annotationOut;
-  bool quiet = false, triggersGiven = false;
-  std::string err;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      usage();
-      return 0;
-    }
-    const auto flag = [&](const char* name) { return a == name; };
-    if (flag("--reference")) {
-      o.reference = true;
-      continue;
-    }
-    if (flag("--quiet")) {
-      quiet = true;
-      continue;
-    }
-    bool known = false;
-    for (const Option& opt : kOptions) known = known || a == opt.name;
-    if (!known) {
-      std::fprintf(stderr, "nasion synth: unknown option '%s' (see --help)\n", a.c_str());
-      return 2;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "nasion synth: %s: missing value\n", a.c_str());
-      return 2;
-    }
-    const std::string v = argv[++i];
-    double d = 0;
-    const auto num = [&](double& field) {
-      if (!parseDouble(a, v, d, err)) return false;
-      field = d;
-      return true;
-    };
-    bool ok = true;
-    auto& s = o.sensor;
-    if (flag("--out"))
-      o.outDir = v;
-    else if (flag("--preset")) {
-      auto p = hal::synth::parsePreset(v);
-      if (!p.ok()) {
-        err = p.error().message;
-        ok = false;
-      } else {
-        o.preset = p.value();
-      }
-    } else if (flag("--subject") || flag("--seed") || flag("--jpeg-quality")) {
-      ok = parseDouble(a, v, d, err) && d == std::floor(d) && d >= 0;
-      if (!ok && err.empty()) {
-        err = a;
-        err += ": expected a non-negative integer, got '";
-        err += v;
-        err += "'";
-      }
-      if (ok) {
-        if (flag("--subject"))
-          o.subject = d > 1e6 ? -1 : static_cast<int>(d);
-        else if (flag("--seed"))
-          o.seed = static_cast<std::uint64_t>(d);
-        else
-          s.jpegQuality = d > 1000 ? -1 : static_cast<int>(d);
-      }
-    } else if (flag("--color")) {
-      if (v == "720p")
-        o.color = core::ColorResolution::R720p;
-      else if (v == "1080p")
-        o.color = core::ColorResolution::R1080p;
-      else if (v == "2160p")
-        o.color = core::ColorResolution::R2160p;
-      else {
-        err = "--color: expected 720p, 1080p or 2160p, got '" + v + "'";
-        ok = false;
-      }
-    } else if (flag("--distance-mm"))
-      ok = num(o.distanceMm);
-    else if (flag("--duration-s"))
-      ok = num(o.durationS);
-    else if (flag("--wall-mm"))
-      ok = num(o.wallMm);
-    else if (flag("--depth-noise-a-mm"))
-      ok = num(s.depthNoiseAMm);
-    else if (flag("--depth-noise-b-mm"))
-      ok = num(s.depthNoiseBMm);
-    else if (flag("--depth-skin-bias-mm"))
-      ok = num(s.depthSkinBiasMm);
-    else if (flag("--depth-max-incidence-deg"))
-      ok = num(s.depthMaxIncidenceDeg);
-    else if (flag("--flying-jump-mm"))
-      ok = num(s.flyingJumpMm);
-    else if (flag("--flying-probability"))
-      ok = num(s.flyingProbability);
-    else if (flag("--depth-min-mm"))
-      ok = num(s.depthMinMm);
-    else if (flag("--depth-max-mm"))
-      ok = num(s.depthMaxMm);
-    else if (flag("--color-read-noise"))
-      ok = num(s.colorReadNoise);
-    else if (flag("--color-shot-noise"))
-      ok = num(s.colorShotNoise);
-    else if (flag("--exposure"))
-      ok = num(s.exposure);
-    else if (flag("--motion-blur-ms"))
-      ok = num(s.motionBlurMs);
-    else if (flag("--random-drops"))
-      ok = num(o.randomDropProbability);
-    else if (flag("--reference-clock-offset-ms"))
-      ok = num(o.referenceClockOffsetMs);
-    else if (flag("--reference-noise-mm"))
-      ok = num(o.referenceNoiseMm);
-    else if (flag("--reference-noise-deg"))
-      ok = num(o.referenceNoiseDeg);
-    else if (flag("--reference-rate-hz"))
-      ok = num(o.referenceRateHz);
-    else if (flag("--reference-drops"))
-      ok = num(o.referenceDropProbability);
-    else if (flag("--head-scan"))
-      assets.headScan = v;
-    else if (flag("--face-photo"))
-      assets.facePhoto = v;
-    else if (flag("--annotation-out"))
-      annotationOut = v;
-    else if (flag("--occlusion")) {
-      const auto parts = split(v, ':');
-      hal::synth::Occlusion oc;
-      ok = (parts.size() == 2 || parts.size() == 3) && parseDouble(a, parts[0], oc.startS, err) &&
-           parseDouble(a, parts[1], oc.durationS, err);
-      if (ok && parts.size() == 3) {
-        if (parts[2] == "hand")
-          oc.kind = hal::synth::Occlusion::Kind::Hand;
-        else if (parts[2] == "operator")
-          oc.kind = hal::synth::Occlusion::Kind::Operator;
-        else
-          ok = false;
-      }
-      if (!ok)
-        err = "--occlusion: expected START_S:DURATION_S[:hand|operator], got '" + v + "'";
-      else
-        o.occlusions.push_back(oc);
-    } else if (flag("--drop")) {
-      const auto parts = split(v, ':');
-      hal::synth::DropWindow dw;
-      ok = parts.size() == 3 && (parts[0] == "master" || parts[0] == "subordinate") &&
-           parseDouble(a, parts[1], dw.startS, err) && parseDouble(a, parts[2], dw.durationS, err);
-      dw.device = ok && parts[0] == "master" ? 0 : 1;
-      if (!ok)
-        err = "--drop: expected master|subordinate:START_S:DURATION_S, got '" + v + "'";
-      else
-        o.drops.push_back(dw);
-    } else if (flag("--triggers")) {
-      triggersGiven = true;
-      for (const auto& p : split(v, ',')) {
-        double t = 0;
-        if (p.empty()) continue;
-        if (!parseDouble(a, p, t, err)) {
-          ok = false;
-          break;
-        }
-        o.triggerTimesS.push_back(t);
-      }
-    }
-    if (!ok) {
-      std::fprintf(stderr, "nasion synth: %s\n", err.c_str());
-      return 2;
-    }
+  bool quiet = false;
+  CLI::Option* triggersOption = nullptr;
+};
+
+void addSessionOptions(CLI::App& cmd, SynthArgs& a) {
+  SessionOptions& o = a.o;
+  cmd.add_option("--out", o.outDir, "output session directory")->required()->type_name("DIR");
+  cmd.add_option("--preset", a.preset, "facescan | protocol | random | still")->type_name("NAME");
+  cmd.add_option("--subject", o.subject, "synthetic subject id (0: the scan's own proportions)")
+      ->type_name("N");
+  cmd.add_option("--seed", o.seed, "random seed of noise, drops and the random preset")
+      ->type_name("S");
+  for (const auto& [name, res] : kColors) {
+    if (res == o.color) a.color = name;
   }
-  if (!triggersGiven) {
+  cmd.add_option("--color", a.color, "color resolution")
+      ->type_name("RES")
+      ->check(CLI::IsMember({"720p", "1080p", "2160p"}));
+  cmd.add_option("--distance-mm", o.distanceMm, "nasion distance from the rig, 500..900 mm")
+      ->type_name("D");
+  cmd.add_option("--duration-s", o.durationS, "session length, s (0: the preset's own length)")
+      ->type_name("T");
+  cmd.add_option("--wall-mm", o.wallMm, "wall behind the subject, mm from the rig")->type_name("Z");
+  cmd.add_option("--occlusion", a.occlusions,
+                 "occluder from S for D seconds; KIND hand | operator (repeatable)")
+      ->type_name("S:D[:KIND]")
+      ->default_str("")
+      ->check(parsedBy(parseOcclusion, "START_S:DURATION_S[:hand|operator]"));
+  cmd.add_option("--drop", a.drops,
+                 "drop DEV (master | subordinate) frames from S for D seconds (repeatable)")
+      ->type_name("DEV:S:D")
+      ->default_str("")
+      ->check(parsedBy(parseDrop, "master|subordinate:START_S:DURATION_S"));
+  cmd.add_option("--random-drops", o.randomDropProbability,
+                 "probability of dropping each subordinate frame")
+      ->type_name("P");
+  a.triggersOption = cmd.add_option("--triggers", a.triggers,
+                                    "simulated TMS pulse times in s (default: every 2 s from 2 s)")
+                         ->type_name("T1,T2,...")
+                         ->check(parsedBy(parseTimes, "seconds T1,T2,..."));
+}
+
+void addSensorOptions(CLI::App& cmd, hal::synth::SensorOptions& s) {
+  cmd.add_option("--depth-noise-a-mm", s.depthNoiseAMm,
+                 "depth noise sigma(z) = A + B (z/1 m)^2: A in mm")
+      ->type_name("A");
+  cmd.add_option("--depth-noise-b-mm", s.depthNoiseBMm, "B in mm")->type_name("B");
+  cmd.add_option("--depth-skin-bias-mm", s.depthSkinBiasMm, "ToF bias on skin and hair, mm")
+      ->type_name("MM");
+  cmd.add_option("--depth-max-incidence-deg", s.depthMaxIncidenceDeg,
+                 "invalid beyond this incidence angle, deg")
+      ->type_name("DEG");
+  cmd.add_option("--flying-jump-mm", s.flyingJumpMm, "depth edge threshold for flying pixels, mm")
+      ->type_name("MM");
+  cmd.add_option("--flying-probability", s.flyingProbability,
+                 "probability an edge pixel flies, 0..1")
+      ->type_name("P");
+  cmd.add_option("--depth-min-mm", s.depthMinMm, "operating range minimum, mm")->type_name("MM");
+  cmd.add_option("--depth-max-mm", s.depthMaxMm, "operating range maximum, mm")->type_name("MM");
+  cmd.add_option("--color-read-noise", s.colorReadNoise, "color read noise sigma, 8-bit DN")
+      ->type_name("DN");
+  cmd.add_option("--color-shot-noise", s.colorShotNoise, "color shot noise: sigma^2 = read^2 + K I")
+      ->type_name("K");
+  cmd.add_option("--exposure", s.exposure, "exposure gain, (0, 4]")->type_name("G");
+  cmd.add_option("--jpeg-quality", s.jpegQuality, "MJPEG quality 1..100")->type_name("Q");
+  cmd.add_option("--motion-blur-ms", s.motionBlurMs,
+                 "exposure time integrated for motion blur, ms (0: off)")
+      ->type_name("MS");
+}
+
+void addReferenceOptions(CLI::App& cmd, SynthArgs& a) {
+  SessionOptions& o = a.o;
+  cmd.add_flag("--reference", o.reference, "also write reference.csv: an NDI-like marker tracker");
+  cmd.add_option("--reference-clock-offset-ms", o.referenceClockOffsetMs, "its clock offset, ms")
+      ->type_name("MS");
+  cmd.add_option("--reference-noise-mm", o.referenceNoiseMm, "its position noise RMS, mm")
+      ->type_name("MM");
+  cmd.add_option("--reference-noise-deg", o.referenceNoiseDeg, "its orientation noise RMS, deg")
+      ->type_name("DEG");
+  cmd.add_option("--reference-rate-hz", o.referenceRateHz, "its sample rate, Hz")->type_name("HZ");
+  cmd.add_option("--reference-drops", o.referenceDropProbability, "its lost-frame probability")
+      ->type_name("P");
+  cmd.add_option("--head-scan", a.assets.headScan, "head scan .glb")->type_name("FILE");
+  cmd.add_option("--face-photo", a.assets.facePhoto,
+                 "frontal face photograph (default: by subject id, see README)")
+      ->type_name("FILE");
+  cmd.add_option("--annotation-out", a.annotationOut,
+                 "also write the annotated frontal render of the scan (PGM)")
+      ->type_name("FILE");
+  cmd.add_flag("--quiet", a.quiet, "no progress output");
+}
+
+// The options' text turned into the session's values (the formats were checked while parsing;
+// the preset's names are the synthetic world's).
+core::Status resolve(SynthArgs& a) {
+  SessionOptions& o = a.o;
+  auto preset = hal::synth::parsePreset(a.preset);
+  if (!preset.ok()) return preset.error();
+  o.preset = preset.value();
+  for (const auto& [name, res] : kColors) {
+    if (a.color == name) o.color = res;
+  }
+  for (const std::string& v : a.occlusions) parseOcclusion(v, o.occlusions.emplace_back());
+  for (const std::string& v : a.drops) parseDrop(v, o.drops.emplace_back());
+  if (a.triggersOption->count() > 0) {
+    parseTimes(a.triggers, o.triggerTimesS);
+  } else {
     const double len = o.durationS > 0
                            ? o.durationS
                            : hal::synth::Trajectory::make(o.preset, o.seed).naturalDurationS();
     for (double t = 2.0; t < len; t += 2.0) o.triggerTimesS.push_back(t);
   }
-  if (auto v = hal::synth::validate(o); !v.ok()) {
-    std::fprintf(stderr, "nasion synth: %s\n", v.error().message.c_str());
-    return 2;
-  }
+  return core::Ok{};
+}
+
+int fail(const core::Error& e) {
+  std::fprintf(stderr, "nasion synth: %s\n", e.message.c_str());
+  return 1;
+}
+
+int runSynth(SynthArgs& a) {
+  if (auto r = resolve(a); !r.ok()) return usageError("synth", r.error().message);
+  const SessionOptions& o = a.o;
+  if (auto v = hal::synth::validate(o); !v.ok()) return usageError("synth", v.error().message);
 
   const auto t0 = std::chrono::steady_clock::now();
-  auto det = landmarks::Detector::create(assets.landmarkModel);
-  if (!det.ok()) {
-    std::fprintf(stderr, "nasion synth: %s\n", det.error().message.c_str());
-    return 1;
-  }
-  auto bundle = synth::makeSubject(assets, o.subject, *det.value());
-  if (!bundle.ok()) {
-    std::fprintf(stderr, "nasion synth: %s\n", bundle.error().message.c_str());
-    return 1;
-  }
-  if (!annotationOut.empty()) {
-    auto scan = phm::loadGlb(assets.headScan);
+  auto det = landmarks::Detector::create(a.assets.landmarkModel);
+  if (!det.ok()) return fail(det.error());
+  auto bundle = synth::makeSubject(a.assets, o.subject, *det.value());
+  if (!bundle.ok()) return fail(bundle.error());
+  if (!a.annotationOut.empty()) {
+    auto scan = phm::loadGlb(a.assets.headScan);
     if (scan.ok()) {
       auto ann = synth::annotateScan(scan.value(), *det.value());
-      if (ann.ok()) writePgm(ann->frontal, ann->scan.landmarkUv, annotationOut);
+      if (ann.ok()) writePgm(ann->frontal, ann->scan.landmarkUv, a.annotationOut);
     }
   }
   const auto t1 = std::chrono::steady_clock::now();
   std::int64_t lastShown = -1;
   const auto progress = [&](const hal::synth::Progress& p) {
-    if (quiet) return;
+    if (a.quiet) return;
     const std::int64_t pct = p.frames ? p.frame * 100 / p.frames : 100;
     if (pct == lastShown && p.frame != p.frames) return;
     lastShown = pct;
@@ -325,16 +260,11 @@ int synthMain(int argc, char** argv) {
                  static_cast<long long>(pct));
     if (p.frame == p.frames) std::fprintf(stderr, "\n");
   };
-  if (auto s = hal::synth::writeSession(o, bundle->head, progress); !s.ok()) {
-    std::fprintf(stderr, "nasion synth: %s\n", s.error().message.c_str());
-    return 1;
-  }
-  if (auto s = phm::savePhm(bundle->subject.model, o.outDir + "/subject.phm"); !s.ok()) {
-    std::fprintf(stderr, "nasion synth: %s\n", s.error().message.c_str());
-    return 1;
-  }
+  if (auto s = hal::synth::writeSession(o, bundle->head, progress); !s.ok()) return fail(s.error());
+  if (auto s = phm::savePhm(bundle->subject.model, o.outDir + "/subject.phm"); !s.ok())
+    return fail(s.error());
   const auto t2 = std::chrono::steady_clock::now();
-  if (!quiet) {
+  if (!a.quiet) {
     std::printf(
         "nasion synth: %s: subject %d, preset %s, %s; subject built in %.2f s, rendered in %.2f "
         "s\n",
@@ -343,6 +273,23 @@ int synthMain(int argc, char** argv) {
         std::chrono::duration<double>(t2 - t1).count());
   }
   return 0;
+}
+
+}  // namespace
+
+Run addSynth(CLI::App& cmd) {
+  auto a = std::make_shared<SynthArgs>();
+  cmd.footer(
+      "Renders a synthetic session of two wired-sync Azure Kinects (master = left = S_ref,\n"
+      "355 mm baseline) looking at a moving synthetic subject: master.mkv, subordinate.mkv\n"
+      "(Azure Kinect recordings: MJPEG color, NFOV unbinned depth + IR, 30 fps),\n"
+      "truth.csv (ref_T_head per capture, Pose CSV), subject.phm, rig.json, session.json.\n"
+      "The same options and seed give byte-identical files. Sources of the defaults:\n"
+      "hal/camera/synthetic/README.md.");
+  addSessionOptions(cmd, *a);
+  addSensorOptions(cmd, a->o.sensor);
+  addReferenceOptions(cmd, *a);
+  return [a] { return runSynth(*a); };
 }
 
 }  // namespace nasion::cli

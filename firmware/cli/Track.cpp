@@ -3,80 +3,32 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "Commands.hpp"
 #include "TrackSession.hpp"
 
 namespace nasion::cli {
 
-int trackMain(int argc, char** argv) {
+namespace {
+
+struct TrackArgs {
   TrackSessionOptions o;
   std::string out;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf(
-          "usage: nasion track SESSION_DIR [--method M] [--phm FILE] [--subset S] [--filter]\n"
-          "                    [--detector D]\n"
-          "                    --out POSES.csv\n"
-          "  Tracks a recorded session (master.mkv, subordinate.mkv, rig.json, subject.phm) and\n"
-          "  writes one row per capture pair: Pose CSV (t_us,seq,valid,status,tx_mm,...,qz), then\n"
-          "  outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms.\n"
-          "  --method  fused (default) | stereo | stereo-phm | mono | mono-phm | depth-phm | "
-          "marle\n"
-          "  --phm     head model (default SESSION_DIR/subject.phm)\n"
-          "  --subset  landmarks: eyes-nose | eyes-nose-brows | eyes-nose-brows-mouth (default) | "
-          "all\n"
-          "  --landmark-sigma-px S  the landmarks' noise in the fused solve (default 3)\n"
-          "  --filter  smooth the poses (constant-velocity Kalman filter, no added delay)\n"
-          "  --detector  blazeface (default; dlib HOG when it finds nothing) | hog: acquisition\n");
-      return 0;
-    }
-    if (a == "--method" && i + 1 < argc) {
-      auto m = track::parseMethod(argv[++i]);
-      if (!m.ok()) {
-        std::fprintf(stderr, "nasion track: %s\n", m.error().message.c_str());
-        return 2;
-      }
-      o.config.method = m.value();
-    } else if (a == "--phm" && i + 1 < argc) {
-      o.phmPath = argv[++i];
-    } else if (a == "--subset" && i + 1 < argc) {
-      const std::string s = argv[++i];
-      if (!landmarks::parseSubset(s, o.config.subset)) {
-        std::fprintf(stderr, "nasion track: --subset: unknown subset '%s'\n", s.c_str());
-        return 2;
-      }
-    } else if (a == "--detector" && i + 1 < argc) {
-      const std::string d = argv[++i];
-      if (d != "hog" && d != "blazeface") {
-        std::fprintf(stderr, "nasion track: --detector: expected hog or blazeface, got '%s'\n",
-                     d.c_str());
-        return 2;
-      }
-      o.blazeFace = d == "blazeface";
-    } else if (a == "--landmark-sigma-px" && i + 1 < argc) {
-      o.config.landmarkSigmaPx = std::atof(argv[++i]);
-      if (!(o.config.landmarkSigmaPx > 0.1 && o.config.landmarkSigmaPx < 50)) {
-        std::fprintf(stderr, "nasion track: --landmark-sigma-px: expected 0.1..50\n");
-        return 2;
-      }
-    } else if (a == "--filter") {
-      o.config.filter.enabled = true;
-    } else if (a == "--out" && i + 1 < argc) {
-      out = argv[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "nasion track: unknown option '%s'\n", a.c_str());
-      return 2;
-    } else {
-      o.sessionDir = a;
-    }
-  }
-  if (o.sessionDir.empty() || out.empty()) {
-    std::fprintf(stderr, "usage: nasion track SESSION_DIR [--method M] --out POSES.csv\n");
-    return 2;
-  }
+  std::string method = track::toString(track::TrackerConfig{}.method);
+  std::string subset = landmarks::toString(track::TrackerConfig{}.subset);
+  std::string detector = TrackSessionOptions{}.blazeFace ? "blazeface" : "hog";
+};
+
+int runTrack(TrackArgs& a) {
+  TrackSessionOptions& o = a.o;
+  const std::string& out = a.out;
+  o.config.method = track::parseMethod(a.method).value();  // checked while parsing
+  landmarks::parseSubset(a.subset, o.config.subset);
+  o.blazeFace = a.detector == "blazeface";
   std::string csv;
   TrackSummary summary;
   if (auto s = trackSession(o, csv, &summary); !s.ok()) {
@@ -101,6 +53,45 @@ int trackMain(int argc, char** argv) {
       track::toString(o.config.method), summary.trackMsP50, summary.trackMsP99,
       summary.decodeMsP50);
   return 0;
+}
+
+std::vector<std::string> methodNames() {
+  std::vector<std::string> names;
+  for (const track::Method m : track::kAllMethods) names.emplace_back(track::toString(m));
+  return names;
+}
+
+}  // namespace
+
+Run addTrack(CLI::App& cmd) {
+  auto a = std::make_shared<TrackArgs>();
+  cmd.footer(
+      "Tracks a recorded session (master.mkv, subordinate.mkv, rig.json, subject.phm) and\n"
+      "writes one row per capture pair: Pose CSV (t_us,seq,valid,status,tx_mm,...,qz), then\n"
+      "outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms,\n"
+      "depth_bias_mm (firmware/cli/README.md).");
+  cmd.add_option("SESSION_DIR", a->o.sessionDir, "the session directory")->required();
+  cmd.add_option("--out", a->out, "the poses")->required()->type_name("POSES.csv");
+  cmd.add_option("--method", a->method, "the study's method (tracking/track/README.md)")
+      ->type_name("M")
+      ->check(CLI::IsMember(methodNames()));
+  cmd.add_option("--phm", a->o.phmPath, "the head model (default SESSION_DIR/subject.phm)")
+      ->type_name("FILE");
+  cmd.add_option("--subset", a->subset, "the landmarks used")
+      ->type_name("S")
+      ->check(CLI::IsMember(std::vector<std::string>(std::begin(landmarks::kSubsetNames),
+                                                     std::end(landmarks::kSubsetNames))));
+  cmd.add_option("--landmark-sigma-px", a->o.config.landmarkSigmaPx,
+                 "the landmarks' noise in the fused solve, px")
+      ->type_name("S")
+      ->check(within(0.1, 50));
+  cmd.add_flag("--filter", a->o.config.filter.enabled,
+               "smooth the poses (constant-velocity Kalman filter, no added delay)");
+  cmd.add_option("--detector", a->detector,
+                 "acquisition: blazeface (dlib HOG when it finds nothing) or hog alone")
+      ->type_name("D")
+      ->check(CLI::IsMember({"blazeface", "hog"}));
+  return [a] { return runTrack(*a); };
 }
 
 }  // namespace nasion::cli

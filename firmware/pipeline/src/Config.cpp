@@ -155,121 +155,121 @@ using A = ApplianceConfig;
 using T = track::TrackerConfig;
 using G = GpioConfig;
 
+// Every key, in the order of firmware/README.md's table. (Dynamically initialised: the method
+// names come from track::toString.)
+const Key kKeys[] = {
+    text<&A::board>("board", nullptr, "—",
+                    "the box: GPIO line names, thread CPUs, DDS profile (`board/README.md`)"),
+    text<&A::input, &SourceConfig::replayDir>(
+        "source.replay", "a directory", "—",
+        "a session directory: master.mkv, subordinate.mkv, rig.json, subject.phm (relative "
+        "to the working directory)"),
+    flag<&A::input, &SourceConfig::fast>("source.fast",
+                                         "replay as fast as possible (replays only)"),
+    number<&A::input, &SourceConfig::durationS>("source.duration_s", 0, 1e6,
+                                                "stop after this much recorded time, s (0: all)"),
+    text<&A::input, &SourceConfig::masterSerial>("source.master_serial", "a serial", "—",
+                                                 "a live rig's master device; not with `replay`"),
+    text<&A::input, &SourceConfig::subordinateSerial>(
+        "source.subordinate_serial", "a serial", "—",
+        "a live rig's subordinate device (distinct from the master)"),
+    text<&A::rigPath>("calibration.rig", "a file", "`<replay>/rig.json`",
+                      "the rig calibration: ref_T_sub"),
+    text<&A::phmPath>("phm", "a file", "`<replay>/subject.phm`", "the personalized head model"),
+    {"tracker.method",
+     ChoiceKey{methodNames(), [](const A& c) { return static_cast<std::size_t>(c.tracker.method); },
+               [](A& c, std::size_t i) { c.tracker.method = track::kAllMethods[i]; }},
+     "the study's method (`tracking/track/README.md`); a live rig runs `fused` only"},
+    choice<&A::tracker, &T::subset>("tracker.landmarks", landmarks::kSubsetNames,
+                                    "the landmarks the tracker uses"),
+    choice<&A::blazeFace>("tracker.face_detector", kDetectors,
+                          "how the face is acquired: MediaPipe BlazeFace on OpenCV DNN, then "
+                          "dlib's HOG if it finds nothing; or HOG alone"),
+    integer<&A::tracker, &T::iterations>("tracker.iterations", 1, 50,
+                                         "Gauss–Newton iterations per frame"),
+    integer<&A::tracker, &T::maxDepthPoints>("tracker.max_depth_points", 0, 20000,
+                                             "PHM face points per depth camera"),
+    number<&A::tracker, &T::landmarkSigmaPx>("tracker.landmark_sigma_px", 0.1, 50,
+                                             "landmark noise in the fused solve, 1080p pixels"),
+    number<&A::tracker, &T::depthSigmaMm>("tracker.depth_sigma_mm", 0.1, 50,
+                                          "point-to-plane noise in the fused solve, mm"),
+    flag<&A::tracker, &T::filter, &track::FilterConfig::enabled>(
+        "tracker.filter.enabled",
+        "the constant-velocity Kalman smoothing of the published pose "
+        "(`tracking/track/Filter.hpp`)"),
+    number<&A::tracker, &T::filter, &track::FilterConfig::accelMmPerS2>(
+        "tracker.filter.accel_mm_s2", 10, 1e6,
+        "its white-noise acceleration density, mm/s²/√Hz: smoothing against lag"),
+    number<&A::tracker, &T::filter, &track::FilterConfig::accelDegPerS2>(
+        "tracker.filter.accel_deg_s2", 1, 1e6, "the same for rotation, deg/s²/√Hz"),
+    number<&A::tracker, &T::maxReprojRmsPx>(
+        "tracker.gates.max_reproj_rms_px", 0.1, 100,
+        "landmark reprojection RMS, px (a pose failing any gate is published as not valid)"),
+    number<&A::tracker, &T::maxIcpRmsMm>("tracker.gates.max_icp_rms_mm", 0.1, 100,
+                                         "point-to-plane RMS, mm"),
+    number<&A::tracker, &T::minInlierRatio>("tracker.gates.min_inlier_ratio", 0, 1,
+                                            "fraction of depth points within the gate"),
+    number<&A::tracker, &T::maxSigmaMm>("tracker.gates.max_sigma_mm", 0.01, 100,
+                                        "1-σ position from the covariance, mm"),
+    number<&A::tracker, &T::maxJumpMm>("tracker.gates.max_jump_mm", 0.1, 1000,
+                                       "translation from the prediction, mm"),
+    number<&A::tracker, &T::maxJumpDeg>("tracker.gates.max_jump_deg", 0.1, 180,
+                                        "rotation from the prediction, deg"),
+    // One setting for both ends of a brief loss: the tracker searches around its prediction
+    // for as long as the state machine reports COASTING.
+    {"state.max_coast_s",
+     NumberKey{0, 5, false, [](const A& c) { return c.state.maxCoastS; },
+               [](A& c, double v) { c.state.maxCoastS = c.tracker.maxCoastS = v; }},
+     "COASTING (the tracker's prediction stands in) at most this long after the last valid "
+     "pose, s; then LOST, and the tracker acquires again by detection"},
+    integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
+    text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
+                         "the Cyclone DDS XML profile"),
+    choice<&A::gpio, &G::backend>(
+        "gpio.backend", kBackends,
+        "`sim`: simulated lines (a replay's trigger track drives the trigger); `libgpiod`: the "
+        "board's chip; `none`: no trigger, no interlock"),
+    text<&A::gpio, &G::chip>("gpio.chip", "text", "the board's",
+                             "libgpiod chip: name, number, label or path"),
+    text<&A::gpio, &G::triggerLine>("gpio.trigger.line", "a line name", "the board's",
+                                    "the TMS trigger input (lines distinct)"),
+    choice<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::edge>("gpio.trigger.edge", kEdges,
+                                                                   "the edge that is a pulse"),
+    {"gpio.trigger.debounce_us",
+     NumberKey{
+         0, 100000, false,
+         [](const A& c) { return static_cast<double>(c.gpio.trigger.debounceNs) / 1000; },
+         [](A& c, double us) { c.gpio.trigger.debounceNs = static_cast<std::int64_t>(us * 1000); }},
+     "edges closer than this to the last pulse are bounce, µs"},
+    number<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::stormRateHz>(
+        "gpio.trigger.storm_rate_hz", 10, 1e6,
+        "above this sustained rate the line is storming (FAULT reported), Hz"),
+    text<&A::gpio, &G::interlockLine>("gpio.interlock.line", "a line name", "the board's",
+                                      "the interlock output"),
+    choice<&A::gpio, &G::targetCheck>(
+        "gpio.interlock.target_check", kTargetChecks,
+        "`operator` (clinical: high only after the operator's confirmation) or `on-tracking` "
+        "(the first valid pose after each acquisition; replays, demos)"),
+    number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionMm>(
+        "gpio.interlock.max_motion_mm", 0.1, 50, "motion of the target point since the check, mm"),
+    number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionDeg>(
+        "gpio.interlock.max_motion_deg", 0.1, 45, "rotation since the check, deg"),
+    {"gpio.interlock.target_in_head_mm",
+     PointKey{-500, 500, [](A& c) -> core::Vec3& { return c.gpio.interlock.targetInHeadMm; }},
+     "the target point in S_head, mm"},
+    text<&A::gpio, &G::ledLine>("gpio.led.line", "a line name", "the board's",
+                                "the status LED output"),
+    text<&A::gpio, &G::pulseLog>("gpio.pulse_log", "a file", "—",
+                                 "CSV of every pulse and its pose, flushed per pulse "
+                                 "(`hal/gpio/PulsePose.hpp`)"),
+    text<&A::posesCsv>("output.poses_csv", "a file", "—",
+                       "every published pose (Pose CSV + `state`, `latency_ms`)"),
+    flag<&A::liveView>("output.live_view", "the one-line terminal view"),
+    number<&A::stallS>("watchdog.stall_s", 0.1, 60,
+                       "heartbeat timeout per stage, s: a silent stage is a FAULT"),
+};
+
 std::span<const Key> keys() {
-  static const Key kKeys[] = {
-      text<&A::board>("board", nullptr, "—",
-                      "the box: GPIO line names, thread CPUs, DDS profile (`board/README.md`)"),
-      text<&A::input, &SourceConfig::replayDir>(
-          "source.replay", "a directory", "—",
-          "a session directory: master.mkv, subordinate.mkv, rig.json, subject.phm (relative "
-          "to the working directory)"),
-      flag<&A::input, &SourceConfig::fast>("source.fast",
-                                           "replay as fast as possible (replays only)"),
-      number<&A::input, &SourceConfig::durationS>("source.duration_s", 0, 1e6,
-                                                  "stop after this much recorded time, s (0: all)"),
-      text<&A::input, &SourceConfig::masterSerial>("source.master_serial", "a serial", "—",
-                                                   "a live rig's master device; not with `replay`"),
-      text<&A::input, &SourceConfig::subordinateSerial>(
-          "source.subordinate_serial", "a serial", "—",
-          "a live rig's subordinate device (distinct from the master)"),
-      text<&A::rigPath>("calibration.rig", "a file", "`<replay>/rig.json`",
-                        "the rig calibration: ref_T_sub"),
-      text<&A::phmPath>("phm", "a file", "`<replay>/subject.phm`", "the personalized head model"),
-      {"tracker.method",
-       ChoiceKey{methodNames(),
-                 [](const A& c) { return static_cast<std::size_t>(c.tracker.method); },
-                 [](A& c, std::size_t i) { c.tracker.method = track::kAllMethods[i]; }},
-       "the study's method (`tracking/track/README.md`); a live rig runs `fused` only"},
-      choice<&A::tracker, &T::subset>("tracker.landmarks", landmarks::kSubsetNames,
-                                      "the landmarks the tracker uses"),
-      choice<&A::blazeFace>("tracker.face_detector", kDetectors,
-                            "how the face is acquired: MediaPipe BlazeFace on OpenCV DNN, then "
-                            "dlib's HOG if it finds nothing; or HOG alone"),
-      integer<&A::tracker, &T::iterations>("tracker.iterations", 1, 50,
-                                           "Gauss–Newton iterations per frame"),
-      integer<&A::tracker, &T::maxDepthPoints>("tracker.max_depth_points", 0, 20000,
-                                               "PHM face points per depth camera"),
-      number<&A::tracker, &T::landmarkSigmaPx>("tracker.landmark_sigma_px", 0.1, 50,
-                                               "landmark noise in the fused solve, 1080p pixels"),
-      number<&A::tracker, &T::depthSigmaMm>("tracker.depth_sigma_mm", 0.1, 50,
-                                            "point-to-plane noise in the fused solve, mm"),
-      flag<&A::tracker, &T::filter, &track::FilterConfig::enabled>(
-          "tracker.filter.enabled",
-          "the constant-velocity Kalman smoothing of the published pose "
-          "(`tracking/track/Filter.hpp`)"),
-      number<&A::tracker, &T::filter, &track::FilterConfig::accelMmPerS2>(
-          "tracker.filter.accel_mm_s2", 10, 1e6,
-          "its white-noise acceleration density, mm/s²/√Hz: smoothing against lag"),
-      number<&A::tracker, &T::filter, &track::FilterConfig::accelDegPerS2>(
-          "tracker.filter.accel_deg_s2", 1, 1e6, "the same for rotation, deg/s²/√Hz"),
-      number<&A::tracker, &T::maxReprojRmsPx>(
-          "tracker.gates.max_reproj_rms_px", 0.1, 100,
-          "landmark reprojection RMS, px (a pose failing any gate is published as not valid)"),
-      number<&A::tracker, &T::maxIcpRmsMm>("tracker.gates.max_icp_rms_mm", 0.1, 100,
-                                           "point-to-plane RMS, mm"),
-      number<&A::tracker, &T::minInlierRatio>("tracker.gates.min_inlier_ratio", 0, 1,
-                                              "fraction of depth points within the gate"),
-      number<&A::tracker, &T::maxSigmaMm>("tracker.gates.max_sigma_mm", 0.01, 100,
-                                          "1-σ position from the covariance, mm"),
-      number<&A::tracker, &T::maxJumpMm>("tracker.gates.max_jump_mm", 0.1, 1000,
-                                         "translation from the prediction, mm"),
-      number<&A::tracker, &T::maxJumpDeg>("tracker.gates.max_jump_deg", 0.1, 180,
-                                          "rotation from the prediction, deg"),
-      // One setting for both ends of a brief loss: the tracker searches around its prediction
-      // for as long as the state machine reports COASTING.
-      {"state.max_coast_s",
-       NumberKey{0, 5, false, [](const A& c) { return c.state.maxCoastS; },
-                 [](A& c, double v) { c.state.maxCoastS = c.tracker.maxCoastS = v; }},
-       "COASTING (the tracker's prediction stands in) at most this long after the last valid "
-       "pose, s; then LOST, and the tracker acquires again by detection"},
-      integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
-      text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
-                           "the Cyclone DDS XML profile"),
-      choice<&A::gpio, &G::backend>(
-          "gpio.backend", kBackends,
-          "`sim`: simulated lines (a replay's trigger track drives the trigger); `libgpiod`: the "
-          "board's chip; `none`: no trigger, no interlock"),
-      text<&A::gpio, &G::chip>("gpio.chip", "text", "the board's",
-                               "libgpiod chip: name, number, label or path"),
-      text<&A::gpio, &G::triggerLine>("gpio.trigger.line", "a line name", "the board's",
-                                      "the TMS trigger input (lines distinct)"),
-      choice<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::edge>("gpio.trigger.edge", kEdges,
-                                                                     "the edge that is a pulse"),
-      {"gpio.trigger.debounce_us",
-       NumberKey{0, 100000, false,
-                 [](const A& c) { return static_cast<double>(c.gpio.trigger.debounceNs) / 1000; },
-                 [](A& c, double us) {
-                   c.gpio.trigger.debounceNs = static_cast<std::int64_t>(us * 1000);
-                 }},
-       "edges closer than this to the last pulse are bounce, µs"},
-      number<&A::gpio, &G::trigger, &hal::gpio::TriggerConfig::stormRateHz>(
-          "gpio.trigger.storm_rate_hz", 10, 1e6,
-          "above this sustained rate the line is storming (FAULT reported), Hz"),
-      text<&A::gpio, &G::interlockLine>("gpio.interlock.line", "a line name", "the board's",
-                                        "the interlock output"),
-      choice<&A::gpio, &G::targetCheck>(
-          "gpio.interlock.target_check", kTargetChecks,
-          "`operator` (clinical: high only after the operator's confirmation) or `on-tracking` "
-          "(the first valid pose after each acquisition; replays, demos)"),
-      number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionMm>(
-          "gpio.interlock.max_motion_mm", 0.1, 50,
-          "motion of the target point since the check, mm"),
-      number<&A::gpio, &G::interlock, &hal::gpio::InterlockConfig::maxMotionDeg>(
-          "gpio.interlock.max_motion_deg", 0.1, 45, "rotation since the check, deg"),
-      {"gpio.interlock.target_in_head_mm",
-       PointKey{-500, 500, [](A& c) -> core::Vec3& { return c.gpio.interlock.targetInHeadMm; }},
-       "the target point in S_head, mm"},
-      text<&A::gpio, &G::ledLine>("gpio.led.line", "a line name", "the board's",
-                                  "the status LED output"),
-      text<&A::gpio, &G::pulseLog>("gpio.pulse_log", "a file", "—",
-                                   "CSV of every pulse and its pose, flushed per pulse "
-                                   "(`hal/gpio/PulsePose.hpp`)"),
-      text<&A::posesCsv>("output.poses_csv", "a file", "—",
-                         "every published pose (Pose CSV + `state`, `latency_ms`)"),
-      flag<&A::liveView>("output.live_view", "the one-line terminal view"),
-      number<&A::stallS>("watchdog.stall_s", 0.1, 60,
-                         "heartbeat timeout per stage, s: a silent stage is a FAULT"),
-  };
   return kKeys;
 }
 
