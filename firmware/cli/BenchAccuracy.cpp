@@ -16,6 +16,7 @@
 
 #include "BenchSupport.hpp"
 #include "TrackSession.hpp"
+#include "nasion/firmware/session/Session.hpp"
 #include "nasion/firmware/synth/Subjects.hpp"
 #include "nasion/tracking/core/Rig.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
@@ -308,12 +309,18 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
   auto cached = protocolSession(m_dir, id, m_durationS, det);
   if (!cached.ok()) return fail(cached.error());
   const std::string session = cached.value();
-  auto exact = phm::loadPhm(session + "/subject.phm");
-  if (!exact.ok()) return fail(exact.error());
+  // The rig, the exact PHM and the truth (the recordings may have been discarded: --reuse).
+  firmware::SessionOptions so;
+  so.recordings = false;
+  so.truth = firmware::Load::Required;
+  auto opened = firmware::Session::open(session, so);
+  if (!opened.ok()) return fail(opened.error());
+  const phm::HeadModel& exact = *opened->phm;
+  const std::vector<eval::Sample>& truth = *opened->truth;
   // Made again every run (cheap): what was removed is reported.
   phm::RigidPart rigid;
   phm::HeadModel pertModel =
-      phm::perturbShape(*exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
+      phm::perturbShape(exact, 1.5, static_cast<std::uint64_t>(id) + 7, &rigid);
   pertModel.provenance =
       R"({"source":"synthetic","perturbed_rms_mm":1.5,"rigid_part_removed":true})";
   if (auto s = phm::savePhm(pertModel, session + "/perturbed.phm"); !s.ok()) return fail(s.error());
@@ -326,15 +333,11 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
                 "%s{\"subject\":%d,\"rigid_part_removed_mm\":%.4f,\"rigid_part_removed_deg\":%.4f}",
                 m_rigid.empty() ? "" : ",", id, rigid.translationMm, rigid.rotationDeg);
   m_rigid += rigidJson;
-  auto truth = eval::loadSamples(session + "/truth.csv");
-  if (!truth.ok()) return fail(truth.error());
-  auto rig = core::loadRig(session + "/rig.json");
-  if (!rig.ok()) return fail(rig.error());
   {
     // The oracle: what the perturbed PHM's shape error alone costs a depth fit.
-    const std::vector<eval::Sample> oracle = oraclePoses(*exact, pertModel, *rig, *truth);
-    const eval::Report r = eval::compare(oracle, *truth);
-    const eval::Report ra = eval::compareAligned(oracle, *truth, 100.0);
+    const std::vector<eval::Sample> oracle = oraclePoses(exact, pertModel, opened->rig, truth);
+    const eval::Report r = eval::compare(oracle, truth);
+    const eval::Report ra = eval::compareAligned(oracle, truth, 100.0);
     const std::string key = "oracle-depth/perturbed";
     std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
                  key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
@@ -344,7 +347,7 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
   for (const track::Method m : track::kAllMethods) {
     for (const bool pert : {false, true}) {
       if (pert && !usesPhm(m)) continue;
-      if (!method(id, session, m, pert, *truth)) return false;
+      if (!method(id, session, m, pert, truth)) return false;
     }
   }
   if (discardRecordings) {

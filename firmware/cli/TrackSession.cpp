@@ -7,41 +7,28 @@
 #include <vector>
 
 #include "nasion/firmware/TrackStage.hpp"
-#include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#include "nasion/firmware/session/Session.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 
 namespace nasion::cli {
 
 core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackSummary* summary) {
-  const std::string dir = o.sessionDir;
-  auto rig = core::loadRig(dir + "/rig.json");
-  if (!rig.ok()) return rig.error();
-  auto phm = phm::loadPhm(o.phmPath.empty() ? dir + "/subject.phm" : o.phmPath);
-  if (!phm.ok()) return phm.error();
-  hal::RecordedSourceOptions so;
+  firmware::SessionOptions so;
+  so.phmPath = o.phmPath;
   so.poolDepth = 8;
-  auto master = hal::RecordedSource::open(dir + "/master.mkv", so);
-  if (!master.ok()) return master.error();
-  auto sub = hal::RecordedSource::open(dir + "/subordinate.mkv", so);
-  if (!sub.ok()) return sub.error();
-  core::DeviceCalibration cal[2];
-  for (int d = 0; d < 2; ++d) {
-    const hal::SourceInfo& info = (d == 0 ? *master : *sub)->info();
-    auto c = core::parseK4aCalibration(info.calibrationJson,
-                                       dir + (d == 0 ? "/master.mkv" : "/subordinate.mkv"));
-    if (!c.ok()) return c.error();
-    cal[d] = c.value();
-  }
-  const hal::DeviceConfig& mc = (*master)->info().config;
-  const track::RigViews views = firmware::rigViews(cal, *rig, mc.colorResolution, mc.depthMode);
+  so.truth = firmware::Load::Skip;
+  auto opened = firmware::Session::open(o.sessionDir, so);
+  if (!opened.ok()) return opened.error();
+  firmware::Session& session = *opened;
+  const hal::DeviceConfig& mc = session.masterConfig();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
-  firmware::TrackStage stage(o.config, views, *phm, *det.value());
+  firmware::TrackStage stage(o.config, firmware::rigViews(session), *session.phm, *det.value());
 
   hal::PairingConfig pc;
   pc.fps = mc.fps;
-  pc.subordinateDelayUs = (*sub)->info().config.subordinateDelayOffMasterUs;
+  pc.subordinateDelayUs = session.subordinateConfig().subordinateDelayOffMasterUs;
   pc.queueDepth = 4;
   hal::CapturePairer pairer(pc);
   csv = std::string(core::kPoseCsvHeader) +
@@ -78,14 +65,14 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   };
   while (!mEnd || !sEnd) {
     if (!mEnd) {
-      const auto st = (*master)->next(pm);
+      const auto st = session.recording[0]->next(pm);
       if (st == hal::ReadStatus::Ok)
         pairer.pushMaster(std::move(pm));
       else if (st != hal::ReadStatus::Corrupt)
         mEnd = true;
     }
     if (!sEnd) {
-      const auto st = (*sub)->next(ps);
+      const auto st = session.recording[1]->next(ps);
       if (st == hal::ReadStatus::Ok)
         pairer.pushSubordinate(std::move(ps));
       else if (st != hal::ReadStatus::Corrupt)

@@ -1,5 +1,5 @@
-// A synthetic session opened for the heavy benchmarks: rig, PHM, truth by master timestamp, the two
-// recordings and the tracker's view of the rig. Errors name the file.
+// A synthetic session opened for the heavy benchmarks (firmware::Session): PHM, truth by master
+// timestamp, the two recordings and the tracker's view of the rig. Errors name the file.
 #pragma once
 
 #include <map>
@@ -7,8 +7,7 @@
 #include <string>
 
 #include "nasion/firmware/TrackStage.hpp"
-#include "nasion/hal/camera/recorded/RecordedSource.hpp"
-#include "nasion/tracking/eval/Eval.hpp"
+#include "nasion/firmware/session/Session.hpp"
 
 namespace nasion::bench {
 
@@ -19,29 +18,16 @@ struct BenchSession {
   track::RigViews views;
 
   static core::Expected<BenchSession> open(const std::string& dir, std::size_t poolDepth) {
-    BenchSession b;
-    auto rig = core::loadRig(dir + "/rig.json");
-    if (!rig.ok()) return rig.error();
-    auto phm = phm::loadPhm(dir + "/subject.phm");
-    if (!phm.ok()) return phm.error();
-    b.phm = std::move(phm.value());
-    auto truth = eval::loadSamples(dir + "/truth.csv");
-    if (!truth.ok()) return truth.error();
-    for (const eval::Sample& s : *truth) b.truthAt[s.tUs] = s.pose;
-    hal::RecordedSourceOptions so;
+    firmware::SessionOptions so;
     so.poolDepth = poolDepth;
-    core::DeviceCalibration cal[2];
-    for (int d = 0; d < 2; ++d) {
-      const std::string path = dir + (d == 0 ? "/master.mkv" : "/subordinate.mkv");
-      auto src = hal::RecordedSource::open(path, so);
-      if (!src.ok()) return src.error();
-      b.source[d] = std::move(src.value());
-      auto c = core::parseK4aCalibration(b.source[d]->info().calibrationJson, path);
-      if (!c.ok()) return c.error();
-      cal[d] = *c;
-    }
-    const hal::DeviceConfig& mc = b.source[0]->info().config;
-    b.views = firmware::rigViews(cal, *rig, mc.colorResolution, mc.depthMode);
+    so.truth = firmware::Load::Required;
+    auto s = firmware::Session::open(dir, so);
+    if (!s.ok()) return s.error();
+    BenchSession b;
+    b.views = firmware::rigViews(*s);
+    b.phm = std::move(*s->phm);
+    for (const eval::Sample& t : *s->truth) b.truthAt[t.tUs] = t.pose;
+    for (int d = 0; d < 2; ++d) b.source[d] = std::move(s->recording[d]);
     return b;
   }
 };

@@ -17,6 +17,7 @@
 
 #include "AllocationCounter.hpp"
 #include "nasion/firmware/Appliance.hpp"
+#include "nasion/firmware/session/Session.hpp"
 #include "nasion/firmware/synth/Subjects.hpp"
 #include "nasion/hal/gpio/Sim.hpp"
 #include "nasion/tracking/core/Random.hpp"
@@ -175,8 +176,8 @@ TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
   o.triggerTimesS = {1.0, 2.5, 4.0};
   const std::string dir = makeSession("corrupt", o);
   const RemoveAtEnd cleanup{dir};
-  const int destroyed =
-      corrupt(dir + "/master.mkv", 12, 10, 7) + corrupt(dir + "/subordinate.mkv", 12, 10, 8);
+  const firmware::SessionPaths files = firmware::SessionPaths::in(dir);
+  const int destroyed = corrupt(files.master, 12, 10, 7) + corrupt(files.subordinate, 12, 10, 8);
   ASSERT_GT(destroyed, 20);
   auto r = firmware::runAppliance(configFor(dir, 75));
   ASSERT_TRUE(r.ok()) << r.error().message;

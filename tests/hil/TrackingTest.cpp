@@ -8,9 +8,8 @@
 
 #include "AllocationCounter.hpp"
 #include "nasion/firmware/TrackStage.hpp"
+#include "nasion/firmware/session/Session.hpp"
 #include "nasion/firmware/synth/Subjects.hpp"
-#include "nasion/hal/camera/recorded/RecordedSource.hpp"
-#include "nasion/tracking/core/PoseCsv.hpp"
 
 namespace nasion {
 namespace {
@@ -41,6 +40,7 @@ std::string makeSession(const std::string& name,
 struct Playback {
   std::vector<track::TrackResult> results;
   std::vector<std::int64_t> times;
+  std::map<std::int64_t, core::Se3> truthAt;  // ref_T_head by master device time (us)
   std::uint64_t steadyAllocations = 0;
   std::size_t steadyFrames = 0;
 };
@@ -49,21 +49,19 @@ struct Playback {
 // `countFrom` on.
 Playback play(const std::string& dir, std::size_t countFrom) {
   Playback run;
-  auto rig = core::loadRig(dir + "/rig.json");
-  auto phm = phm::loadPhm(dir + "/subject.phm");
-  hal::RecordedSourceOptions so;
+  firmware::SessionOptions so;
   so.poolDepth = 8;
-  auto m = hal::RecordedSource::open(dir + "/master.mkv", so);
-  auto s = hal::RecordedSource::open(dir + "/subordinate.mkv", so);
-  EXPECT_TRUE(rig.ok() && phm.ok() && m.ok() && s.ok());
-  core::DeviceCalibration cal[2] = {
-      core::parseK4aCalibration((*m)->info().calibrationJson, "master").value(),
-      core::parseK4aCalibration((*s)->info().calibrationJson, "subordinate").value()};
-  const auto views = firmware::rigViews(cal, *rig, (*m)->info().config.colorResolution,
-                                        core::DepthMode::NfovUnbinned);
-  firmware::TrackStage stage(track::TrackerConfig{}, views, *phm, detector());
+  so.truth = firmware::Load::Required;
+  auto session = firmware::Session::open(dir, so);
+  EXPECT_TRUE(session.ok()) << (session.ok() ? "" : session.error().message);
+  if (!session.ok()) return run;
+  for (const eval::Sample& t : *session->truth) run.truthAt[t.tUs] = t.pose;
+  hal::RecordedSource* m = session->recording[0].get();
+  hal::RecordedSource* s = session->recording[1].get();
+  firmware::TrackStage stage(track::TrackerConfig{}, firmware::rigViews(*session), *session->phm,
+                             detector());
   hal::PairingConfig pc;
-  pc.subordinateDelayUs = 160;
+  pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;  // 160
   hal::CapturePairer pairer(pc);
   run.results.reserve(2000);
   run.times.reserve(2000);
@@ -74,13 +72,13 @@ Playback play(const std::string& dir, std::size_t countFrom) {
   std::uint64_t start = 0;
   while (!mEnd || !sEnd) {
     if (!mEnd) {
-      if ((*m)->next(a) == hal::ReadStatus::Ok)
+      if (m->next(a) == hal::ReadStatus::Ok)
         pairer.pushMaster(std::move(a));
       else
         mEnd = true;
     }
     if (!sEnd) {
-      if ((*s)->next(b) == hal::ReadStatus::Ok)
+      if (s->next(b) == hal::ReadStatus::Ok)
         pairer.pushSubordinate(std::move(b));
       else
         sEnd = true;
@@ -106,10 +104,8 @@ TEST(HilTracking, SteadyStateAllocatesNothingAndPosesAreRight) {
   ASSERT_GE(run.steadyFrames, 300u);
   EXPECT_EQ(run.steadyAllocations, 0u)
       << "allocations over " << run.steadyFrames << " tracked frames";
-  auto truth = core::loadPoseCsv(dir + "/truth.csv");
-  ASSERT_TRUE(truth.ok());
-  std::map<std::int64_t, core::Se3> t;
-  for (const auto& r : *truth) t[r.tUs] = r.ref_T_head;
+  const std::map<std::int64_t, core::Se3>& t = run.truthAt;
+  ASSERT_FALSE(t.empty());
   double se = 0, sr = 0;
   std::size_t valid = 0;
   for (std::size_t i = 0; i < run.results.size(); ++i) {
@@ -140,10 +136,8 @@ TEST(HilTracking, OccludedFramesAreInvalidNotWrong) {
     o.occlusions.push_back({3.2, 0.8, hs::Occlusion::Kind::Operator});
   });
   const Playback run = play(dir, 0);
-  auto truth = core::loadPoseCsv(dir + "/truth.csv");
-  ASSERT_TRUE(truth.ok());
-  std::map<std::int64_t, core::Se3> t;
-  for (const auto& r : *truth) t[r.tUs] = r.ref_T_head;
+  const std::map<std::int64_t, core::Se3>& t = run.truthAt;
+  ASSERT_FALSE(t.empty());
   std::size_t invalid = 0, validAfter = 0;
   double worst = 0;
   for (std::size_t i = 0; i < run.results.size(); ++i) {

@@ -17,6 +17,11 @@ track::RigViews rigViews(const core::DeviceCalibration cal[2], const core::RigCa
   return v;
 }
 
+track::RigViews rigViews(const Session& s) {
+  return rigViews(s.calibration, s.rig, s.masterConfig().colorResolution,
+                  s.masterConfig().depthMode);
+}
+
 TrackStage::TrackStage(const track::TrackerConfig& config, const track::RigViews& views,
                        const phm::HeadModel& phm, landmarks::Detector& detector)
     : m_views(views), m_tracker(config, views, phm, detector) {

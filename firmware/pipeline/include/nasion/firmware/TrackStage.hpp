@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "nasion/firmware/session/Session.hpp"
 #include "nasion/hal/camera/CapturePairer.hpp"
 #include "nasion/hal/camera/jpeg/Jpeg.hpp"
 #include "nasion/tracking/core/Rig.hpp"
@@ -18,6 +19,8 @@ namespace nasion::firmware {
 // The tracker's view of a rig from the two devices' calibrations and rig.json.
 track::RigViews rigViews(const core::DeviceCalibration cal[2], const core::RigCalibration& rig,
                          core::ColorResolution color, core::DepthMode depth);
+// The same for an opened session, in the master recording's modes.
+track::RigViews rigViews(const Session& s);
 
 struct StageTimes {
   double decodeMs = 0, trackMs = 0;
