@@ -14,13 +14,13 @@ std::string number(double v) {
   return b;
 }
 
-bool parseNumber(const std::string& text, double& v) {
-  char* end = nullptr;
-  v = std::strtod(text.c_str(), &end);
-  return !text.empty() && end != nullptr && *end == '\0' && std::isfinite(v);
-}
-
 }  // namespace
+
+bool parseNumber(const std::string& text, double& out) {
+  char* end = nullptr;
+  out = std::strtod(text.c_str(), &end);
+  return !text.empty() && end != nullptr && *end == '\0' && std::isfinite(out);
+}
 
 CLI::Validator within(double lo, double hi) {
   return {[lo, hi](std::string& text) {

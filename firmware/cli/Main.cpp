@@ -51,7 +51,7 @@ std::string selected(const CLI::App& app) {
   }
 }
 
-int usageError(const CLI::App& app, const CLI::ParseError& e) {
+int parseFailed(const CLI::App& app, const CLI::ParseError& e) {
   const std::string who = selected(app);
   std::fprintf(stderr, "%s: %s\n", who.c_str(), e.what());
   if (who == app.get_name())
@@ -93,7 +93,7 @@ int nasionMain(int argc, char** argv) {
   } catch (const CLI::Success& e) {  // --help and the like: printed to stdout, exit 0
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    return usageError(app, e);
+    return parseFailed(app, e);
   }
   for (auto& [sub, run] : runs) {
     if (sub->parsed()) return run();

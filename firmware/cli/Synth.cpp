@@ -2,9 +2,7 @@
 // hal/camera/synthetic/README.md). Every realism parameter is an option; --help lists them with
 // units and defaults.
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -45,12 +43,6 @@ void writePgm(const landmarks::GrayImage& g,
   std::ofstream f(path, std::ios::binary);
   f << "P5\n" << g.width << " " << g.height << "\n255\n";
   f.write(reinterpret_cast<const char*>(px.data()), static_cast<std::streamsize>(px.size()));
-}
-
-bool parseNumber(const std::string& text, double& out) {
-  char* end = nullptr;
-  out = std::strtod(text.c_str(), &end);
-  return !text.empty() && end != nullptr && *end == '\0' && std::isfinite(out);
 }
 
 // START_S:DURATION_S[:hand|operator]
