@@ -5,7 +5,8 @@ nasion_add_library(firmware_pipeline
           src/PublishStage.cpp src/GpioStage.cpp src/UsbMonitorStage.cpp src/Watchdog.cpp src/RunStats.cpp
           src/Topology.cpp src/TriggerStage.cpp src/SyncOutput.cpp src/TrackStage.cpp
           src/StateMachine.cpp src/Threads.cpp src/Config.cpp src/Appliance.cpp
-  PUBLIC_DEPS nasion::hal_gpio nasion::comms_dds nasion::hal_camera nasion::hal_camera_jpeg
+  PUBLIC_DEPS nasion::firmware_session nasion::hal_gpio nasion::comms_dds nasion::hal_camera
+              nasion::hal_camera_jpeg
               nasion::hal_clock nasion::hal_usb nasion::tracking_track nasion::tracking_eval nasion::board
   PRIVATE_DEPS nasion::hal_camera_sources nasion::hal_gpio_backends yaml-cpp)
 # The boards' DDS profiles (board/<name>/cyclonedds.xml) are found here by default.
