@@ -7,9 +7,9 @@
 #include <opencv2/calib3d.hpp>
 #include <vector>
 
-#include "JacobianCheck.hpp"
 #include "TestData.hpp"
 #include "nasion/tracking/core/Calibration.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

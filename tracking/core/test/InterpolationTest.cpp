@@ -5,7 +5,7 @@
 #include <array>
 #include <random>
 
-#include "JacobianCheck.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

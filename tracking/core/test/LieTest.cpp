@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "JacobianCheck.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "JacobianCheck.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "JacobianCheck.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "JacobianCheck.hpp"
 #include "TestData.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
 
 namespace nasion::core {
 namespace {

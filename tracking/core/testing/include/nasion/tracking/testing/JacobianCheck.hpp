@@ -1,5 +1,6 @@
-// Shared property-test helpers: random rigid transforms and numerical Jacobians. Every analytic
-// Jacobian in tracking/core is checked against numericJacobian() (central differences in the
+// Shared property-test helpers (nasion::tracking_testing): random rigid transforms and numerical
+// Jacobians. Every analytic Jacobian in tracking/ (core's Lie and camera functions, the residuals
+// of stereo, depth and fusion) is checked against numericJacobian() (central differences in the
 // tangent space), as manif's common_tester does.
 #pragma once
 
