@@ -3,5 +3,8 @@
 add_subdirectory(core)
 add_subdirectory(phm)
 add_subdirectory(landmarks)
+add_subdirectory(stereo)
+add_subdirectory(depth)
+add_subdirectory(fusion)
 add_subdirectory(track)
 add_subdirectory(eval)
