@@ -1,4 +1,8 @@
-# tracking/track: the study's methods and the fused stereo+depth+PHM tracker (pure).
-nasion_add_library(tracking_track SOURCES src/Geometry.cpp src/Tracker.cpp src/Filter.cpp
-  PUBLIC_DEPS nasion::tracking_core nasion::tracking_landmarks nasion::tracking_phm)
-nasion_add_unit_test(track SOURCES test/TrackTest.cpp LIBS nasion::tracking_track)
+# tracking/track: the tracker: landmark fits, the methods' dispatch, gates and motion (pure).
+nasion_add_library(tracking_track
+  SOURCES src/Tracker.cpp src/FaceRegions.cpp src/MotionModel.cpp src/Gates.cpp
+  PUBLIC_DEPS nasion::tracking_core nasion::tracking_landmarks nasion::tracking_phm
+              nasion::tracking_fusion nasion::tracking_filter
+  PRIVATE_DEPS nasion::tracking_stereo)
+nasion_add_unit_test(track SOURCES test/TrackTest.cpp
+  LIBS nasion::tracking_track nasion::tracking_testing nasion_test_alloc)

@@ -1,154 +1,302 @@
-// tracking/track's estimators and the smoothing filter, on exact synthetic geometry.
+// tracking/track: the tracker's decisions on exact synthetic frames (the face of
+// tracking/core/testing, depth rendered at the true pose, landmarks projected from it): its
+// gates, its fallback to depth alone when the landmarks fail, its acquisition seed, and no heap
+// allocation while tracking. The landmarks are handed in (Tracker::track with FittedLandmarks):
+// the detector is not what these tests are about (unit.landmarks, hil.tracking).
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
+#include <cstring>
 #include <vector>
 
+#include "AllocationCounter.hpp"
 #include "nasion/tracking/core/Random.hpp"
-#include "nasion/tracking/track/Filter.hpp"
-#include "nasion/tracking/track/Geometry.hpp"
+#include "nasion/tracking/testing/JacobianCheck.hpp"
+#include "nasion/tracking/testing/SyntheticFace.hpp"
+#include "nasion/tracking/track/Tracker.hpp"
 
 namespace nasion::track {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+namespace ct = core::test;
 
-View camera(double xMm) {
-  View v;
-  v.K.fx = v.K.fy = 900;
-  v.K.cx = 960;
-  v.K.cy = 540;
-  v.K.width = 1920;
-  v.K.height = 1080;
-  v.cam_T_ref = Se3(core::Quat::Identity(), Vec3(-xMm, 0, 0));
-  return v;
+constexpr std::int64_t kT0 = 1'000'000;  // us
+constexpr std::int64_t kDt = 33'333;     // 30 fps
+
+landmarks::Detector& detector() {
+  static auto d = landmarks::Detector::create();
+  EXPECT_TRUE(d.ok());
+  return **d;
 }
 
-Vec2 pixel(const View& v, const Vec3& p) {
-  Vec2 uv;
-  EXPECT_TRUE(core::project(v.K, v.cam_T_ref * p, uv));
-  return uv;
-}
-
-TEST(Geometry, TriangulationRecoversThePointAndItsUncertaintyGrowsWithDepth) {
-  const View a = camera(0), b = camera(355);
-  Vec3 X;
-  core::Mat3 near, far;
-  ASSERT_TRUE(
-      triangulate(a, pixel(a, Vec3(150, 20, 600)), b, pixel(b, Vec3(150, 20, 600)), 1.0, X, &near));
-  EXPECT_LT((X - Vec3(150, 20, 600)).norm(), 1e-6);
-  ASSERT_TRUE(triangulate(a, pixel(a, Vec3(150, 20, 1200)), b, pixel(b, Vec3(150, 20, 1200)), 1.0,
-                          X, &far));
-  EXPECT_GT(far(2, 2), 3.0 * near(2, 2)) << "depth uncertainty grows about with z^2";
-}
-
-TEST(Geometry, RobustAlignmentIgnoresAnOutlier) {
-  const Se3 T(core::expSo3(Vec3(0.1, -0.2, 0.05)), Vec3(10, -5, 700));
-  std::vector<Vec3> src, dst;
-  core::SplitMix64 rng(3);
-  for (int i = 0; i < 20; ++i) {
-    src.emplace_back(rng.symmetric() * 60, rng.symmetric() * 60, rng.symmetric() * 40);
-    dst.push_back(T * src.back());
+phm::HeadModel headModel(const ct::FaceMesh& mesh) {
+  phm::HeadModel m;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    m.vertices.push_back(mesh.vertices[i].cast<float>());
+    m.normals.push_back(mesh.normals[i].cast<float>());
   }
-  dst[4] += Vec3(40, 0, 0);  // a wrong landmark
-  std::vector<double> w(src.size(), 1.0);
-  Se3 est;
-  ASSERT_GE(alignRigid(src, dst, w, 8.0, est), 0.0);
-  // Cauchy weights bound an outlier's pull without zeroing it: 40 mm off moves the estimate by
-  // less than 0.15 mm (an unweighted Kabsch: 2 mm).
-  EXPECT_LT((est.translation() - T.translation()).norm(), 0.15);
-  EXPECT_LT(w[4], 0.1);
+  m.triangles = mesh.triangles;
+  m.faceMask.assign(mesh.vertices.size(), 1);
+  m.landmarks = mesh.landmarks;
+  return m;
 }
 
-TEST(Geometry, PnpConvergesFromAFacingGuess) {
-  const View v = camera(0);
-  const Se3 T(core::expSo3(Vec3(0.05, 0.3, 0.0)), Vec3(30, 10, 650));
-  std::vector<Vec3> model;
-  std::vector<Vec2> px;
-  core::SplitMix64 rng(5);
-  for (int i = 0; i < 30; ++i) {
-    model.emplace_back(rng.symmetric() * 50, rng.symmetric() * 60, rng.symmetric() * 30);
-    px.push_back(pixel(v, T * model.back()));
-  }
-  Se3 est(core::Quat::Identity(), Vec3(0, 0, 600));
-  ASSERT_GE(solvePnp(v, model, px, 3.0, est), 0.0);
-  EXPECT_LT((est.translation() - T.translation()).norm(), 0.01);
-}
-
-// The filter on poses with known noise: a still head, a head at constant velocity, and a head that
-// starts to move (the lag the filter adds under acceleration).
-struct FilterRun {
-  double rawRms = 0, filteredRms = 0, meanErr = 0;
+// One frame: its true pose, both depth renders and the landmarks in both color cameras.
+struct Frame {
+  Se3 truth;
+  std::vector<std::uint16_t> depth[2];
+  FittedLandmarks landmarks;
+  CameraInput in[2];
 };
 
-template <class Truth>
-FilterRun runFilter(const FilterConfig& c, Truth truth, double sigmaMm, int frames) {
-  PoseFilter f(c);
-  core::SplitMix64 rng(11);
-  const core::Mat6 cov = core::Mat6::Identity() * sigmaMm * sigmaMm;
-  FilterRun r;
-  int n = 0;
-  for (int k = 0; k < frames; ++k) {
-    const std::int64_t t = k * 33'333;
-    const Se3 gt = truth(static_cast<double>(t) * 1e-6);
-    const Vec3 noise =
-        Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * sigmaMm * 1.7320508;
-    const Se3 meas(gt.rotation(), gt.translation() + noise);
-    const Se3 out = f.update(t, meas, cov);
-    if (k < 30) continue;  // converged
-    r.rawRms += noise.squaredNorm();
-    r.filteredRms += (out.translation() - gt.translation()).squaredNorm();
-    r.meanErr += (out.translation() - gt.translation()).x();
-    ++n;
+struct World {
+  ct::FaceMesh mesh = ct::syntheticFace();
+  ct::SyntheticRig synthetic = ct::syntheticRig();
+  phm::HeadModel phm = headModel(mesh);
+  RigViews rig;
+  World() {
+    for (int c = 0; c < 2; ++c) {
+      rig.color[c] = synthetic.color[c];
+      rig.depth[c] = synthetic.depth[c];
+    }
   }
-  r.rawRms = std::sqrt(r.rawRms / n);
-  r.filteredRms = std::sqrt(r.filteredRms / n);
-  r.meanErr /= n;
-  return r;
-}
 
-TEST(Filter, SmoothsAStillHeadAndDoesNotLagAtConstantVelocity) {
-  FilterConfig c;
-  c.enabled = true;
-  const FilterRun still = runFilter(
-      c, [](double) { return Se3(core::Quat::Identity(), Vec3(0, 0, 700)); }, 0.5, 600);
-  const FilterRun moving = runFilter(
-      c, [](double s) { return Se3(core::Quat::Identity(), Vec3(100.0 * s, 0, 700)); }, 0.5, 600);
-  std::printf(
-      "[ figure ] filter, 0.5 mm noise: still %.3f -> %.3f mm RMS; 100 mm/s %.3f -> %.3f "
-      "mm RMS, bias %.4f mm\n",
-      still.rawRms, still.filteredRms, moving.rawRms, moving.filteredRms, moving.meanErr);
-  EXPECT_LT(still.filteredRms, 0.9 * still.rawRms);
-  EXPECT_LT(moving.filteredRms, 0.9 * moving.rawRms);
-  EXPECT_LT(std::abs(moving.meanErr), 0.05) << "no lag at constant velocity";
-}
-
-TEST(Filter, UnderAccelerationTheLagIsBounded) {
-  FilterConfig c;
-  c.enabled = true;
-  // An 80 mm sway at 0.4 Hz (the protocol's; peak acceleration 505 mm/s^2) with noise-free poses
-  // of 0.5 mm stated uncertainty: what is left is the filter's own lag.
-  double worst = 0;
-  PoseFilter f(c);
-  for (int k = 0; k < 600; ++k) {
-    const double s = k / 30.0;
-    const Se3 gt(core::Quat::Identity(), Vec3(80.0 * std::sin(2 * M_PI * 0.4 * s), 0, 700));
-    const Se3 out = f.update(k * 33'333, gt, core::Mat6::Identity() * 0.25);
-    if (k > 60) worst = std::max(worst, (out.translation() - gt.translation()).norm());
+  // The head at the k-th pose of a slow sway (0.5 mm and 0.1 deg per frame), or moved by an extra
+  // offsetMm. Landmarks: exact, or each displaced by up to wrongMm in 3D (a consistently wrong
+  // fit, as of a face turned too far: the same in both cameras).
+  Frame frame(int k, double wrongMm = 0.0, bool withDepth = true,
+              const Vec3& offsetMm = Vec3::Zero()) const {
+    Frame f;
+    f.truth = ct::facingRig(Vec3(150 + 0.5 * k, -10, 650) + offsetMm, 0.1 + 0.0017 * k);
+    core::SplitMix64 rng(static_cast<std::uint64_t>(k) + 101);
+    std::array<Vec3, 68> seen = mesh.landmarks;
+    for (Vec3& p : seen) p += wrongMm * Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric());
+    for (int c = 0; c < 2; ++c) {
+      if (withDepth) f.depth[c] = ct::renderDepth(mesh, rig.depth[c], f.truth);
+      f.in[c].color = true;
+      f.in[c].depth = withDepth ? f.depth[c].data() : nullptr;
+      f.landmarks.have[c] = true;
+      for (std::size_t i = 0; i < 68; ++i) {
+        Vec2 uv;
+        EXPECT_TRUE(
+            core::project(rig.color[c].K, rig.color[c].cam_T_ref * (f.truth * seen[i]), uv));
+        f.landmarks.points[c][i] = {static_cast<float>(uv.x()), static_cast<float>(uv.y())};
+      }
+    }
+    return f;
   }
-  std::printf("[ figure ] filter lag, 80 mm 0.4 Hz sway: worst error %.3f mm\n", worst);
-  EXPECT_LT(worst, 0.3);
+};
+
+const World& world() {
+  static const World w;
+  return w;
 }
 
-TEST(Filter, AGapRestartsIt) {
-  PoseFilter f({true, 100, 50, 0.2});
-  const core::Mat6 cov = core::Mat6::Identity() * 0.25;
-  (void)f.update(0, Se3(core::Quat::Identity(), Vec3(0, 0, 700)), cov);
-  (void)f.update(33'333, Se3(core::Quat::Identity(), Vec3(0, 0, 700)), cov);
-  const Se3 jumped(core::Quat::Identity(), Vec3(50, 0, 700));
-  const Se3 out = f.update(1'000'000, jumped, cov);  // 1 s later: a new start, not a blend
-  EXPECT_LT((out.translation() - jumped.translation()).norm(), 1e-9);
+TrackResult track(Tracker& t, int k, const Frame& f) {
+  return t.track(kT0 + k * kDt, f.in, f.landmarks);
+}
+
+TEST(Tracker, AcquiresThenTracksExactFrames) {
+  const World& w = world();
+  Tracker t({}, w.rig, w.phm, detector());
+  const Frame f0 = w.frame(0);
+  const TrackResult a = track(t, 0, f0);
+  ASSERT_TRUE(a.valid) << a.reason;
+  EXPECT_EQ(a.outcome, Outcome::Acquired);
+  EXPECT_EQ(a.degraded, 0);
+  EXPECT_EQ(a.quality.landmarks, 2 * 51);
+  EXPECT_GT(a.quality.depthPoints, 1000);
+  EXPECT_TRUE(ct::posesNear(a.ref_T_head, f0.truth, 0.3, 0.1 * M_PI / 180));
+  for (int k = 1; k < 5; ++k) {
+    const Frame f = w.frame(k);
+    const TrackResult r = track(t, k, f);
+    ASSERT_TRUE(r.valid) << r.reason;
+    EXPECT_EQ(r.outcome, Outcome::Tracked);
+    EXPECT_TRUE(ct::posesNear(r.ref_T_head, f.truth, 0.3, 0.1 * M_PI / 180));
+  }
+}
+
+struct GateCase {
+  const char* name;
+  void (*edit)(TrackerConfig&);
+  const char* reason;
+};
+
+// A pose that fails a gate is published as not valid, with the gate's name; at acquisition the
+// tracker forgets it (no prediction follows).
+TEST(Tracker, APoseFailingAGateIsNotValid) {
+  const World& w = world();
+  const GateCase cases[] = {
+      {"reprojection", [](TrackerConfig& c) { c.maxReprojRmsPx = 1e-3; }, "landmark reprojection"},
+      {"icp", [](TrackerConfig& c) { c.maxIcpRmsMm = 1e-3; }, "depth residual"},
+      {"inliers", [](TrackerConfig& c) { c.minInlierRatio = 1.01; }, "depth inliers"},
+      {"sigma", [](TrackerConfig& c) { c.maxSigmaMm = 1e-6; }, "uncertainty"},
+  };
+  const Frame f0 = w.frame(0);
+  for (const GateCase& g : cases) {
+    SCOPED_TRACE(g.name);
+    TrackerConfig c;
+    g.edit(c);
+    Tracker t(c, w.rig, w.phm, detector());
+    const TrackResult r = track(t, 0, f0);
+    EXPECT_FALSE(r.valid);
+    EXPECT_EQ(r.outcome, Outcome::Rejected);
+    EXPECT_STREQ(r.reason, g.reason);
+    EXPECT_TRUE(ct::posesNear(r.ref_T_head, f0.truth, 0.3, 0.1 * M_PI / 180))
+        << "the pose is right; the gate's limit is what is not met";
+    Se3 p;
+    EXPECT_FALSE(t.predict(kT0 + kDt, p)) << "a rejected acquisition leaves no prediction";
+  }
+}
+
+TEST(Tracker, AJumpFromThePredictionIsNotValidAndIsNotRemembered) {
+  const World& w = world();
+  TrackerConfig c;
+  c.maxJumpMm = 3.0;
+  Tracker t(c, w.rig, w.phm, detector());
+  const TrackResult a = track(t, 0, w.frame(0));
+  ASSERT_TRUE(a.valid) << a.reason;
+  const Frame jumped = w.frame(1, 0.0, true, Vec3(6, 0, 0));
+  const TrackResult r = track(t, 1, jumped);
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.outcome, Outcome::Rejected);
+  EXPECT_STREQ(r.reason, "jump from the prediction");
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, jumped.truth, 0.3, 0.1 * M_PI / 180));
+  Se3 p;
+  ASSERT_TRUE(t.predict(kT0 + 2 * kDt, p)) << "still tracking: the prediction holds";
+  EXPECT_TRUE(ct::posesNear(p, a.ref_T_head, 1e-9, 1e-12)) << "from the last valid pose only";
+}
+
+TEST(Tracker, TheStudysMethodsGetOnlyTheLandmarkGate) {
+  const World& w = world();
+  TrackerConfig c;
+  c.method = Method::StereoPhm;
+  c.maxSigmaMm = 1e-6;
+  Tracker t(c, w.rig, w.phm, detector());
+  const Frame f0 = w.frame(0);
+  const TrackResult r = track(t, 0, f0);
+  EXPECT_TRUE(r.valid) << r.reason;
+  EXPECT_LT(r.quality.icpRmsMm, 0) << "no depth term";
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, f0.truth, 0.3, 0.1 * M_PI / 180));
+}
+
+// While tracking, landmarks that fail their gate give way to the depth term alone: a valid pose
+// flagged kLandmarksUnusable (DEGRADED_DEPTH_ONLY on DDS).
+TEST(Tracker, FallsBackToDepthAloneWhenTheLandmarksFail) {
+  const World& w = world();
+  Tracker t({}, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(t, 0, w.frame(0)).valid);
+  const Frame bad = w.frame(1, 10.0);
+  const TrackResult r = track(t, 1, bad);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_EQ(r.outcome, Outcome::Tracked);
+  EXPECT_EQ(r.degraded, kLandmarksUnusable);
+  EXPECT_EQ(r.quality.landmarks, 0);
+  EXPECT_EQ(r.quality.reprojRmsPx, -1);
+  EXPECT_GT(r.quality.depthPoints, 1000);
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, bad.truth, 0.3, 0.1 * M_PI / 180));
+  // Good landmarks again: fused, not flagged.
+  const TrackResult back = track(t, 2, w.frame(2));
+  ASSERT_TRUE(back.valid) << back.reason;
+  EXPECT_EQ(back.degraded, 0);
+  EXPECT_GT(back.quality.landmarks, 0);
+}
+
+TEST(Tracker, NoFallbackWhenAcquiringOrWhenDepthAloneFailsItsTighterGates) {
+  const World& w = world();
+  {
+    Tracker t({}, w.rig, w.phm, detector());
+    const TrackResult r = track(t, 0, w.frame(0, 10.0));
+    EXPECT_FALSE(r.valid) << "without a prediction the start pose came from those landmarks";
+    EXPECT_STREQ(r.reason, "landmark reprojection");
+    EXPECT_EQ(r.degraded & kLandmarksUnusable, 0);
+  }
+  TrackerConfig c;
+  c.fallbackMaxSigmaMm = 1e-6;
+  Tracker t(c, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(t, 0, w.frame(0)).valid);
+  const TrackResult r = track(t, 1, w.frame(1, 10.0));
+  EXPECT_FALSE(r.valid);
+  EXPECT_STREQ(r.reason, "landmark reprojection");
+  EXPECT_EQ(r.degraded & kLandmarksUnusable, 0);
+}
+
+bool fullFrame(const Roi& r, const View& v) {
+  return r.scale == 2 && r.x == 0 && r.y == 0 && r.width == v.K.width && r.height == v.K.height;
+}
+
+// An acquisition that fails only its landmark gate leaves a seed: the next frame's regions are
+// full-resolution ones around it (not a prediction); used once, within maxCoastS.
+TEST(Tracker, AnAcquisitionFailingOnlyItsLandmarkGateSeedsTheNextFrame) {
+  const World& w = world();
+  Tracker t({}, w.rig, w.phm, detector());
+  Roi rois[2];
+  t.planRois(kT0, rois);
+  EXPECT_TRUE(fullFrame(rois[0], w.rig.color[0]) && fullFrame(rois[1], w.rig.color[1]));
+  const Frame bad = w.frame(0, 10.0);
+  const TrackResult r = track(t, 0, bad);
+  ASSERT_FALSE(r.valid);
+  ASSERT_STREQ(r.reason, "landmark reprojection");
+  Se3 p;
+  EXPECT_FALSE(t.predict(kT0 + kDt, p)) << "a seed is not a prediction";
+  t.planRois(kT0 + kDt, rois);
+  for (int c = 0; c < 2; ++c) {
+    SCOPED_TRACE(c);
+    EXPECT_EQ(rois[c].scale, 1);
+    EXPECT_TRUE(rois[c].wanted);
+    EXPECT_LT(rois[c].width, w.rig.color[c].K.width / 2);
+    Vec2 nose;
+    ASSERT_TRUE(core::project(w.rig.color[c].K,
+                              w.rig.color[c].cam_T_ref * (bad.truth * w.mesh.landmarks[30]), nose));
+    EXPECT_GE(nose.x(), rois[c].x);
+    EXPECT_LE(nose.x(), rois[c].x + rois[c].width);
+    EXPECT_GE(nose.y(), rois[c].y);
+    EXPECT_LE(nose.y(), rois[c].y + rois[c].height);
+  }
+  t.planRois(kT0 + 16 * kDt, rois);  // 0.53 s > maxCoastS
+  EXPECT_TRUE(fullFrame(rois[0], w.rig.color[0])) << "an old seed is not used";
+  // The seeded frame acquires as usual.
+  const TrackResult next = track(t, 1, w.frame(1));
+  ASSERT_TRUE(next.valid) << next.reason;
+  EXPECT_EQ(next.outcome, Outcome::Acquired);
+}
+
+TEST(Tracker, TheSeedIsUsedOnceAndNeedsTheDepthGates) {
+  const World& w = world();
+  Roi rois[2];
+  {
+    Tracker t({}, w.rig, w.phm, detector());
+    ASSERT_FALSE(track(t, 0, w.frame(0, 10.0)).valid);
+    CameraInput none[2];
+    const TrackResult r = t.track(kT0 + kDt, none, FittedLandmarks{});
+    EXPECT_EQ(r.outcome, Outcome::NoFace);
+    t.planRois(kT0 + 2 * kDt, rois);
+    EXPECT_TRUE(fullFrame(rois[0], w.rig.color[0])) << "the seed went with the frame after it";
+  }
+  Tracker t({}, w.rig, w.phm, detector());
+  const TrackResult r = track(t, 0, w.frame(0, 10.0, false));  // no depth: nothing found the face
+  ASSERT_FALSE(r.valid);
+  t.planRois(kT0 + kDt, rois);
+  EXPECT_TRUE(fullFrame(rois[0], w.rig.color[0]) && fullFrame(rois[1], w.rig.color[1]));
+}
+
+TEST(Tracker, TrackingAndItsFallbackAllocateNothing) {
+  const World& w = world();
+  std::vector<Frame> frames;
+  for (int k = 0; k < 12; ++k) frames.push_back(w.frame(k, k % 4 == 3 ? 10.0 : 0.0));
+  Tracker t({}, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(t, 0, frames[0]).valid);
+  int fallbacks = 0;
+  std::uint64_t allocations = 0;
+  for (int k = 1; k < 12; ++k) {
+    const nasion::test::AllocationScope scope;
+    const TrackResult r = track(t, k, frames[static_cast<std::size_t>(k)]);
+    allocations += scope.count();
+    EXPECT_TRUE(r.valid) << k << ": " << r.reason;
+    if (r.degraded & kLandmarksUnusable) ++fallbacks;
+  }
+  EXPECT_EQ(fallbacks, 3);
+  EXPECT_EQ(allocations, 0u);
 }
 
 }  // namespace

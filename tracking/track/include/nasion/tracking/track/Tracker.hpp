@@ -2,16 +2,20 @@
 // PHM in; ref_T_head with its 6x6 covariance and quality figures out. Pure (no threads, devices or
 // DDS); the caller decodes the image regions the tracker asks for (planRois) and hands them in.
 //
-// Methods (the study's, for evaluation; the box runs Fused):
-//   fused       one robust Gauss-Newton on SE(3) over the landmark reprojection residuals in both
-//               color cameras and point-to-plane residuals of the PHM face against both depth
-//               images (projective association)
+// The tracker fits the landmarks, dispatches to the method's estimator, gates the result and
+// keeps the motion model; the estimators are their own units:
+//   fused       fusion::FusedSolver::solveFused: one robust Gauss-Newton on SE(3) over the
+//               landmark reprojection residuals in both color cameras and point-to-plane
+//               residuals of the PHM face against both depth images (projective association);
+//               while tracking, when the landmarks fail their gate, the depth term alone under
+//               tighter gates (flagged kLandmarksUnusable)
 //   stereo      landmark pairs triangulated (DLT + refinement), rigidly aligned to a generic face
+//               (tracking/stereo)
 //   stereo-phm  the same against the PHM's landmarks
-//   mono        PnP of the master camera's landmarks against the generic face
+//   mono        PnP of the master camera's landmarks against the generic face (tracking/stereo)
 //   mono-phm    the same against the PHM's landmarks
-//   depth-phm   point-to-plane alignment of the PHM face to the depth only (initialised from the
-//               prediction, or from stereo-phm when acquiring)
+//   depth-phm   point-to-plane ICP of the PHM face to the depth only (tracking/depth),
+//               initialised from the prediction, or from stereo-phm when acquiring
 //   marle       the MarLe baseline: one camera, face detection every frame, PnP against the
 //               generic face from a fixed initial guess, no temporal prior
 //
@@ -27,12 +31,17 @@
 #include <string_view>
 #include <vector>
 
+#include "nasion/tracking/filter/Filter.hpp"
+#include "nasion/tracking/fusion/FusedSolver.hpp"
 #include "nasion/tracking/landmarks/Landmarks.hpp"
 #include "nasion/tracking/phm/Phm.hpp"
-#include "nasion/tracking/track/Filter.hpp"
-#include "nasion/tracking/track/Geometry.hpp"
+#include "nasion/tracking/track/CameraInput.hpp"
+#include "nasion/tracking/track/FaceRegions.hpp"
+#include "nasion/tracking/track/MotionModel.hpp"
 
 namespace nasion::track {
+
+using fusion::Quality;
 
 enum class Method : std::uint8_t { Fused, Stereo, StereoPhm, Mono, MonoPhm, DepthPhm, Marle };
 const char* toString(Method m) noexcept;
@@ -76,37 +85,14 @@ struct TrackerConfig {
   double fallbackMaxIcpRmsMm = 1.4;
   double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
-  double maxCoastS = 0.5;  // prediction older than this: acquire again
-  FilterConfig filter;     // the optional smoothing of the published pose (off by default)
+  double maxCoastS = 0.5;       // prediction older than this: acquire again
+  filter::FilterConfig filter;  // the optional smoothing of the published pose (off by default)
 };
 
 // The rig as the tracker sees it: each device's color and depth camera in S_ref.
 struct RigViews {
   View color[2];
   View depth[2];
-};
-
-struct CameraInput {
-  bool color = false;                    // a decoded color region is given
-  landmarks::GrayView gray;              // the decoded region
-  int offsetX = 0, offsetY = 0;          // its top-left corner in full-resolution pixels
-  int scale = 1;                         // 2: decoded at half resolution (acquisition)
-  const std::uint16_t* depth = nullptr;  // depth image (depth camera's size), nullptr if none
-};
-
-// The part of a color image the tracker wants decoded for the next frame.
-struct Roi {
-  int x = 0, y = 0, width = 0, height = 0;  // full-resolution pixels
-  int scale = 1;                            // 2: the whole frame at half resolution
-  bool wanted = true;
-};
-
-struct Quality {
-  double reprojRmsPx = -1;  // landmarks, both cameras (-1: not used)
-  double icpRmsMm = -1;     // depth inliers (-1: not used)
-  double inlierRatio = 0;   // depth inliers / associated points
-  int landmarks = 0;        // landmark observations used
-  int depthPoints = 0;      // depth inliers used
 };
 
 enum class Outcome : std::uint8_t { Tracked, Acquired, NoFace, Rejected };
@@ -144,21 +130,24 @@ class Tracker {
   // Which part of each camera's color image to decode for a frame at tUs.
   void planRois(std::int64_t tUs, Roi out[2]) const noexcept;
   TrackResult track(std::int64_t tUs, const CameraInput in[2]) noexcept;
+  // The same with the landmarks fitted by the caller instead of the tracker's detector (the
+  // inputs' color regions are not used): another landmark source, or a test's exact landmarks.
+  TrackResult track(std::int64_t tUs, const CameraInput in[2],
+                    const FittedLandmarks& fitted) noexcept;
   // Forget the motion (the next frame acquires).
   void reset() noexcept;
 
   // The depth term alone from T: point-to-plane ICP of the PHM face against the depth images
   // with projective association (the depth-phm method's solve), for benchmarks against other
   // ICPs. False when it finds no solution.
-  bool icp(const CameraInput in[2], Se3& T, int iterations, Quality& q) noexcept {
-    core::Mat6 cov;
-    return solve(T, false, true, in, q, cov, iterations);
-  }
+  bool icp(const CameraInput in[2], Se3& T, int iterations, Quality& q) noexcept;
   // The PHM face points and normals (S_head) the depth term uses, and each depth camera's
   // unprojection rays at z = 1 (per pixel, zero where there is none).
-  std::span<const Vec3> facePoints() const noexcept { return m_facePoints; }
-  std::span<const Vec3> faceNormals() const noexcept { return m_faceNormals; }
-  std::span<const Eigen::Vector3f> depthRays(int c) const noexcept { return m_rays[c]; }
+  std::span<const Vec3> facePoints() const noexcept { return m_solver.depthTerm().facePoints(); }
+  std::span<const Vec3> faceNormals() const noexcept { return m_solver.depthTerm().faceNormals(); }
+  std::span<const Eigen::Vector3f> depthRays(int c) const noexcept {
+    return m_solver.depthTerm().rays(c);
+  }
   const RigViews& rig() const noexcept { return m_rig; }
 
   const TrackerConfig& config() const noexcept { return m_config; }
@@ -166,18 +155,36 @@ class Tracker {
   bool predict(std::int64_t tUs, Se3& out) const noexcept;
 
  private:
-  struct Observation {
-    int camera = 0;
-    std::uint8_t index = 0;
-    Vec2 uv;
+  // One frame's context: the prediction, or the seed to look around, and the depth images.
+  struct Frame {
+    std::int64_t tUs = 0;
+    bool hasPrediction = false, hasSeed = false;
+    bool trackingDepthOnly = false;  // depth-phm with a prediction: no landmarks
+    Se3 predicted, seed;
+    depth::DepthImages depth;
+    const Se3* prediction() const noexcept { return hasPrediction ? &predicted : nullptr; }
+    const Se3* around() const noexcept {
+      return hasPrediction ? &predicted : (hasSeed ? &seed : nullptr);
+    }
   };
-  bool fitLandmarks(int cam, const CameraInput& in, const Se3* predicted, std::int64_t tUs,
-                    std::array<landmarks::Point, 68>& out) noexcept;
+  Frame beginFrame(std::int64_t tUs, const CameraInput in[2], TrackResult& res) noexcept;
+  void fitLandmarks(const Frame& f, const CameraInput in[2], TrackResult& res) noexcept;
+  TrackResult finishFrame(const Frame& f, TrackResult& res) noexcept;
+  bool usesColor(const Frame& f, int camera) const noexcept;
+  void collectObservations() noexcept;
   bool initialPose(const Se3* predicted, Se3& T) noexcept;
-  // One robust Gauss-Newton; which residuals per flags.
-  bool solve(Se3& T, bool useLandmarks, bool useDepth, const CameraInput in[2], Quality& q,
-             core::Mat6& cov, int iterations, bool estimateBias = false) noexcept;
-  void remember(std::int64_t tUs, const Se3& T) noexcept;
+  bool stereoPose(Se3& T) const noexcept;
+  // The methods' solves: true with a pose in res (quality and covariance in res either way).
+  bool solveFused(const Frame& f, TrackResult& res) noexcept;
+  bool solveStereo(TrackResult& res) noexcept;
+  bool solveMono(const Frame& f, TrackResult& res) noexcept;
+  bool solveDepth(const Frame& f, TrackResult& res) noexcept;
+  // The landmark term's quality and covariance at a pose found otherwise (stereo, PnP).
+  bool landmarkQualityAt(const Se3& T, TrackResult& res) const noexcept;
+  void gate(const Frame& f, TrackResult& res) noexcept;
+  void commit(const Frame& f, TrackResult& res) noexcept;
+  // The acquisition seed, for the fused method only.
+  bool seedAt(std::int64_t tUs, Se3& out) const noexcept;
 
   TrackerConfig m_config;
   RigViews m_rig;
@@ -185,36 +192,21 @@ class Tracker {
   std::array<Vec3, 68> m_phmLandmarks{};
   std::array<Vec3, 68> m_model{};  // the landmarks the method aligns to (PHM or generic)
   std::vector<std::uint8_t> m_subset;
-  std::vector<Vec3> m_facePoints, m_faceNormals;  // PHM face, subsampled
-  std::vector<Eigen::Vector3f> m_rays[2];         // per depth camera: unprojection at z = 1
-  std::vector<Observation> m_obs;                 // landmark observations of this frame
-  std::vector<Vec3> m_tri, m_triModel;
-  std::vector<double> m_triWeight;
+  fusion::FusedSolver m_solver;
+  std::vector<fusion::LandmarkObservation> m_obs;  // landmark observations of this frame
   std::array<landmarks::Point, 68> m_points[2]{};
   bool m_have[2] = {false, false};
-  // Box calibration: the detector's box relative to the landmarks' bounding box.
-  // Defaults: the median over HOG acquisitions on synthetic sessions (updated by each one).
-  double m_boxScale = 1.33, m_boxDx = -0.05, m_boxDy = 0.09;
-  // The depth bias (mm along the rays) estimated by the fused method: running value and the last
+  // The depth bias (mm along the rays) estimated by the fused method: the running value and this
   // frame's estimate.
-  static constexpr double kBiasPriorMm = 0.3;
   double m_depthBiasMm = 0.0, m_frameBiasMm = 0.0;
   double m_initMs = 0.0;  // this frame's initialPose() time
-  PoseFilter m_filter;
-  // Motion memory.
-  bool m_hasLast = false, m_hasPrev = false;
-  std::int64_t m_lastUs = 0, m_prevUs = 0;
-  Se3 m_last, m_prev;
-  core::Vec6 m_velocity = core::Vec6::Zero();  // smoothed, S_ref tangent per second
-  static constexpr double kMaxExtrapolationS = 0.1;
+  filter::PoseFilter m_filter;
+  FaceRegions m_faces;
   // An acquisition that failed only its landmark gate (the landmarks were fitted in the
-  // half-resolution frame the detector searched; its depth gates passed) leaves a seed: the next
-  // frame fits its landmarks in full-resolution regions around it, then acquires as usual (all
-  // gates, no depth-only fallback). Used once, within maxCoastS.
-  bool seedAt(std::int64_t tUs, Se3& out) const noexcept;
-  bool m_hasSeed = false;
-  std::int64_t m_seedUs = 0;
-  Se3 m_seed;
+  // half-resolution frame the detector searched; its depth gates passed) leaves a seed in the
+  // motion model: the next frame fits its landmarks in full-resolution regions around it, then
+  // acquires as usual (all gates, no depth-only fallback). Used once, within maxCoastS.
+  MotionModel m_motion;
 };
 
 }  // namespace nasion::track

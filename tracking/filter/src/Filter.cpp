@@ -1,8 +1,8 @@
-#include "nasion/tracking/track/Filter.hpp"
+#include "nasion/tracking/filter/Filter.hpp"
 
 #include <Eigen/Dense>
 
-namespace nasion::track {
+namespace nasion::filter {
 
 namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -59,4 +59,4 @@ core::Se3 PoseFilter::update(std::int64_t tUs, const core::Se3& measured,
   return m_T;
 }
 
-}  // namespace nasion::track
+}  // namespace nasion::filter

@@ -2,7 +2,7 @@
 // poses, weighted by their 6x6 covariance. It puts out the estimate at the measurement's own time
 // (no buffering: it adds no delay of its own, a few microseconds of computation); for motion at
 // constant velocity it is unbiased, and under acceleration it lags by an amount set by the
-// process noise (measured by unit.track, stated in tracking/track/README.md). Invalid poses
+// process noise (measured by unit.filter, stated in tracking/filter/README.md). Invalid poses
 // are not fed; a gap longer than maxGapS, or a re-acquisition, restarts it. Fixed size, no heap.
 #pragma once
 
@@ -10,13 +10,13 @@
 
 #include "nasion/tracking/core/Lie.hpp"
 
-namespace nasion::track {
+namespace nasion::filter {
 
 struct FilterConfig {
   bool enabled = false;
   // Density of the white-noise acceleration, per axis (mm/s^2/sqrt(Hz), deg/s^2/sqrt(Hz)): the
   // trade between smoothing and lag. At 100, with 0.5 mm pose noise: noise RMS -16 %, and at most
-  // 0.2 mm of lag error under the protocol's 500 mm/s^2 sway (test unit.track).
+  // 0.2 mm of lag error under the protocol's 500 mm/s^2 sway (test unit.filter).
   double accelMmPerS2 = 100.0;
   double accelDegPerS2 = 50.0;
   double maxGapS = 0.2;  // longer without a valid pose: restart from the next measurement
@@ -43,4 +43,4 @@ class PoseFilter {
   Mat12 m_P = Mat12::Identity();
 };
 
-}  // namespace nasion::track
+}  // namespace nasion::filter
