@@ -22,12 +22,12 @@ struct FilterRun {
 template <class Truth>
 FilterRun runFilter(const FilterConfig& c, Truth truth, double sigmaMm, int frames) {
   PoseFilter f(c);
-  core::SplitMix64 rng(11);
+  core::SplitMix64 rng{11};
   const core::Mat6 cov = core::Mat6::Identity() * sigmaMm * sigmaMm;
   FilterRun r;
   int n = 0;
   for (int k = 0; k < frames; ++k) {
-    const std::int64_t t = k * 33'333;
+    const std::int64_t t = k * std::int64_t{33'333};
     const Se3 gt = truth(static_cast<double>(t) * 1e-6);
     const Vec3 noise =
         Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * sigmaMm * 1.7320508;
@@ -71,7 +71,7 @@ TEST(Filter, UnderAccelerationTheLagIsBounded) {
   for (int k = 0; k < 600; ++k) {
     const double s = k / 30.0;
     const Se3 gt(core::Quat::Identity(), Vec3(80.0 * std::sin(2 * M_PI * 0.4 * s), 0, 700));
-    const Se3 out = f.update(k * 33'333, gt, core::Mat6::Identity() * 0.25);
+    const Se3 out = f.update(k * std::int64_t{33'333}, gt, core::Mat6::Identity() * 0.25);
     if (k > 60) worst = std::max(worst, (out.translation() - gt.translation()).norm());
   }
   std::printf("[ figure ] filter lag, 80 mm 0.4 Hz sway: worst error %.3f mm\n", worst);

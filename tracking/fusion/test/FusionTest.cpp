@@ -37,7 +37,7 @@ struct Scene {
   std::vector<LandmarkObservation> obs;
 
   explicit Scene(double biasMm = 0.0, double noisePx = 0.0) {
-    core::SplitMix64 rng(17);
+    core::SplitMix64 rng{17};
     for (int c = 0; c < 2; ++c) {
       images[c] = ct::renderDepth(mesh, rig.depth[c], truth, biasMm);
       depth.image[c] = images[c].data();

@@ -47,7 +47,7 @@ TEST(Stereo, TriangulationRecoversThePointAndItsUncertaintyGrowsWithDepth) {
 TEST(Stereo, RobustAlignmentIgnoresAnOutlier) {
   const Se3 T(core::expSo3(Vec3(0.1, -0.2, 0.05)), Vec3(10, -5, 700));
   std::vector<Vec3> src, dst;
-  core::SplitMix64 rng(3);
+  core::SplitMix64 rng{3};
   for (int i = 0; i < 20; ++i) {
     src.emplace_back(rng.symmetric() * 60, rng.symmetric() * 60, rng.symmetric() * 40);
     dst.push_back(T * src.back());
@@ -67,7 +67,7 @@ TEST(Stereo, LandmarkPairsGiveThePoseAndSkipPairsThatDoNotTriangulate) {
   const Se3 T(core::expSo3(Vec3(0.05, 0.25, -0.1)), Vec3(170, -10, 650));
   std::vector<Vec3> model;
   std::vector<Vec2> uvA, uvB;
-  core::SplitMix64 rng(7);
+  core::SplitMix64 rng{7};
   for (int i = 0; i < 30; ++i) {
     model.emplace_back(rng.symmetric() * 50, rng.symmetric() * 60, rng.symmetric() * 30);
     uvA.push_back(pixel(a, T * model.back()));
@@ -86,7 +86,7 @@ TEST(Stereo, PnpConvergesFromAFacingGuess) {
   const Se3 T(core::expSo3(Vec3(0.05, 0.3, 0.0)), Vec3(30, 10, 650));
   std::vector<Vec3> model;
   std::vector<Vec2> px;
-  core::SplitMix64 rng(5);
+  core::SplitMix64 rng{5};
   for (int i = 0; i < 30; ++i) {
     model.emplace_back(rng.symmetric() * 50, rng.symmetric() * 60, rng.symmetric() * 30);
     px.push_back(pixel(v, T * model.back()));

@@ -68,7 +68,7 @@ struct World {
               const Vec3& offsetMm = Vec3::Zero()) const {
     Frame f;
     f.truth = ct::facingRig(Vec3(150 + 0.5 * k, -10, 650) + offsetMm, 0.1 + 0.0017 * k);
-    core::SplitMix64 rng(static_cast<std::uint64_t>(k) + 101);
+    core::SplitMix64 rng{static_cast<std::uint64_t>(k) + 101};
     std::array<Vec3, 68> seen = mesh.landmarks;
     for (Vec3& p : seen) p += wrongMm * Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric());
     for (int c = 0; c < 2; ++c) {
@@ -283,6 +283,7 @@ TEST(Tracker, TheSeedIsUsedOnceAndNeedsTheDepthGates) {
 TEST(Tracker, TrackingAndItsFallbackAllocateNothing) {
   const World& w = world();
   std::vector<Frame> frames;
+  frames.reserve(12);
   for (int k = 0; k < 12; ++k) frames.push_back(w.frame(k, k % 4 == 3 ? 10.0 : 0.0));
   Tracker t({}, w.rig, w.phm, detector());
   ASSERT_TRUE(track(t, 0, frames[0]).valid);

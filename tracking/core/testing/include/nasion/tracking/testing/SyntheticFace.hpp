@@ -33,9 +33,9 @@ inline Vec3 facePoint(double x, double z) noexcept {
   return {x, faceHeight(x, z), z};
 }
 inline Vec3 faceNormal(double x, double z) noexcept {
-  constexpr double h = 1e-4;
-  const double dx = (faceHeight(x + h, z) - faceHeight(x - h, z)) / (2 * h);
-  const double dz = (faceHeight(x, z + h) - faceHeight(x, z - h)) / (2 * h);
+  constexpr double kStep = 1e-4;
+  const double dx = (faceHeight(x + kStep, z) - faceHeight(x - kStep, z)) / (2 * kStep);
+  const double dz = (faceHeight(x, z + kStep) - faceHeight(x, z - kStep)) / (2 * kStep);
   return Vec3(-dx, 1.0, -dz).normalized();  // anterior: out of the face
 }
 
@@ -157,12 +157,13 @@ inline std::vector<std::uint16_t> renderDepth(const FaceMesh& mesh, const View& 
     }
   }
   std::vector<std::uint16_t> out(z.size(), 0);
-  for (std::size_t i = 0; i < z.size(); ++i) {
-    if (!std::isfinite(z[i])) continue;
-    const double x = static_cast<double>(i % static_cast<std::size_t>(K.width)),
-                 y = static_cast<double>(i / static_cast<std::size_t>(K.width));
-    const double rayLength = Vec3((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0).norm();
-    out[i] = static_cast<std::uint16_t>(std::lround(z[i] + biasMm / rayLength));
+  for (int y = 0; y < K.height; ++y) {
+    for (int x = 0; x < K.width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * K.width + x;
+      if (!std::isfinite(z[i])) continue;
+      const double rayLength = Vec3((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0).norm();
+      out[i] = static_cast<std::uint16_t>(std::lround(z[i] + biasMm / rayLength));
+    }
   }
   return out;
 }
