@@ -14,18 +14,6 @@ namespace {
 
 namespace ct = core::test;
 
-phm::HeadModel headModel(const ct::FaceMesh& mesh) {
-  phm::HeadModel m;
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    m.vertices.push_back(mesh.vertices[i].cast<float>());
-    m.normals.push_back(mesh.normals[i].cast<float>());
-  }
-  m.triangles = mesh.triangles;
-  m.faceMask.assign(mesh.vertices.size(), 1);
-  m.landmarks = mesh.landmarks;
-  return m;
-}
-
 Correspondence randomCorrespondence() {
   Correspondence c;
   c.point = Vec3(ct::uniform(-80, 80), ct::uniform(-80, 80), ct::uniform(500, 900));
@@ -75,7 +63,7 @@ TEST(Depth, TurningTheNormalAddsOnlyTheTermTheLinearisationDrops) {
 struct Scene {
   ct::FaceMesh mesh = ct::syntheticFace();
   ct::SyntheticRig rig = ct::syntheticRig();
-  phm::HeadModel phm = headModel(mesh);
+  phm::HeadModel phm = ct::headModel<phm::HeadModel>(mesh);
   Se3 truth = ct::facingRig(Vec3(150, -10, 650), 0.2);
   std::vector<std::uint16_t> images[2];
   DepthImages depth;
@@ -87,18 +75,11 @@ struct Scene {
   }
 };
 
-// 4 mm and 2 deg off, about the head's own origin.
-Se3 perturbed(const Se3& T) {
-  core::Vec6 d;
-  d << Vec3(2.5, -2.0, 2.4), Vec3(0.02, -0.018, 0.015);
-  return T * Se3::exp(d);
-}
-
 TEST(Depth, IcpConvergesOnExactRenders) {
   const Scene s;
   const PointToPlaneTerm term(s.phm, s.rig.depth, {});
   ASSERT_GT(term.facePoints().size(), 1000u);
-  const IcpResult r = icp(term, s.depth, perturbed(s.truth), {});
+  const IcpResult r = icp(term, s.depth, ct::perturbedAboutHead(s.truth), {});
   ASSERT_TRUE(r.ok()) << core::toString(r.status);
   EXPECT_TRUE(ct::posesNear(r.ref_T_head, s.truth, 0.1, 0.1 * M_PI / 180));
   EXPECT_LT(r.rmsMm, 0.5) << "whole-mm depth readings";
@@ -115,8 +96,8 @@ TEST(Depth, IcpConvergesOnExactRenders) {
 TEST(Depth, TheBiasGivenIsRemovedFromTheReadings) {
   const Scene s(2.0);
   const PointToPlaneTerm term(s.phm, s.rig.depth, {});
-  const IcpResult withBias = icp(term, s.depth, perturbed(s.truth), {}, 2.0);
-  const IcpResult without = icp(term, s.depth, perturbed(s.truth), {}, 0.0);
+  const IcpResult withBias = icp(term, s.depth, ct::perturbedAboutHead(s.truth), {}, 2.0);
+  const IcpResult without = icp(term, s.depth, ct::perturbedAboutHead(s.truth), {}, 0.0);
   ASSERT_TRUE(withBias.ok() && without.ok());
   EXPECT_TRUE(ct::posesNear(withBias.ref_T_head, s.truth, 0.1, 0.1 * M_PI / 180));
   EXPECT_GT((without.ref_T_head.translation() - s.truth.translation()).norm(), 1.0)
@@ -126,7 +107,7 @@ TEST(Depth, TheBiasGivenIsRemovedFromTheReadings) {
 TEST(Depth, WithoutDepthItFailsWithAStatusNotTheIdentity) {
   const Scene s;
   const PointToPlaneTerm term(s.phm, s.rig.depth, {});
-  const Se3 start = perturbed(s.truth);
+  const Se3 start = ct::perturbedAboutHead(s.truth);
   const IcpResult none = icp(term, DepthImages{}, start, {});
   EXPECT_FALSE(none.ok());
   EXPECT_EQ(none.status, core::SolveStatus::TooFewResiduals);
@@ -145,12 +126,12 @@ TEST(Depth, OneCameraIsEnoughAndTheCriteriaStopIt) {
   const PointToPlaneTerm term(s.phm, s.rig.depth, {});
   DepthImages one;
   one.image[1] = s.depth.image[1];
-  const IcpResult r = icp(term, one, perturbed(s.truth), {});
+  const IcpResult r = icp(term, one, ct::perturbedAboutHead(s.truth), {});
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(ct::posesNear(r.ref_T_head, s.truth, 0.2, 0.2 * M_PI / 180));
   IcpCriteria once;
   once.maxIterations = 1;
-  const IcpResult step = icp(term, s.depth, perturbed(s.truth), once);
+  const IcpResult step = icp(term, s.depth, ct::perturbedAboutHead(s.truth), once);
   EXPECT_EQ(step.status, core::SolveStatus::MaxIterations);
   EXPECT_EQ(step.iterations, 1);
 }

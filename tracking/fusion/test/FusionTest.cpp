@@ -15,22 +15,10 @@ namespace {
 
 namespace ct = core::test;
 
-phm::HeadModel headModel(const ct::FaceMesh& mesh) {
-  phm::HeadModel m;
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    m.vertices.push_back(mesh.vertices[i].cast<float>());
-    m.normals.push_back(mesh.normals[i].cast<float>());
-  }
-  m.triangles = mesh.triangles;
-  m.faceMask.assign(mesh.vertices.size(), 1);
-  m.landmarks = mesh.landmarks;
-  return m;
-}
-
 struct Scene {
   ct::FaceMesh mesh = ct::syntheticFace();
   ct::SyntheticRig rig = ct::syntheticRig();
-  phm::HeadModel phm = headModel(mesh);
+  phm::HeadModel phm = ct::headModel<phm::HeadModel>(mesh);
   Se3 truth = ct::facingRig(Vec3(150, -10, 650), -0.15);
   std::vector<std::uint16_t> images[2];
   depth::DepthImages depth;
@@ -54,19 +42,13 @@ struct Scene {
   }
 };
 
-Se3 perturbed(const Se3& T) {
-  core::Vec6 d;
-  d << Vec3(2.5, -2.0, 2.4), Vec3(0.02, -0.018, 0.015);
-  return T * Se3::exp(d);
-}
-
 // g = sum w J^T r is the derivative of the half cost 0.5 sum w |r|^2 (every residual inside the
 // Huber threshold: weights 1), in the pose's left perturbation: checks the Jacobians, the camera
 // each observation is projected into and the landmark it is of.
 TEST(Fusion, LandmarkTermGradientIsTheDerivativeOfItsCost) {
   const Scene s(0.0, 1.0);
   const LandmarkTerm term(s.rig.color, s.mesh.landmarks, 3.0, 100.0);
-  const Se3 T = perturbed(s.truth);
+  const Se3 T = ct::perturbedAboutHead(s.truth);
   core::NormalEquations ne;
   LandmarkStats st;
   term.accumulate(s.obs, T, ne, st);
@@ -105,7 +87,7 @@ TEST(Fusion, FusedSolveFindsThePoseAndTheDepthBias) {
   const Scene s(2.0, 0.5);
   const FusedSolver solver = s.solver();
   // With the running estimate at the true bias (after some frames), one frame's solve.
-  const SolveResult r = solver.solveFused(perturbed(s.truth), s.obs, s.depth, 2.0);
+  const SolveResult r = solver.solveFused(ct::perturbedAboutHead(s.truth), s.obs, s.depth, 2.0);
   ASSERT_TRUE(r.ok()) << core::toString(r.status);
   EXPECT_TRUE(ct::posesNear(r.ref_T_head, s.truth, 0.2, 0.1 * M_PI / 180));
   EXPECT_NEAR(r.depthBiasMm, 2.0, 0.2);
@@ -117,7 +99,7 @@ TEST(Fusion, FusedSolveFindsThePoseAndTheDepthBias) {
   // From a running estimate of 0, one frame moves it towards the data; the prior (sigma 0.3 mm)
   // holds it back, because along the line of sight the bias and the translation trade against
   // each other and only the landmarks' weak stereo depth separates them.
-  const SolveResult first = solver.solveFused(perturbed(s.truth), s.obs, s.depth, 0.0);
+  const SolveResult first = solver.solveFused(ct::perturbedAboutHead(s.truth), s.obs, s.depth, 0.0);
   ASSERT_TRUE(first.ok());
   EXPECT_GT(first.depthBiasMm, 0.5);
   EXPECT_LT(first.depthBiasMm, 2.0);
@@ -126,7 +108,7 @@ TEST(Fusion, FusedSolveFindsThePoseAndTheDepthBias) {
 TEST(Fusion, WithOneBlockMissingItIsThatBlocksSolve) {
   const Scene s(0.0, 0.5);
   const FusedSolver solver = s.solver();
-  const Se3 start = perturbed(s.truth);
+  const Se3 start = ct::perturbedAboutHead(s.truth);
   const SolveResult noLandmarks = solver.solveFused(start, {}, s.depth, 0.4);
   const SolveResult depthOnly = solver.solveDepthOnly(start, s.depth, 0.4, 8);
   ASSERT_TRUE(noLandmarks.ok());
@@ -145,7 +127,7 @@ TEST(Fusion, WithOneBlockMissingItIsThatBlocksSolve) {
 TEST(Fusion, TooFewResidualsIsAStatusAndTheCovarianceStaysUnknown) {
   const Scene s;
   const FusedSolver solver = s.solver();
-  const Se3 start = perturbed(s.truth);
+  const Se3 start = ct::perturbedAboutHead(s.truth);
   const std::span<const LandmarkObservation> two(s.obs.data(), 2);  // 4 residuals < 6
   const SolveResult r = solver.solveLandmarksOnly(start, two, 1);
   EXPECT_EQ(r.status, core::SolveStatus::TooFewResiduals);

@@ -29,18 +29,6 @@ landmarks::Detector& detector() {
   return **d;
 }
 
-phm::HeadModel headModel(const ct::FaceMesh& mesh) {
-  phm::HeadModel m;
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    m.vertices.push_back(mesh.vertices[i].cast<float>());
-    m.normals.push_back(mesh.normals[i].cast<float>());
-  }
-  m.triangles = mesh.triangles;
-  m.faceMask.assign(mesh.vertices.size(), 1);
-  m.landmarks = mesh.landmarks;
-  return m;
-}
-
 // One frame: its true pose, both depth renders and the landmarks in both color cameras.
 struct Frame {
   Se3 truth;
@@ -52,7 +40,7 @@ struct Frame {
 struct World {
   ct::FaceMesh mesh = ct::syntheticFace();
   ct::SyntheticRig synthetic = ct::syntheticRig();
-  phm::HeadModel phm = headModel(mesh);
+  phm::HeadModel phm = ct::headModel<phm::HeadModel>(mesh);
   RigViews rig;
   World() {
     for (int c = 0; c < 2; ++c) {

@@ -77,6 +77,21 @@ inline FaceMesh syntheticFace(double spacingMm = 2.0) {
   return m;
 }
 
+// The face as a head model: a phm::HeadModel (or anything with its fields; a template, so that
+// this header does not depend on tracking/phm), every vertex in the face mask.
+template <class HeadModel>
+HeadModel headModel(const FaceMesh& mesh) {
+  HeadModel m;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    m.vertices.push_back(mesh.vertices[i].cast<float>());
+    m.normals.push_back(mesh.normals[i].cast<float>());
+  }
+  m.triangles = mesh.triangles;
+  m.faceMask.assign(mesh.vertices.size(), 1);
+  m.landmarks = mesh.landmarks;
+  return m;
+}
+
 // The rig: S_ref is color camera 0; color camera 1 is 355 mm to its right; each depth camera
 // sits 32 mm to the left of its color camera, tilted 6 deg. 1080p color (f 900 px) and NFOV
 // unbinned depth (640x576, f 504 px), no lens distortion.
@@ -113,6 +128,13 @@ inline Se3 facingRig(const Vec3& tMm, double yawRad = 0.0) {
   Mat3 R;
   R << -1, 0, 0, 0, 0, -1, 0, -1, 0;
   return Se3(R, tMm) * Se3(expSo3(Vec3(0, 0, yawRad)), Vec3::Zero());
+}
+
+// T moved by 4 mm and turned by 2 deg about the head's own origin: a start for the solvers.
+inline Se3 perturbedAboutHead(const Se3& T) {
+  Vec6 d;
+  d << Vec3(2.5, -2.0, 2.4), Vec3(0.02, -0.018, 0.015);
+  return T * Se3::exp(d);
 }
 
 // The depth image of the mesh at ref_T_head seen by a distortion-free view: per pixel, the depth
