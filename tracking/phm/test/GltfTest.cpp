@@ -10,7 +10,8 @@ namespace {
 
 // The head scan shipped in assets/head-scan ("Infinite, 3D Head Scan" by Lee
 // Perry-Smith, CC BY 3.0).
-const std::string kScan = std::string(NASION_ASSETS_DIR) + "/head-scan/LeePerrySmith.glb";
+const std::string kScan =
+    std::string(NASION_ASSETS_DIR) + "/head-scan/LeePerrySmith.glb";
 
 std::vector<std::uint8_t> scanBytes() {
   std::ifstream in(kScan, std::ios::binary);
