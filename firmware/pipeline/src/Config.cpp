@@ -193,14 +193,14 @@ const Key kKeys[] = {
                                              "landmark noise in the fused solve, 1080p pixels"),
     number<&A::tracker, &T::depthSigmaMm>("tracker.depth_sigma_mm", 0.1, 50,
                                           "point-to-plane noise in the fused solve, mm"),
-    flag<&A::tracker, &T::filter, &track::FilterConfig::enabled>(
+    flag<&A::tracker, &T::filter, &filter::FilterConfig::enabled>(
         "tracker.filter.enabled",
         "the constant-velocity Kalman smoothing of the published pose "
-        "(`tracking/track/Filter.hpp`)"),
-    number<&A::tracker, &T::filter, &track::FilterConfig::accelMmPerS2>(
+        "(`tracking/filter`)"),
+    number<&A::tracker, &T::filter, &filter::FilterConfig::accelMmPerS2>(
         "tracker.filter.accel_mm_s2", 10, 1e6,
         "its white-noise acceleration density, mm/s²/√Hz: smoothing against lag"),
-    number<&A::tracker, &T::filter, &track::FilterConfig::accelDegPerS2>(
+    number<&A::tracker, &T::filter, &filter::FilterConfig::accelDegPerS2>(
         "tracker.filter.accel_deg_s2", 1, 1e6, "the same for rotation, deg/s²/√Hz"),
     number<&A::tracker, &T::maxReprojRmsPx>(
         "tracker.gates.max_reproj_rms_px", 0.1, 100,
