@@ -3,8 +3,9 @@ project(nasion VERSION 0.1.0 LANGUAGES C CXX)
 
 # nasion: markerless head tracking appliance. Layers (see ARCHITECTURE.md, section 2):
 #   tracking/  pure algorithms          hal/   devices and recordings
-#   comms/     DDS                       board/ facts about a box
-#   firmware/  the service and the CLI   tests/ cross-layer tests
+#   sim/       the synthetic world       comms/ DDS
+#   board/     facts about a box         firmware/ the service and the CLI
+#   tests/     cross-layer tests
 # Each unit is one CMake library; the link graph and toolchain/check-layers.sh enforce the
 # direction of dependencies.
 
@@ -41,6 +42,7 @@ endif()
 
 add_subdirectory(tracking)
 add_subdirectory(hal)
+add_subdirectory(sim)
 add_subdirectory(comms)
 add_subdirectory(board)
 add_subdirectory(firmware)

@@ -3,7 +3,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
-mapfile -t files < <(find tracking hal comms board firmware tests -type f \
+mapfile -t files < <(find tracking hal sim comms board firmware tests -type f \
   \( -name '*.hpp' -o -name '*.cpp' -o -name '*.h' -o -name '*.c' \) -not -path '*/build/*' | sort)
 if [ "${1:-}" = "--fix" ]; then
   clang-format --style=file:toolchain/.clang-format -i "${files[@]}"

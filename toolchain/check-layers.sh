@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Enforces the layering of ARCHITECTURE.md, section 2, over a source tree:
 #   tracking/  includes nothing of ours outside tracking/
-#   hal/       may include tracking/core, never comms/ (nor firmware/, board/)
-#   comms/     may include tracking/core, never hal/ (nor firmware/, board/)
+#   hal/       may include tracking/core, never comms/ (nor firmware/, board/, sim/)
+#   comms/     may include tracking/core, never hal/ (nor firmware/, board/, sim/)
+#   sim/       the synthetic world: may include tracking/ and hal/, never comms/, firmware/, board/
 #   board/     data and tables only: includes nothing of ours outside board/
 #   firmware/  wires layers together; tests/ may include anything
 # plus: only firmware/ starts threads (unit tests excepted), only comms/ includes DDS headers,
@@ -22,21 +23,23 @@ allowed_for() {
     tracking) echo '^nasion/tracking/' ;;
     hal) echo '^nasion/(hal|tracking/core)/' ;;
     comms) echo '^nasion/(comms|tracking/core)/' ;;
+    sim) echo '^nasion/(sim|tracking|hal)/' ;;
     board) echo '^nasion/board/' ;;
     *) echo '.' ;;
   esac
 }
 forbidden_links_for() {
   case "$1" in
-    tracking) echo 'nasion::(hal|comms|board|firmware)' ;;
-    hal) echo 'nasion::(comms|firmware)' ;;
-    comms) echo 'nasion::(hal|firmware)' ;;
-    board) echo 'nasion::(tracking|hal|comms|firmware)' ;;
+    tracking) echo 'nasion::(hal|sim|comms|board|firmware)' ;;
+    hal) echo 'nasion::(sim|comms|firmware)' ;;
+    comms) echo 'nasion::(hal|sim|firmware)' ;;
+    sim) echo 'nasion::(comms|board|firmware)' ;;
+    board) echo 'nasion::(tracking|hal|sim|comms|firmware)' ;;
     *) echo '' ;;
   esac
 }
 
-for layer in tracking hal comms board firmware; do
+for layer in tracking hal sim comms board firmware; do
   [ -d "$layer" ] || continue
   allowed=$(allowed_for "$layer")
   while IFS= read -r -d '' f; do
@@ -74,7 +77,7 @@ done
 
 # dlib's headers are heavy: they stay in one translation unit.
 mapfile -t dlib_users < <(grep -rlE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]dlib/' \
-  --include='*.cpp' --include='*.hpp' --include='*.h' tracking hal comms board firmware 2>/dev/null | sort)
+  --include='*.cpp' --include='*.hpp' --include='*.h' tracking hal sim comms board firmware 2>/dev/null | sort)
 if [ "${#dlib_users[@]}" -gt 1 ]; then
   for f in "${dlib_users[@]}"; do report "$f" "dlib headers are included in ${#dlib_users[@]} files; keep them in one translation unit"; done
 fi

@@ -197,14 +197,14 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   std::fprintf(stderr, "nasion bench: generating %s\n", session.c_str());
   auto subject = synth::makeSubject(synth::defaultAssets(), id, det);
   if (!subject.ok()) return subject.error();
-  hal::synth::SessionOptions o;
+  sim::SessionOptions o;
   o.outDir = session;
-  o.preset = hal::synth::Preset::Protocol;
+  o.preset = sim::Preset::Protocol;
   o.subject = id;
   o.seed = 100 + static_cast<std::uint64_t>(id);
   o.durationS = durationS;
   for (double t = 2.0; t < durationS; t += 2.0) o.triggerTimesS.push_back(t);  // 0.5 Hz rTMS
-  if (auto s = hal::synth::writeSession(o, subject->head); !s.ok()) return s.error();
+  if (auto s = sim::writeSession(o, subject->head); !s.ok()) return s.error();
   // Written last: its presence marks a complete cached session.
   if (auto s = phm::savePhm(subject->subject.model, session + "/subject.phm"); !s.ok())
     return s.error();

@@ -27,13 +27,13 @@ int benchSynth(long pairs, const std::string& dir) {
   std::printf("%-8s %8s %10s %12s %14s\n", "color", "pairs", "pairs/s", "ms/pair", "MB/s written");
   for (const auto res : {core::ColorResolution::R720p, core::ColorResolution::R1080p,
                          core::ColorResolution::R2160p}) {
-    hal::synth::SessionOptions o;
+    sim::SessionOptions o;
     o.outDir = dir + "/nasion-bench-synth";
-    o.preset = hal::synth::Preset::Protocol;
+    o.preset = sim::Preset::Protocol;
     o.color = res;
     o.durationS = static_cast<double>(pairs) / 30.0;
     const auto t1 = std::chrono::steady_clock::now();
-    if (auto s = hal::synth::writeSession(o, subject->head); !s.ok()) {
+    if (auto s = sim::writeSession(o, subject->head); !s.ok()) {
       std::fprintf(stderr, "nasion bench synth: %s\n", s.error().message.c_str());
       return 1;
     }

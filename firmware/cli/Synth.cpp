@@ -1,5 +1,5 @@
 // nasion synth: synthetic Azure Kinect sessions with ground truth (issue 4;
-// hal/camera/synthetic/README.md). Every realism parameter is an option; --help lists them with
+// sim/README.md). Every realism parameter is an option; --help lists them with
 // units and defaults.
 #include <chrono>
 #include <cstdio>
@@ -17,7 +17,7 @@ namespace nasion::cli {
 
 namespace {
 
-using hal::synth::SessionOptions;
+using sim::SessionOptions;
 
 struct Option {
   const char* name;
@@ -59,8 +59,7 @@ const Option kOptions[] = {
     {"--reference-noise-deg", "DEG", "its orientation noise RMS, deg (default 0.1)"},
     {"--reference-rate-hz", "HZ", "its sample rate, Hz (default 20)"},
     {"--reference-drops", "P", "its lost-frame probability (default 0.00672)"},
-    {"--head-scan", "FILE",
-     "head scan .glb (default assets/head-scan/LeePerrySmith.glb)"},
+    {"--head-scan", "FILE", "head scan .glb (default assets/head-scan/LeePerrySmith.glb)"},
     {"--face-photo", "FILE", "frontal face photograph (default: by subject id, see README)"},
     {"--annotation-out", "FILE", "also write the annotated frontal render of the scan (PGM)"},
     {"--quiet", "", "no progress output"},
@@ -158,7 +157,7 @@ int synthMain(int argc, char** argv) {
     if (flag("--out"))
       o.outDir = v;
     else if (flag("--preset")) {
-      auto p = hal::synth::parsePreset(v);
+      auto p = sim::parsePreset(v);
       if (!p.ok()) {
         err = p.error().message;
         ok = false;
@@ -242,14 +241,14 @@ int synthMain(int argc, char** argv) {
       annotationOut = v;
     else if (flag("--occlusion")) {
       const auto parts = split(v, ':');
-      hal::synth::Occlusion oc;
+      sim::Occlusion oc;
       ok = (parts.size() == 2 || parts.size() == 3) && parseDouble(a, parts[0], oc.startS, err) &&
            parseDouble(a, parts[1], oc.durationS, err);
       if (ok && parts.size() == 3) {
         if (parts[2] == "hand")
-          oc.kind = hal::synth::Occlusion::Kind::Hand;
+          oc.kind = sim::Occlusion::Kind::Hand;
         else if (parts[2] == "operator")
-          oc.kind = hal::synth::Occlusion::Kind::Operator;
+          oc.kind = sim::Occlusion::Kind::Operator;
         else
           ok = false;
       }
@@ -259,7 +258,7 @@ int synthMain(int argc, char** argv) {
         o.occlusions.push_back(oc);
     } else if (flag("--drop")) {
       const auto parts = split(v, ':');
-      hal::synth::DropWindow dw;
+      sim::DropWindow dw;
       ok = parts.size() == 3 && (parts[0] == "master" || parts[0] == "subordinate") &&
            parseDouble(a, parts[1], dw.startS, err) && parseDouble(a, parts[2], dw.durationS, err);
       dw.device = ok && parts[0] == "master" ? 0 : 1;
@@ -285,12 +284,11 @@ int synthMain(int argc, char** argv) {
     }
   }
   if (!triggersGiven) {
-    const double len = o.durationS > 0
-                           ? o.durationS
-                           : hal::synth::Trajectory::make(o.preset, o.seed).naturalDurationS();
+    const double len =
+        o.durationS > 0 ? o.durationS : sim::Trajectory::make(o.preset, o.seed).naturalDurationS();
     for (double t = 2.0; t < len; t += 2.0) o.triggerTimesS.push_back(t);
   }
-  if (auto v = hal::synth::validate(o); !v.ok()) {
+  if (auto v = sim::validate(o); !v.ok()) {
     std::fprintf(stderr, "nasion synth: %s\n", v.error().message.c_str());
     return 2;
   }
@@ -315,7 +313,7 @@ int synthMain(int argc, char** argv) {
   }
   const auto t1 = std::chrono::steady_clock::now();
   std::int64_t lastShown = -1;
-  const auto progress = [&](const hal::synth::Progress& p) {
+  const auto progress = [&](const sim::Progress& p) {
     if (quiet) return;
     const std::int64_t pct = p.frames ? p.frame * 100 / p.frames : 100;
     if (pct == lastShown && p.frame != p.frames) return;
@@ -325,7 +323,7 @@ int synthMain(int argc, char** argv) {
                  static_cast<long long>(pct));
     if (p.frame == p.frames) std::fprintf(stderr, "\n");
   };
-  if (auto s = hal::synth::writeSession(o, bundle->head, progress); !s.ok()) {
+  if (auto s = sim::writeSession(o, bundle->head, progress); !s.ok()) {
     std::fprintf(stderr, "nasion synth: %s\n", s.error().message.c_str());
     return 1;
   }
@@ -338,7 +336,7 @@ int synthMain(int argc, char** argv) {
     std::printf(
         "nasion synth: %s: subject %d, preset %s, %s; subject built in %.2f s, rendered in %.2f "
         "s\n",
-        o.outDir.c_str(), o.subject, hal::synth::toString(o.preset), core::toString(o.color),
+        o.outDir.c_str(), o.subject, sim::toString(o.preset), core::toString(o.color),
         std::chrono::duration<double>(t1 - t0).count(),
         std::chrono::duration<double>(t2 - t1).count());
   }

@@ -9,5 +9,4 @@ nasion_add_unit_test(hal.capture_pairer SOURCES test/CapturePairerTest.cpp LIBS 
 add_subdirectory(mkv)
 add_subdirectory(jpeg)
 add_subdirectory(recorded)
-add_subdirectory(synthetic)
 add_subdirectory(k4a)

@@ -33,12 +33,12 @@ landmarks::Detector& detector() {
 
 // A 720p session (the allocation behaviour does not depend on the resolution; 720p renders
 // twice as fast as 1080p) with the subject's PHM beside it.
-std::string makeSession(const std::string& name, hal::synth::SessionOptions o) {
+std::string makeSession(const std::string& name, sim::SessionOptions o) {
   auto subject = synth::makeSubject(synth::defaultAssets(), 4, detector());
   EXPECT_TRUE(subject.ok());
   o.outDir = ::testing::TempDir() + "/nasion-hil-appliance-" + name;
   o.color = core::ColorResolution::R720p;
-  EXPECT_TRUE(hal::synth::writeSession(o, subject->head).ok());
+  EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
   EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
   return o.outDir;
 }
@@ -60,8 +60,8 @@ firmware::ApplianceConfig configFor(const std::string& dir, std::uint32_t domain
 }
 
 TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
-  hal::synth::SessionOptions o;
-  o.preset = hal::synth::Preset::Random;
+  sim::SessionOptions o;
+  o.preset = sim::Preset::Random;
   o.durationS = 60.0;
   for (double t = 5; t < 60; t += 5) o.triggerTimesS.push_back(t);
   const std::string dir = makeSession("60s", o);
@@ -99,12 +99,12 @@ TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
 }
 
 TEST(HilAppliance, AnOcclusionGoesCoastingThenLostThenTrackingAgain) {
-  hal::synth::SessionOptions o;
-  o.preset = hal::synth::Preset::Random;
+  sim::SessionOptions o;
+  o.preset = sim::Preset::Random;
   // An operator walks slowly between the rig and the patient: each camera loses the face in turn
   // (the box goes on with the other camera's depth, DEGRADED), then both for about 0.6 s.
   o.durationS = 8.0;
-  o.occlusions = {{2.0, 4.0, hal::synth::Occlusion::Kind::Operator}};
+  o.occlusions = {{2.0, 4.0, sim::Occlusion::Kind::Operator}};
   const std::string dir = makeSession("occlusion", o);
   const RemoveAtEnd cleanup{dir};
   firmware::ApplianceConfig c = configFor(dir, 74);
@@ -169,8 +169,8 @@ int corrupt(const std::string& path, int spans, int everyJpeg, std::uint64_t see
 }
 
 TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
-  hal::synth::SessionOptions o;
-  o.preset = hal::synth::Preset::Random;
+  sim::SessionOptions o;
+  o.preset = sim::Preset::Random;
   o.durationS = 5.0;
   o.triggerTimesS = {1.0, 2.5, 4.0};
   const std::string dir = makeSession("corrupt", o);
@@ -195,8 +195,8 @@ TEST(HilAppliance, CorruptedFramesAreSkippedAndCountedAndNeverCrashTheService) {
 }
 
 TEST(HilAppliance, AStalledStageIsAFaultWithTheInterlockLow) {
-  hal::synth::SessionOptions o;
-  o.preset = hal::synth::Preset::Still;
+  sim::SessionOptions o;
+  o.preset = sim::Preset::Still;
   o.durationS = 4.0;
   const std::string dir = makeSession("stall", o);
   const RemoveAtEnd cleanup{dir};

@@ -25,13 +25,13 @@ const std::string& session() {
     auto det = landmarks::Detector::create();
     auto subject = synth::makeSubject(synth::defaultAssets(), 4, **det);
     EXPECT_TRUE(subject.ok());
-    hal::synth::SessionOptions o;
+    sim::SessionOptions o;
     o.outDir = ::testing::TempDir() + "/nasion-hil-run";
     o.color = core::ColorResolution::R720p;
-    o.preset = hal::synth::Preset::Random;
+    o.preset = sim::Preset::Random;
     o.durationS = 4.0;
     o.triggerTimesS = {1.0, 2.0, 3.0};
-    EXPECT_TRUE(hal::synth::writeSession(o, subject->head).ok());
+    EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
     EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
     return o.outDir;
   }();
@@ -85,13 +85,13 @@ TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
     auto det = landmarks::Detector::create();
     auto subject = synth::makeSubject(synth::defaultAssets(), 4, **det);
     EXPECT_TRUE(subject.ok());
-    hal::synth::SessionOptions o;
+    sim::SessionOptions o;
     o.outDir = ::testing::TempDir() + "/nasion-hil-run-drop";
     o.color = core::ColorResolution::R720p;
-    o.preset = hal::synth::Preset::Random;
+    o.preset = sim::Preset::Random;
     o.durationS = 5.0;
     o.drops.push_back({1, 1.5, 2.0});  // the subordinate's frames, 1.5 s .. 3.5 s
-    EXPECT_TRUE(hal::synth::writeSession(o, subject->head).ok());
+    EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
     EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
     return o.outDir;
   }();

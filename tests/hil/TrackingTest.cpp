@@ -15,7 +15,7 @@
 namespace nasion {
 namespace {
 
-namespace hs = hal::synth;
+namespace hs = sim;
 
 landmarks::Detector& detector() {
   static auto d = landmarks::Detector::create();

@@ -8,7 +8,7 @@
 namespace nasion::synth {
 
 namespace {
-using hal::synth::Rasterizer;
+using sim::Rasterizer;
 
 core::Se3 frontalCamera(const phm::TriangleMesh& m, double& focal, int& size) {
   // Nose tip: the most anterior vertex in the upper half of the scan.
@@ -73,13 +73,13 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
   a.scan.frontalUv.assign(r.projected().begin(), r.projected().end());
 
   const std::vector<Eigen::Vector3f> gray(m.positions.size(), Eigen::Vector3f(175, 160, 150));
-  hal::synth::MeshLook look{m.triangles, nrm, gray, {}, {}, nullptr};
-  hal::synth::Lighting light;
+  sim::MeshLook look{m.triangles, nrm, gray, {}, {}, nullptr};
+  sim::Lighting light;
   light.towardLight = Eigen::Vector3f(-0.2f, -0.35f, -0.9f).normalized();
   light.ambient = 0.35f;
   light.diffuse = 0.75f;
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(size) * size * 3, 70);
-  hal::synth::shade(r, {&look, 1}, light, rgb.data());
+  sim::shade(r, {&look, 1}, light, rgb.data());
   a.frontal.width = a.frontal.height = size;
   a.frontal.pixels.resize(static_cast<std::size_t>(size) * size);
   for (std::size_t i = 0; i < a.frontal.pixels.size(); ++i)
@@ -95,11 +95,11 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
     const int y = std::clamp(static_cast<int>(std::lround(f.points[i].y)), 0, size - 1);
     const std::size_t px = static_cast<std::size_t>(y) * size + x;
     const std::int32_t id = r.surface()[px];
-    if (id == hal::synth::kNoSurface)
+    if (id == sim::kNoSurface)
       return core::makeError("head scan: landmark " + std::to_string(i) + " is off the surface");
     // The surface point under the landmark's own (sub-pixel) position: barycentrics of that pixel
     // are close enough (the render's pixel is about 0.2 mm of face).
-    a.scan.landmarks[i] = {hal::synth::surfaceTriangle(id), r.bary1()[px], r.bary2()[px]};
+    a.scan.landmarks[i] = {sim::surfaceTriangle(id), r.bary1()[px], r.bary2()[px]};
     const Eigen::Vector3f p = phm::pointOn(m.positions, m.triangles, a.scan.landmarks[i]);
     core::Vec2 uv;
     core::project(K, (cam_T_head * p.cast<double>()) * static_cast<double>(unit), uv);

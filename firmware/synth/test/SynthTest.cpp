@@ -21,7 +21,7 @@ namespace {
 
 using core::Se3;
 using core::Vec3;
-namespace hs = hal::synth;
+namespace hs = sim;
 
 landmarks::Detector& detector() {
   static auto d = landmarks::Detector::create();

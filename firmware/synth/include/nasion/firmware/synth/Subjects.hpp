@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "nasion/hal/camera/synthetic/Session.hpp"
+#include "nasion/sim/session/Session.hpp"
 #include "nasion/tracking/landmarks/Landmarks.hpp"
 #include "nasion/tracking/phm/Subject.hpp"
 
@@ -44,7 +44,7 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
 
 struct SubjectBundle {
   phm::Subject subject;
-  hal::synth::SynthHead head;  // what the renderer draws
+  sim::SynthHead head;  // what the renderer draws
   // The photograph's 68 landmarks in texture pixels: the TPS warp puts each exactly on the
   // subject's landmark of the same index.
   std::array<Eigen::Vector2f, phm::kLandmarkCount> textureLandmarks{};

@@ -1,6 +1,6 @@
 // The synthetic Azure Kinect rig and session writer behind `nasion synth`.
 //
-// Scene (issue 4; hal/camera/synthetic/README.md): two virtual Azure Kinects mounted coplanar,
+// Scene (sim/README.md): two virtual Azure Kinects mounted coplanar,
 // 355 mm apart horizontally, master = left = S_ref, each with a real device's depth-to-color
 // geometry and lens model (the calibration of a retail unit, embedded in the library) and that
 // calibration attached to its recording; a textured head (SynthHead) moving along a motion
@@ -15,12 +15,13 @@
 #include <Eigen/Core>
 
 #include "nasion/hal/camera/Camera.hpp"
-#include "nasion/hal/camera/synthetic/Motion.hpp"
-#include "nasion/hal/camera/synthetic/Raster.hpp"
-#include "nasion/hal/camera/synthetic/Shade.hpp"
+#include "nasion/sim/raster/Raster.hpp"
+#include "nasion/sim/raster/Shade.hpp"
+#include "nasion/sim/scene/Motion.hpp"
+#include "nasion/sim/scene/Rig.hpp"
 #include "nasion/tracking/core/Rig.hpp"
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 // The subject as the renderer needs it (built by firmware from tracking/phm's Subject).
 struct SynthHead {
@@ -68,7 +69,7 @@ struct SessionOptions {
   Preset preset = Preset::Protocol;
   int subject = 0;
   std::uint64_t seed = 1;
-  ColorResolution color = ColorResolution::R1080p;
+  core::ColorResolution color = core::ColorResolution::R1080p;
   double distanceMm = 700.0;  // S_ref z of the nasion in the neutral pose
   double durationS = 0.0;     // 0: the preset's natural length
   double wallMm = 1600.0;     // the wall behind the subject (S_ref z)
@@ -88,25 +89,6 @@ struct SessionOptions {
 // Checks ranges; the error names the option.
 core::Status validate(const SessionOptions& o);
 
-// The rig the generator simulates (the devices' calibrations and ref_T_sub).
-struct SynthRig {
-  core::DeviceCalibration device[2];
-  std::string calibrationJson[2];
-  std::string serial[2];
-  core::RigCalibration rig;
-};
-core::Expected<SynthRig> makeRig();
-
-// ref_T_head of the neutral pose: nasion at (177.5, 0, distance) between the cameras, facing them.
-core::Se3 neutralPose(double distanceMm) noexcept;
-
-// Master device timestamp (us) of frame k; the subordinate's is 160 us later.
-inline constexpr std::int64_t kFirstTimestampUs = 500'000;
-inline constexpr std::int64_t kSubordinateDelayUs = 160;
-inline std::int64_t frameTimestampUs(std::int64_t k) noexcept {
-  return kFirstTimestampUs + (k * 1'000'000 + 15) / 30;
-}
-
 struct Progress {
   std::int64_t frame = 0, frames = 0;
 };
@@ -119,7 +101,7 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
 // The renderer of one device, exposed for tests and the benchmark.
 class DeviceRenderer {
  public:
-  DeviceRenderer(const SynthRig& rig, int device, const SessionOptions& o, const SynthHead& head);
+  DeviceRenderer(const Rig& rig, int device, const SessionOptions& o, const SynthHead& head);
   ~DeviceRenderer();
   DeviceRenderer(const DeviceRenderer&) = delete;
   DeviceRenderer& operator=(const DeviceRenderer&) = delete;
@@ -147,4 +129,4 @@ class DeviceRenderer {
   Impl* m_impl;
 };
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

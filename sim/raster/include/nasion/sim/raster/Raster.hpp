@@ -23,7 +23,7 @@
 
 #include "nasion/tracking/core/CameraModel.hpp"
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 using Triangle = std::array<std::uint32_t, 3>;
 
@@ -86,4 +86,4 @@ class Rasterizer {
   PixelRect m_dirty;
 };
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

@@ -1,9 +1,9 @@
-#include "nasion/hal/camera/synthetic/Shade.hpp"
+#include "nasion/sim/raster/Shade.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 Eigen::Vector3f sampleBilinear(const RgbImage& img, float x, float y) noexcept {
   x = std::clamp(x, 0.0f, static_cast<float>(img.width - 1));
@@ -55,4 +55,4 @@ void shade(const Rasterizer& r, std::span<const MeshLook> meshes, const Lighting
   }
 }
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

@@ -1,4 +1,4 @@
-#include "nasion/hal/camera/synthetic/Motion.hpp"
+#include "nasion/sim/scene/Motion.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -6,7 +6,7 @@
 
 #include "nasion/tracking/core/Random.hpp"
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -137,6 +137,13 @@ const char* Trajectory::segmentAt(double tS) const noexcept {
   return "still";
 }
 
+core::Se3 neutralPose(double distanceMm) noexcept {
+  // S_head RAS -> S_ref (x right, y down, z forward): right -> -x, anterior -> -z, superior -> -y.
+  core::Mat3 R;
+  R << -1, 0, 0, 0, 0, -1, 0, -1, 0;
+  return core::Se3(R, core::Vec3(177.5, 0.0, distanceMm));
+}
+
 core::Se3 applyMotion(const core::Se3& ref_T_neutral, const HeadMotion& m) noexcept {
   const core::Quat q = Eigen::AngleAxisd(m.yawRad, core::Vec3::UnitZ()) *
                        Eigen::AngleAxisd(m.pitchRad, core::Vec3::UnitX()) *
@@ -146,4 +153,4 @@ core::Se3 applyMotion(const core::Se3& ref_T_neutral, const HeadMotion& m) noexc
   return core::Se3(core::Quat::Identity(), m.translationMm) * ref_T_neutral * neutral_T_head;
 }
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

@@ -1,10 +1,10 @@
-#include "nasion/hal/camera/synthetic/Raster.hpp"
+#include "nasion/sim/raster/Raster.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -107,4 +107,4 @@ void Rasterizer::draw(std::span<const Eigen::Vector3f> cameraPoints,
   }
 }
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

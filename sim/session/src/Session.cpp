@@ -1,4 +1,4 @@
-#include "nasion/hal/camera/synthetic/Session.hpp"
+#include "nasion/sim/session/Session.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,10 +15,7 @@
 #include "nasion/tracking/core/PoseCsv.hpp"
 #include "nasion/tracking/core/Random.hpp"
 
-namespace nasion::hal::synth {
-
-extern const char* const kMasterCalibrationJson;
-extern const char* const kSubordinateCalibrationJson;
+namespace nasion::sim {
 
 namespace {
 
@@ -136,37 +133,6 @@ Eigen::Vector3f wallColor(double X, double Y) {
 
 }  // namespace
 
-// ---- rig ---------------------------------------------------------------------------------
-
-core::Expected<SynthRig> makeRig() {
-  SynthRig r;
-  const char* json[2] = {kMasterCalibrationJson, kSubordinateCalibrationJson};
-  for (int d = 0; d < 2; ++d) {
-    auto cal = core::parseK4aCalibration(
-        json[d], d == 0 ? "synthetic master calibration" : "synthetic subordinate calibration");
-    if (!cal.ok()) return cal.error();
-    r.device[d] = cal.value();
-    r.calibrationJson[d] = json[d];
-    r.serial[d] = cal->serial;
-  }
-  // Coplanar, 355 mm apart horizontally; a mounting misalignment of a few tenths of a degree, as a
-  // stereo calibration of a real bracket finds.
-  const core::Quat q = Eigen::AngleAxisd(0.30 * kDeg, Vec3::UnitY()) *
-                       Eigen::AngleAxisd(-0.20 * kDeg, Vec3::UnitX()) *
-                       Eigen::AngleAxisd(0.15 * kDeg, Vec3::UnitZ()) * core::Quat::Identity();
-  r.rig.ref_T_sub = Se3(q, Vec3(355.0, 0.6, -0.8));
-  r.rig.master = {r.serial[0], r.device[0].color_T_depth()};
-  r.rig.subordinate = {r.serial[1], r.device[1].color_T_depth()};
-  return r;
-}
-
-Se3 neutralPose(double distanceMm) noexcept {
-  // S_head RAS -> S_ref (x right, y down, z forward): right -> -x, anterior -> -z, superior -> -y.
-  core::Mat3 R;
-  R << -1, 0, 0, 0, 0, -1, 0, -1, 0;
-  return Se3(R, Vec3(177.5, 0.0, distanceMm));
-}
-
 core::Status validate(const SessionOptions& o) {
   const auto bad = [](const std::string& opt, const std::string& why) {
     return core::Status(makeError(opt + ": " + why));
@@ -179,8 +145,8 @@ core::Status validate(const SessionOptions& o) {
     return bad("--duration-s", "expected 0..3600 s (0: the preset's length)");
   if (!(o.wallMm >= o.distanceMm + 300 && o.wallMm <= 5000))
     return bad("--wall-mm", "expected distance + 300 .. 5000 mm");
-  if (o.color != ColorResolution::R720p && o.color != ColorResolution::R1080p &&
-      o.color != ColorResolution::R2160p)
+  if (o.color != core::ColorResolution::R720p && o.color != core::ColorResolution::R1080p &&
+      o.color != core::ColorResolution::R2160p)
     return bad("--color", "expected 720p, 1080p or 2160p");
   const SensorOptions& s = o.sensor;
   if (!(s.depthNoiseAMm >= 0 && s.depthNoiseAMm <= 50))
@@ -247,13 +213,13 @@ struct DeviceRenderer::Impl {
   std::vector<std::uint8_t> skin;
   std::vector<std::uint16_t> depth, ir;
 
-  Impl(const SynthRig& rig, int dev, const SessionOptions& opt, const SynthHead& h)
+  Impl(const Rig& rig, int dev, const SessionOptions& opt, const SynthHead& h)
       : o(opt),
         head(h),
         device(dev),
         Kc(core::colorModeIntrinsics(rig.device[dev].color, opt.color).value()),
-        Kd(core::depthModeIntrinsics(rig.device[dev].depth, DepthMode::NfovUnbinned).value()),
-        colorTref(dev == 0 ? Se3() : rig.rig.ref_T_sub.inverse()),
+        Kd(core::depthModeIntrinsics(rig.device[dev].depth, core::DepthMode::NfovUnbinned).value()),
+        colorTref(dev == 0 ? Se3() : rig.calibration.ref_T_sub.inverse()),
         depthTref(rig.device[dev].color_T_depth().inverse() * colorTref),
         colorR(Kc.width, Kc.height, std::max<std::size_t>(h.positions.size(), 1024)),
         depthR(Kd.width, Kd.height, std::max<std::size_t>(h.positions.size(), 1024)),
@@ -528,7 +494,7 @@ struct DeviceRenderer::Impl {
   }
 };
 
-DeviceRenderer::DeviceRenderer(const SynthRig& rig, int device, const SessionOptions& o,
+DeviceRenderer::DeviceRenderer(const Rig& rig, int device, const SessionOptions& o,
                                const SynthHead& head)
     : m_impl(new Impl(rig, device, o, head)) {}
 DeviceRenderer::~DeviceRenderer() {
@@ -573,7 +539,7 @@ const Se3& DeviceRenderer::depth_T_ref() const noexcept {
 
 namespace {
 
-std::string sessionJson(const SessionOptions& o, const SynthRig& rig, std::int64_t frames) {
+std::string sessionJson(const SessionOptions& o, const Rig& rig, std::int64_t frames) {
   std::ostringstream s;
   s.precision(10);
   s << "{\n  \"generator\": \"nasion synth\",\n  \"format\": 1,\n"
@@ -643,7 +609,7 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
     return makeError("synthetic head: per-vertex attributes do not match the vertices");
   auto rigE = makeRig();
   if (!rigE.ok()) return rigE.error();
-  const SynthRig& rig = rigE.value();
+  const Rig& rig = rigE.value();
   std::error_code ec;
   std::filesystem::create_directories(o.outDir, ec);
   if (ec) return makeError(o.outDir + ": cannot create the directory: " + ec.message());
@@ -658,19 +624,20 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
     torso = Se3(core::Quat::Identity(), m.translationMm) * neutral;
   };
 
-  std::unique_ptr<mkv::MkvWriter> writer[2];
+  std::unique_ptr<hal::mkv::MkvWriter> writer[2];
   for (int d = 0; d < 2; ++d) {
-    mkv::RecordingSpec spec;
+    hal::mkv::RecordingSpec spec;
     spec.config.colorResolution = o.color;
-    spec.config.syncMode = d == 0 ? WiredSyncMode::Master : WiredSyncMode::Subordinate;
+    spec.config.syncMode = d == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
     spec.config.subordinateDelayOffMasterUs = d == 0 ? 0 : kSubordinateDelayUs;
     spec.device = {rig.serial[d], "1.6.110", "1.6.79"};
     spec.calibrationJson = rig.calibrationJson[d];
-    if (d == 0) spec.customTracks.push_back({kTriggerTrackName, kTriggerCodecId, {}});
+    if (d == 0) spec.customTracks.push_back({hal::kTriggerTrackName, hal::kTriggerCodecId, {}});
     spec.dateUtc = 1767225600;  // 2026-01-01T00:00:00Z: a fixed date keeps the files reproducible
     spec.uidSeed = splitMix64(o.seed * 31 + static_cast<std::uint64_t>(o.subject) * 7 +
                               static_cast<std::uint64_t>(d) + 1);
-    auto w = mkv::MkvWriter::create(o.outDir + (d == 0 ? "/master.mkv" : "/subordinate.mkv"), spec);
+    auto w =
+        hal::mkv::MkvWriter::create(o.outDir + (d == 0 ? "/master.mkv" : "/subordinate.mkv"), spec);
     if (!w.ok()) return w.error();
     writer[d] = std::move(w.value());
   }
@@ -687,7 +654,7 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
     const double tS = static_cast<double>(tm - kFirstTimestampUs) * 1e-6;
     // Trigger edges up to this frame, on the master's clock.
     while (nextTrigger < triggers.size() && triggers[nextTrigger] <= tS) {
-      const auto block = encodeTrigger({static_cast<std::uint32_t>(nextTrigger), 1, 0});
+      const auto block = hal::encodeTrigger({static_cast<std::uint32_t>(nextTrigger), 1, 0});
       const std::int64_t tp =
           kFirstTimestampUs + static_cast<std::int64_t>(std::llround(triggers[nextTrigger] * 1e6));
       if (auto s = writer[0]->writeCustom(0, tp, block); !s.ok()) return s;
@@ -700,9 +667,9 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
       DeviceRenderer& r = *dev[d];
       r.render(t, k, poseAt);
       const core::Intrinsics& Kc = r.colorIntrinsics();
-      const auto jpeg = jpeg::encode(r.colorRgb(), Kc.width, Kc.height, Kc.width * 3,
-                                     jpeg::PixelFormat::Rgb24, o.sensor.jpegQuality, 1);
-      Capture c;
+      const auto jpeg = hal::jpeg::encode(r.colorRgb(), Kc.width, Kc.height, Kc.width * 3,
+                                          hal::jpeg::PixelFormat::Rgb24, o.sensor.jpegQuality, 1);
+      hal::Capture c;
       c.color = {jpeg.data(), jpeg.size(), Kc.width, Kc.height, 0, td};
       const std::size_t dn =
           static_cast<std::size_t>(r.depthIntrinsics().width) * r.depthIntrinsics().height;
@@ -741,7 +708,7 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
     if (auto s = writer[d]->close(); !s.ok()) return s;
   }
   if (auto s = writeText(o.outDir + "/truth.csv", truth); !s.ok()) return s;
-  if (auto s = core::saveRig(rig.rig, o.outDir + "/rig.json"); !s.ok()) return s;
+  if (auto s = core::saveRig(rig.calibration, o.outDir + "/rig.json"); !s.ok()) return s;
   if (auto s = writeText(o.outDir + "/session.json", sessionJson(o, rig, frames)); !s.ok())
     return s;
 
@@ -782,4 +749,4 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
   return core::Ok{};
 }
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

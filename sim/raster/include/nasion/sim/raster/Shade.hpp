@@ -11,9 +11,9 @@
 
 #include <Eigen/Core>
 
-#include "nasion/hal/camera/synthetic/Raster.hpp"
+#include "nasion/sim/raster/Raster.hpp"
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 struct RgbImage {
   int width = 0, height = 0;
@@ -55,4 +55,4 @@ V interpolateAt(const Rasterizer& r, std::span<const Triangle> triangles, std::s
 // clamped at the border.
 Eigen::Vector3f sampleBilinear(const RgbImage& img, float x, float y) noexcept;
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim

@@ -13,7 +13,7 @@
 #include "nasion/tracking/core/Expected.hpp"
 #include "nasion/tracking/core/Lie.hpp"
 
-namespace nasion::hal::synth {
+namespace nasion::sim {
 
 enum class Preset : std::uint8_t { Facescan, Protocol, Random, Still };
 const char* toString(Preset p) noexcept;
@@ -56,7 +56,10 @@ class Trajectory {
 // near the atlanto-occipital joint.
 inline const core::Vec3 kNeckPivotMm{0.0, -80.0, -75.0};
 
+// ref_T_head of the neutral pose: nasion at (177.5, 0, distance) between the cameras, facing them.
+core::Se3 neutralPose(double distanceMm) noexcept;
+
 // ref_T_head for a motion, given the neutral pose.
 core::Se3 applyMotion(const core::Se3& ref_T_neutral, const HeadMotion& m) noexcept;
 
-}  // namespace nasion::hal::synth
+}  // namespace nasion::sim
