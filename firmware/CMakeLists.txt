@@ -1,5 +1,4 @@
 # firmware/: the service and the `nasion` CLI. The only layer that wires several layers together
 # and the only one that starts threads.
 add_subdirectory(pipeline)
-add_subdirectory(synth)
 add_subdirectory(cli)

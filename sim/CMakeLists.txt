@@ -3,4 +3,5 @@
 # uses it (toolchain/check-layers.sh).
 add_subdirectory(raster)
 add_subdirectory(scene)
+add_subdirectory(subject)
 add_subdirectory(session)

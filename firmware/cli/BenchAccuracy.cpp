@@ -16,7 +16,8 @@
 
 #include "BenchSupport.hpp"
 #include "TrackSession.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/Rig.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
 #include "nasion/tracking/phm/Perturb.hpp"
@@ -195,7 +196,7 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   const std::string session = dir + name;
   if (std::filesystem::exists(session + "/subject.phm")) return session;
   std::fprintf(stderr, "nasion bench: generating %s\n", session.c_str());
-  auto subject = synth::makeSubject(synth::defaultAssets(), id, det);
+  auto subject = sim::makeSubject(sim::defaultAssets(), id, det);
   if (!subject.ok()) return subject.error();
   sim::SessionOptions o;
   o.outDir = session;
@@ -204,10 +205,9 @@ core::Expected<std::string> protocolSession(const std::string& dir, int id, doub
   o.seed = 100 + static_cast<std::uint64_t>(id);
   o.durationS = durationS;
   for (double t = 2.0; t < durationS; t += 2.0) o.triggerTimesS.push_back(t);  // 0.5 Hz rTMS
-  if (auto s = sim::writeSession(o, subject->head); !s.ok()) return s.error();
+  if (auto s = sim::writeSession(o, *subject); !s.ok()) return s.error();
   // Written last: its presence marks a complete cached session.
-  if (auto s = phm::savePhm(subject->subject.model, session + "/subject.phm"); !s.ok())
-    return s.error();
+  if (auto s = phm::savePhm(subject->model, session + "/subject.phm"); !s.ok()) return s.error();
   return session;
 }
 

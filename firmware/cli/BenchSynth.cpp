@@ -5,7 +5,8 @@
 #include <filesystem>
 
 #include "BenchSupport.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 
 namespace nasion::cli {
 
@@ -16,7 +17,7 @@ int benchSynth(long pairs, const std::string& dir) {
     return 1;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  auto subject = synth::makeSubject(synth::defaultAssets(), 0, *det.value());
+  auto subject = sim::makeSubject(sim::defaultAssets(), 0, *det.value());
   if (!subject.ok()) {
     std::fprintf(stderr, "nasion bench synth: %s\n", subject.error().message.c_str());
     return 1;
@@ -33,7 +34,7 @@ int benchSynth(long pairs, const std::string& dir) {
     o.color = res;
     o.durationS = static_cast<double>(pairs) / 30.0;
     const auto t1 = std::chrono::steady_clock::now();
-    if (auto s = sim::writeSession(o, subject->head); !s.ok()) {
+    if (auto s = sim::writeSession(o, *subject); !s.ok()) {
       std::fprintf(stderr, "nasion bench synth: %s\n", s.error().message.c_str());
       return 1;
     }

@@ -2,7 +2,7 @@ add_executable(nasion Main.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp Benc
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded nasion::hal_camera_jpeg nasion::comms_dds
-  nasion::tracking_landmarks nasion::firmware_synth nasion::firmware_pipeline nasion::tracking_eval
+  nasion::tracking_landmarks nasion::sim_session nasion::firmware_pipeline nasion::tracking_eval
   nlohmann_json::nlohmann_json)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 

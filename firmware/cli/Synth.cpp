@@ -10,7 +10,8 @@
 #include <vector>
 
 #include "Commands.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/phm/Phm.hpp"
 
 namespace nasion::cli {
@@ -116,7 +117,7 @@ void writePgm(const landmarks::GrayImage& g,
 
 int synthMain(int argc, char** argv) {
   SessionOptions o;
-  synth::Assets assets = synth::defaultAssets();
+  sim::Assets assets = sim::defaultAssets();
   std::string annotationOut;
   bool quiet = false, triggersGiven = false;
   std::string err;
@@ -299,7 +300,7 @@ int synthMain(int argc, char** argv) {
     std::fprintf(stderr, "nasion synth: %s\n", det.error().message.c_str());
     return 1;
   }
-  auto bundle = synth::makeSubject(assets, o.subject, *det.value());
+  auto bundle = sim::makeSubject(assets, o.subject, *det.value());
   if (!bundle.ok()) {
     std::fprintf(stderr, "nasion synth: %s\n", bundle.error().message.c_str());
     return 1;
@@ -307,7 +308,7 @@ int synthMain(int argc, char** argv) {
   if (!annotationOut.empty()) {
     auto scan = phm::loadGlb(assets.headScan);
     if (scan.ok()) {
-      auto ann = synth::annotateScan(scan.value(), *det.value());
+      auto ann = sim::annotateScan(scan.value(), *det.value());
       if (ann.ok()) writePgm(ann->frontal, ann->scan.landmarkUv, annotationOut);
     }
   }
@@ -323,11 +324,11 @@ int synthMain(int argc, char** argv) {
                  static_cast<long long>(pct));
     if (p.frame == p.frames) std::fprintf(stderr, "\n");
   };
-  if (auto s = sim::writeSession(o, bundle->head, progress); !s.ok()) {
+  if (auto s = sim::writeSession(o, *bundle, progress); !s.ok()) {
     std::fprintf(stderr, "nasion synth: %s\n", s.error().message.c_str());
     return 1;
   }
-  if (auto s = phm::savePhm(bundle->subject.model, o.outDir + "/subject.phm"); !s.ok()) {
+  if (auto s = phm::savePhm(bundle->model, o.outDir + "/subject.phm"); !s.ok()) {
     std::fprintf(stderr, "nasion synth: %s\n", s.error().message.c_str());
     return 1;
   }

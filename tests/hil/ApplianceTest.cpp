@@ -17,8 +17,9 @@
 
 #include "AllocationCounter.hpp"
 #include "nasion/firmware/Appliance.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
 #include "nasion/hal/gpio/Sim.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/Random.hpp"
 
 namespace nasion {
@@ -34,12 +35,12 @@ landmarks::Detector& detector() {
 // A 720p session (the allocation behaviour does not depend on the resolution; 720p renders
 // twice as fast as 1080p) with the subject's PHM beside it.
 std::string makeSession(const std::string& name, sim::SessionOptions o) {
-  auto subject = synth::makeSubject(synth::defaultAssets(), 4, detector());
+  auto subject = sim::makeSubject(sim::defaultAssets(), 4, detector());
   EXPECT_TRUE(subject.ok());
   o.outDir = ::testing::TempDir() + "/nasion-hil-appliance-" + name;
   o.color = core::ColorResolution::R720p;
-  EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
-  EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
+  EXPECT_TRUE(sim::writeSession(o, *subject).ok());
+  EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
   return o.outDir;
 }
 

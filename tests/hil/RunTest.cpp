@@ -11,7 +11,8 @@
 #include <string>
 #include <thread>
 
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
 
 namespace nasion {
@@ -23,7 +24,7 @@ const std::string kConfig = std::string(NASION_SOURCE_DIR) + "/board/loopback/cy
 const std::string& session() {
   static const std::string dir = [] {
     auto det = landmarks::Detector::create();
-    auto subject = synth::makeSubject(synth::defaultAssets(), 4, **det);
+    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
     EXPECT_TRUE(subject.ok());
     sim::SessionOptions o;
     o.outDir = ::testing::TempDir() + "/nasion-hil-run";
@@ -31,8 +32,8 @@ const std::string& session() {
     o.preset = sim::Preset::Random;
     o.durationS = 4.0;
     o.triggerTimesS = {1.0, 2.0, 3.0};
-    EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
-    EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
+    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
+    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
     return o.outDir;
   }();
   return dir;
@@ -83,7 +84,7 @@ TEST(HilRun, PosesReachAnotherProcessOverDdsAndMatchTheTruth) {
 TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
   static const std::string dir = [] {
     auto det = landmarks::Detector::create();
-    auto subject = synth::makeSubject(synth::defaultAssets(), 4, **det);
+    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
     EXPECT_TRUE(subject.ok());
     sim::SessionOptions o;
     o.outDir = ::testing::TempDir() + "/nasion-hil-run-drop";
@@ -91,8 +92,8 @@ TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
     o.preset = sim::Preset::Random;
     o.durationS = 5.0;
     o.drops.push_back({1, 1.5, 2.0});  // the subordinate's frames, 1.5 s .. 3.5 s
-    EXPECT_TRUE(sim::writeSession(o, subject->head).ok());
-    EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
+    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
+    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
     return o.outDir;
   }();
   const std::string poses = ::testing::TempDir() + "/nasion-hil-run-drop.csv";

@@ -8,8 +8,9 @@
 
 #include "AllocationCounter.hpp"
 #include "nasion/firmware/TrackStage.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 
 namespace nasion {
@@ -25,7 +26,7 @@ landmarks::Detector& detector() {
 
 std::string makeSession(const std::string& name,
                         const std::function<void(hs::SessionOptions&)>& edit) {
-  static auto subject = synth::makeSubject(synth::defaultAssets(), 2, detector());
+  static auto subject = sim::makeSubject(sim::defaultAssets(), 2, detector());
   EXPECT_TRUE(subject.ok()) << (subject.ok() ? "" : subject.error().message);
   hs::SessionOptions o;
   o.outDir = ::testing::TempDir() + "/nasion-hil-" + name;
@@ -33,8 +34,8 @@ std::string makeSession(const std::string& name,
   o.preset = hs::Preset::Random;
   o.seed = 11;
   edit(o);
-  EXPECT_TRUE(hs::writeSession(o, subject->head).ok());
-  EXPECT_TRUE(phm::savePhm(subject->subject.model, o.outDir + "/subject.phm").ok());
+  EXPECT_TRUE(hs::writeSession(o, *subject).ok());
+  EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
   return o.outDir;
 }
 

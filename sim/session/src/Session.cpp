@@ -195,7 +195,7 @@ core::Status validate(const SessionOptions& o) {
 
 struct DeviceRenderer::Impl {
   const SessionOptions& o;
-  const SynthHead& head;
+  const Subject& head;
   int device;
   core::Intrinsics Kc, Kd;
   Se3 colorTref, depthTref;
@@ -213,7 +213,7 @@ struct DeviceRenderer::Impl {
   std::vector<std::uint8_t> skin;
   std::vector<std::uint16_t> depth, ir;
 
-  Impl(const Rig& rig, int dev, const SessionOptions& opt, const SynthHead& h)
+  Impl(const Rig& rig, int dev, const SessionOptions& opt, const Subject& h)
       : o(opt),
         head(h),
         device(dev),
@@ -364,7 +364,7 @@ struct DeviceRenderer::Impl {
     colorR.draw(pts, head.triangles, 0, Kc);
     drawOccluders(tS, colorTref, colorR, Kc);
     const MeshLook looks[3] = {
-        {head.triangles, nrm, head.albedo, head.texUv, head.texWeight, &head.texture},
+        {head.triangles, nrm, head.albedo, head.photoUv, head.photoWeight, &head.photo},
         {hand.triangles, handNrm, hand.albedo, {}, {}, nullptr},
         {oper.triangles, operNrm, oper.albedo, {}, {}, nullptr}};
     Lighting light;
@@ -495,8 +495,8 @@ struct DeviceRenderer::Impl {
 };
 
 DeviceRenderer::DeviceRenderer(const Rig& rig, int device, const SessionOptions& o,
-                               const SynthHead& head)
-    : m_impl(new Impl(rig, device, o, head)) {}
+                               const Subject& subject)
+    : m_impl(new Impl(rig, device, o, subject)) {}
 DeviceRenderer::~DeviceRenderer() {
   delete m_impl;
 }
@@ -600,12 +600,13 @@ bool dropped(const SessionOptions& o, int device, double tS, std::int64_t frame)
 
 }  // namespace
 
-core::Status writeSession(const SessionOptions& o, const SynthHead& head,
+core::Status writeSession(const SessionOptions& o, const Subject& head,
                           const std::function<void(const Progress&)>& progress) {
   if (auto v = validate(o); !v.ok()) return v;
   if (head.positions.empty() || head.headWeight.size() != head.positions.size() ||
       head.normals.size() != head.positions.size() || head.albedo.size() != head.positions.size() ||
-      head.texUv.size() != head.positions.size() || head.texWeight.size() != head.positions.size())
+      head.photoUv.size() != head.positions.size() ||
+      head.photoWeight.size() != head.positions.size())
     return makeError("synthetic head: per-vertex attributes do not match the vertices");
   auto rigE = makeRig();
   if (!rigE.ok()) return rigE.error();
@@ -746,7 +747,7 @@ core::Status writeSession(const SessionOptions& o, const SynthHead& head,
     }
     if (auto s = writeText(o.outDir + "/reference.csv", ref); !s.ok()) return s;
   }
-  return core::Ok{};
+  return phm::savePhm(head.model, o.outDir + "/subject.phm");
 }
 
 }  // namespace nasion::sim

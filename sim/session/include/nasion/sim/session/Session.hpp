@@ -3,7 +3,7 @@
 // Scene (sim/README.md): two virtual Azure Kinects mounted coplanar,
 // 355 mm apart horizontally, master = left = S_ref, each with a real device's depth-to-color
 // geometry and lens model (the calibration of a retail unit, embedded in the library) and that
-// calibration attached to its recording; a textured head (SynthHead) moving along a motion
+// calibration attached to its recording; a textured subject (sim/subject) moving along a motion
 // preset in front of a wall; a sensor model for depth and color. Output: one session directory.
 #pragma once
 
@@ -19,21 +19,10 @@
 #include "nasion/sim/raster/Shade.hpp"
 #include "nasion/sim/scene/Motion.hpp"
 #include "nasion/sim/scene/Rig.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/Rig.hpp"
 
 namespace nasion::sim {
-
-// The subject as the renderer needs it (built by firmware from tracking/phm's Subject).
-struct SynthHead {
-  std::vector<Eigen::Vector3f> positions, normals;  // S_head, mm
-  std::vector<Triangle> triangles;
-  std::vector<float> headWeight;  // 1 moves with the head, 0 with the torso
-  std::vector<Eigen::Vector2f> texUv;
-  std::vector<float> texWeight;
-  std::vector<Eigen::Vector3f> albedo;
-  RgbImage texture;
-  std::vector<Eigen::Vector3f> landmarks;  // 68, S_head mm (for tests and the overlay)
-};
 
 // Every realism parameter, with its default (sources in the README).
 struct SensorOptions {
@@ -93,15 +82,16 @@ struct Progress {
   std::int64_t frame = 0, frames = 0;
 };
 
-// Renders and writes master.mkv, subordinate.mkv, truth.csv, rig.json, session.json and, when
-// asked, reference.csv into o.outDir (created if missing). Deterministic in (o, head).
-core::Status writeSession(const SessionOptions& o, const SynthHead& head,
+// Renders and writes master.mkv, subordinate.mkv, truth.csv, rig.json, session.json, when asked
+// reference.csv, and last subject.phm (its presence marks a complete session) into o.outDir
+// (created if missing). Deterministic in (o, subject).
+core::Status writeSession(const SessionOptions& o, const Subject& subject,
                           const std::function<void(const Progress&)>& progress = {});
 
 // The renderer of one device, exposed for tests and the benchmark.
 class DeviceRenderer {
  public:
-  DeviceRenderer(const Rig& rig, int device, const SessionOptions& o, const SynthHead& head);
+  DeviceRenderer(const Rig& rig, int device, const SessionOptions& o, const Subject& subject);
   ~DeviceRenderer();
   DeviceRenderer(const DeviceRenderer&) = delete;
   DeviceRenderer& operator=(const DeviceRenderer&) = delete;

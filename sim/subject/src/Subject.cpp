@@ -1,4 +1,4 @@
-#include "nasion/tracking/phm/Subject.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 
 #include <Eigen/Dense>
 
@@ -10,9 +10,14 @@
 
 #include "nasion/tracking/core/Random.hpp"
 
-namespace nasion::phm {
+namespace nasion::sim {
 
 namespace {
+
+using phm::HeadModel;
+using phm::kLandmarkCount;
+using phm::NamedPoint;
+using phm::TriangleMesh;
 
 using V3 = Eigen::Vector3f;
 using V3d = Eigen::Vector3d;
@@ -78,7 +83,7 @@ class ThinPlateSpline {
 
 struct Caster {
   const std::vector<V3>& p;
-  const std::vector<Tri>& t;
+  const std::vector<Triangle>& t;
   // Nearest hit from `origin` along `dir`.
   bool cast(const V3d& origin, const V3d& dir, V3d& hit) const {
     double th = 0;
@@ -127,66 +132,6 @@ double angleInPlane(const V3d& v, const V3d& e1, const V3d& e2) {
 
 }  // namespace
 
-Eigen::Vector3f pointOn(const std::vector<Eigen::Vector3f>& positions,
-                        const std::vector<Tri>& triangles, const SurfacePoint& s) noexcept {
-  const Tri& t = triangles[s.triangle];
-  return positions[t[0]] * (1.0f - s.b1 - s.b2) + positions[t[1]] * s.b1 + positions[t[2]] * s.b2;
-}
-
-TriangleMesh scanToRas(const TriangleMesh& scan) {
-  TriangleMesh out = scan;
-  const auto ras = [](const Eigen::Vector3f& v) { return Eigen::Vector3f(-v.x(), v.z(), v.y()); };
-  for (auto& p : out.positions) p = ras(p);
-  for (auto& n : out.normals) n = ras(n);
-  // (x, y, z) -> (-x, z, y) has determinant +1 (a rotation): the winding is unchanged.
-  return out;
-}
-
-bool raycast(const std::vector<Eigen::Vector3f>& positions, const std::vector<Tri>& triangles,
-             const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double& tHit,
-             SurfacePoint* where) noexcept {
-  double best = std::numeric_limits<double>::infinity();
-  for (std::uint32_t k = 0; k < triangles.size(); ++k) {
-    const Tri& t = triangles[k];
-    const V3d a = positions[t[0]].cast<double>(), b = positions[t[1]].cast<double>(),
-              c = positions[t[2]].cast<double>();
-    const V3d e1 = b - a, e2 = c - a;
-    const V3d pv = dir.cross(e2);
-    const double det = e1.dot(pv);
-    if (std::abs(det) < 1e-14) continue;
-    const double inv = 1.0 / det;
-    const V3d tv = origin - a;
-    const double u = tv.dot(pv) * inv;
-    if (u < 0 || u > 1) continue;
-    const V3d qv = tv.cross(e1);
-    const double v = dir.dot(qv) * inv;
-    if (v < 0 || u + v > 1) continue;
-    const double tt = e2.dot(qv) * inv;
-    if (tt > 1e-9 && tt < best) {
-      best = tt;
-      if (where) *where = {k, static_cast<float>(u), static_cast<float>(v)};
-    }
-  }
-  if (!std::isfinite(best)) return false;
-  tHit = best;
-  return true;
-}
-
-std::vector<Eigen::Vector3f> vertexNormals(const std::vector<Eigen::Vector3f>& positions,
-                                           const std::vector<Tri>& triangles) {
-  std::vector<Eigen::Vector3f> n(positions.size(), Eigen::Vector3f::Zero());
-  for (const Tri& t : triangles) {
-    const Eigen::Vector3f f =
-        (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
-    for (std::uint32_t v : t) n[v] += f;  // |f| = 2 x area: area weighting
-  }
-  for (auto& v : n) {
-    const float l = v.norm();
-    v = l > 0 ? Eigen::Vector3f(v / l) : Eigen::Vector3f(0, 1, 0);
-  }
-  return n;
-}
-
 core::Expected<Subject> buildSubject(const TriangleMesh& scanRas, const ScanAnnotation& annotation,
                                      const SubjectLookInput& look, int id) {
   if (id < 0) return core::makeError("subject id: must be >= 0, got " + std::to_string(id));
@@ -219,7 +164,7 @@ core::Expected<Subject> buildSubject(const TriangleMesh& scanRas, const ScanAnno
     const Eigen::Vector2f q = look.photoLandmarks[l];
     float best = std::numeric_limits<float>::infinity();
     for (std::uint32_t t = 0; t < subj.triangles.size(); ++t) {
-      const Tri& tr = subj.triangles[t];
+      const Triangle& tr = subj.triangles[t];
       const V3 c =
           (scanRas.positions[tr[0]] + scanRas.positions[tr[1]] + scanRas.positions[tr[2]]) / 3.0f;
       const float d = (c - p0).norm();
@@ -436,7 +381,7 @@ core::Expected<Subject> buildSubject(const TriangleMesh& scanRas, const ScanAnno
         subj.positions[i].z() > chinZ - 5.0f && subj.positions[i].z() < browZ + 40.0f;
     m.faceMask.push_back(face ? 1 : 0);
   }
-  for (const Tri& t : subj.triangles) {
+  for (const Triangle& t : subj.triangles) {
     if (remap[t[0]] < 0 || remap[t[1]] < 0 || remap[t[2]] < 0) continue;
     m.triangles.push_back({static_cast<std::uint32_t>(remap[t[0]]),
                            static_cast<std::uint32_t>(remap[t[1]]),
@@ -456,4 +401,4 @@ core::Expected<Subject> buildSubject(const TriangleMesh& scanRas, const ScanAnno
   return subj;
 }
 
-}  // namespace nasion::phm
+}  // namespace nasion::sim

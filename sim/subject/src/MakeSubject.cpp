@@ -1,14 +1,13 @@
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 
-namespace nasion::synth {
+namespace nasion::sim {
 
 namespace {
-using sim::Rasterizer;
 
 core::Se3 frontalCamera(const phm::TriangleMesh& m, double& focal, int& size) {
   // Nose tip: the most anterior vertex in the upper half of the scan.
@@ -43,7 +42,7 @@ Assets defaultAssets() {
 core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
                                         landmarks::Detector& detector) {
   Annotation a;
-  a.scanRas = phm::scanToRas(scan);
+  a.scanRas = scanToRas(scan);
   const auto& m = a.scanRas;
   if (m.positions.empty()) return core::makeError("head scan: no vertices");
   double focal = 0;
@@ -58,9 +57,8 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
   std::vector<Eigen::Vector3f> pts(m.positions.size()), nrm(m.positions.size());
   const Eigen::Matrix3f R = cam_T_head.rotationMatrix().cast<float>();
   const Eigen::Vector3f t = cam_T_head.translation().cast<float>();
-  const auto normals = m.normals.size() == m.positions.size()
-                           ? m.normals
-                           : phm::vertexNormals(m.positions, m.triangles);
+  const auto normals =
+      m.normals.size() == m.positions.size() ? m.normals : vertexNormals(m.positions, m.triangles);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     pts[i] = R * m.positions[i] + t;
     nrm[i] = R * normals[i];
@@ -73,13 +71,13 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
   a.scan.frontalUv.assign(r.projected().begin(), r.projected().end());
 
   const std::vector<Eigen::Vector3f> gray(m.positions.size(), Eigen::Vector3f(175, 160, 150));
-  sim::MeshLook look{m.triangles, nrm, gray, {}, {}, nullptr};
-  sim::Lighting light;
+  MeshLook look{m.triangles, nrm, gray, {}, {}, nullptr};
+  Lighting light;
   light.towardLight = Eigen::Vector3f(-0.2f, -0.35f, -0.9f).normalized();
   light.ambient = 0.35f;
   light.diffuse = 0.75f;
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(size) * size * 3, 70);
-  sim::shade(r, {&look, 1}, light, rgb.data());
+  shade(r, {&look, 1}, light, rgb.data());
   a.frontal.width = a.frontal.height = size;
   a.frontal.pixels.resize(static_cast<std::size_t>(size) * size);
   for (std::size_t i = 0; i < a.frontal.pixels.size(); ++i)
@@ -95,12 +93,12 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
     const int y = std::clamp(static_cast<int>(std::lround(f.points[i].y)), 0, size - 1);
     const std::size_t px = static_cast<std::size_t>(y) * size + x;
     const std::int32_t id = r.surface()[px];
-    if (id == sim::kNoSurface)
+    if (id == kNoSurface)
       return core::makeError("head scan: landmark " + std::to_string(i) + " is off the surface");
     // The surface point under the landmark's own (sub-pixel) position: barycentrics of that pixel
     // are close enough (the render's pixel is about 0.2 mm of face).
-    a.scan.landmarks[i] = {sim::surfaceTriangle(id), r.bary1()[px], r.bary2()[px]};
-    const Eigen::Vector3f p = phm::pointOn(m.positions, m.triangles, a.scan.landmarks[i]);
+    a.scan.landmarks[i] = {surfaceTriangle(id), r.bary1()[px], r.bary2()[px]};
+    const Eigen::Vector3f p = pointOn(m.positions, m.triangles, a.scan.landmarks[i]);
     core::Vec2 uv;
     core::project(K, (cam_T_head * p.cast<double>()) * static_cast<double>(unit), uv);
     a.scan.landmarkUv[i] = uv.cast<float>();
@@ -122,8 +120,7 @@ FaceChoice chooseFace(const Assets& assets, int id) {
   return choices[static_cast<std::size_t>(id) % choices.size()];
 }
 
-core::Expected<SubjectBundle> makeSubject(const Assets& assets, int id,
-                                          landmarks::Detector& detector) {
+core::Expected<Subject> makeSubject(const Assets& assets, int id, landmarks::Detector& detector) {
   auto scan = phm::loadGlb(assets.headScan);
   if (!scan.ok()) return scan.error();
   auto ann = annotateScan(scan.value(), detector);
@@ -163,7 +160,7 @@ core::Expected<SubjectBundle> makeSubject(const Assets& assets, int id,
   }
   const landmarks::RgbImage* photo = &photoCrop;
 
-  phm::SubjectLookInput look;
+  SubjectLookInput look;
   look.photoWidth = photo->width;
   look.photoHeight = photo->height;
   for (std::size_t i = 0; i < phm::kLandmarkCount; ++i)
@@ -196,28 +193,18 @@ core::Expected<SubjectBundle> makeSubject(const Assets& assets, int id,
   const Eigen::Vector2f hairAt = brow + up * (0.55f * faceW);
   look.hairRgb = mean(hairAt.x(), hairAt.y(), 0.06f * faceW);
 
-  auto subject = phm::buildSubject(ann->scanRas, ann->scan, look, id);
+  auto subject = buildSubject(ann->scanRas, ann->scan, look, id);
   if (!subject.ok()) return subject.error();
-  SubjectBundle b;
-  b.subject = std::move(subject.value());
-  const phm::Subject& s = b.subject;
-  auto& h = b.head;
-  h.positions = s.positions;
-  h.normals = s.normals;
-  h.triangles = s.triangles;
-  h.headWeight = s.headWeight;
-  h.texUv = s.photoUv;
-  h.texWeight = s.photoWeight;
-  h.albedo = s.albedo;
-  h.texture.width = photo->width;
-  h.texture.height = photo->height;
-  h.texture.rgb = photo->pixels;
-  for (auto& v : h.texture.rgb)
-    v = static_cast<std::uint8_t>(std::clamp(static_cast<float>(v) * s.tone + 0.5f, 0.0f, 255.0f));
-  for (const auto& l : s.model.landmarks) h.landmarks.push_back(l.cast<float>());
-  b.textureLandmarks = look.photoLandmarks;
-  b.face = choice;
-  return b;
+  Subject subj = std::move(subject.value());
+  subj.photo.width = photo->width;
+  subj.photo.height = photo->height;
+  subj.photo.rgb = photo->pixels;
+  for (auto& v : subj.photo.rgb)
+    v = static_cast<std::uint8_t>(
+        std::clamp(static_cast<float>(v) * subj.tone + 0.5f, 0.0f, 255.0f));
+  subj.photoLandmarks = look.photoLandmarks;
+  subj.face = choice;
+  return subj;
 }
 
-}  // namespace nasion::synth
+}  // namespace nasion::sim

@@ -9,19 +9,19 @@
 #include <iterator>
 #include <numeric>
 
-#include "nasion/firmware/synth/Subjects.hpp"
 #include "nasion/hal/camera/TriggerTrack.hpp"
 #include "nasion/hal/camera/jpeg/Jpeg.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 #include "nasion/tracking/core/Rig.hpp"
 
-namespace nasion::synth {
+namespace nasion::sim {
 namespace {
 
 using core::Se3;
 using core::Vec3;
-namespace hs = sim;
 
 landmarks::Detector& detector() {
   static auto d = landmarks::Detector::create();
@@ -29,8 +29,8 @@ landmarks::Detector& detector() {
   return **d;
 }
 
-const SubjectBundle& subject0() {
-  static const SubjectBundle b = [] {
+const Subject& subject0() {
+  static const Subject b = [] {
     Assets a = defaultAssets();
     auto r = makeSubject(a, 0, detector());
     EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
@@ -43,14 +43,14 @@ const SubjectBundle& subject0() {
 const std::string& session() {
   static const std::string dir = [] {
     const std::string d = ::testing::TempDir() + "/nasion-synth-hil";
-    hs::SessionOptions o;
+    SessionOptions o;
     o.outDir = d;
-    o.preset = hs::Preset::Random;
+    o.preset = Preset::Random;
     o.seed = 3;
     o.durationS = 4.0;
     o.triggerTimesS = {0.5, 1.25, 3.0};
     o.reference = true;
-    auto s = hs::writeSession(o, subject0().head);
+    auto s = writeSession(o, subject0());
     EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
     return d;
   }();
@@ -69,51 +69,50 @@ TEST(Synth, TextureLandmarksLandOnTheProjectedSubjectLandmarks) {
   // Replace the subject's texture by dots at the photograph's 68 landmarks (white Gaussian blobs,
   // sigma 1 texel, on black) and render without noise: each dot's centroid in the image must be
   // where the subject's landmark projects through the camera model, within 0.5 px.
-  const SubjectBundle& b = subject0();
+  const Subject& b = subject0();
   // The dot texture has 4x the photograph's resolution, so the dots are sharp (sigma 1 texel =
   // about 0.5 px in the 1080p image) and their centroids well defined.
   constexpr int kUp = 4;
-  hs::SynthHead head = b.head;
-  head.texture.width *= kUp;
-  head.texture.height *= kUp;
-  head.texture.rgb.assign(static_cast<std::size_t>(head.texture.width) * head.texture.height * 3,
-                          0);
-  for (auto& uv : head.texUv)
+  Subject head = b;
+  head.photo.width *= kUp;
+  head.photo.height *= kUp;
+  head.photo.rgb.assign(static_cast<std::size_t>(head.photo.width) * head.photo.height * 3, 0);
+  for (auto& uv : head.photoUv)
     uv = uv * static_cast<float>(kUp) + Eigen::Vector2f::Constant((kUp - 1) * 0.5f);
   for (auto& a : head.albedo) a.setZero();
-  for (const auto& l0 : b.textureLandmarks) {
+  for (const auto& l0 : b.photoLandmarks) {
     const Eigen::Vector2f l =
         l0 * static_cast<float>(kUp) + Eigen::Vector2f::Constant((kUp - 1) * 0.5f);
     for (int dy = -4; dy <= 4; ++dy) {
       for (int dx = -4; dx <= 4; ++dx) {
         const int x = static_cast<int>(std::floor(l.x())) + dx,
                   y = static_cast<int>(std::floor(l.y())) + dy;
-        if (x < 0 || y < 0 || x >= head.texture.width || y >= head.texture.height) continue;
+        if (x < 0 || y < 0 || x >= head.photo.width || y >= head.photo.height) continue;
         const double d2 = std::pow(static_cast<double>(x) - l.x(), 2) +
                           std::pow(static_cast<double>(y) - l.y(), 2);
-        auto* p = &head.texture.rgb[(static_cast<std::size_t>(y) * head.texture.width + x) * 3];
+        auto* p = &head.photo.rgb[(static_cast<std::size_t>(y) * head.photo.width + x) * 3];
         const auto v =
             static_cast<std::uint8_t>(std::min(255.0, p[0] + 250.0 * std::exp(-d2 / 2.0)));
         p[0] = p[1] = p[2] = v;
       }
     }
   }
-  auto rig = hs::makeRig();
+  auto rig = makeRig();
   ASSERT_TRUE(rig.ok());
-  hs::SessionOptions o;
+  SessionOptions o;
   o.outDir = "/unused";
   o.sensor.colorReadNoise = 0;
   o.sensor.colorShotNoise = 0;
-  hs::DeviceRenderer r(*rig, 0, o, head);
+  DeviceRenderer r(*rig, 0, o, head);
   const auto& K = r.colorIntrinsics();
-  const Se3 neutral = hs::neutralPose(o.distanceMm);
+  const Se3 neutral = neutralPose(o.distanceMm);
   // Inner-face landmarks (brows, nose, eyes, mouth): the jaw contour lies on the silhouette.
   std::vector<double> errors, exact, exactMouth;
   for (const double yawDeg : {0.0, 15.0, -10.0}) {
-    hs::HeadMotion m;
+    HeadMotion m;
     m.yawRad = yawDeg * M_PI / 180;
     m.pitchRad = 0.1;
-    const Se3 pose = hs::applyMotion(neutral, m);
+    const Se3 pose = applyMotion(neutral, m);
     r.render(0.0, 0, [&](double, Se3& h, Se3& t) {
       h = pose;
       t = neutral;
@@ -121,8 +120,7 @@ TEST(Synth, TextureLandmarksLandOnTheProjectedSubjectLandmarks) {
     const std::uint8_t* img = r.colorRgb();
     std::vector<core::Vec2> proj(68);
     for (std::size_t i = 0; i < 68; ++i)
-      ASSERT_TRUE(
-          core::project(K, r.color_T_ref() * (pose * head.landmarks[i].cast<double>()), proj[i]));
+      ASSERT_TRUE(core::project(K, r.color_T_ref() * (pose * head.model.landmarks[i]), proj[i]));
     // Exact: the image point where the renderer's texture coordinate equals the photograph's
     // landmark. Among the triangles the rasteriser drew around the projection, the one whose
     // texture-space triangle contains the landmark gives its barycentrics, and the same
@@ -134,8 +132,8 @@ TEST(Synth, TextureLandmarksLandOnTheProjectedSubjectLandmarks) {
     for (std::size_t i = 17; i < 68; ++i) {
       const int cx = static_cast<int>(std::lround(proj[i].x())),
                 cy = static_cast<int>(std::lround(proj[i].y()));
-      const Vec3 lc = r.color_T_ref() * (pose * head.landmarks[i].cast<double>());
-      const Eigen::Vector2f target = b.textureLandmarks[i] * static_cast<float>(kUp) +
+      const Vec3 lc = r.color_T_ref() * (pose * head.model.landmarks[i]);
+      const Eigen::Vector2f target = b.photoLandmarks[i] * static_cast<float>(kUp) +
                                      Eigen::Vector2f::Constant((kUp - 1) * 0.5f);
       // Where the warp folds (lips), the feature can appear in two triangles: the nearer counts.
       bool found = false, visible = true;
@@ -144,12 +142,13 @@ TEST(Synth, TextureLandmarksLandOnTheProjectedSubjectLandmarks) {
         for (int x = cx - 2; x <= cx + 2; ++x) {
           const std::size_t px = static_cast<std::size_t>(y) * K.width + x;
           const std::int32_t id = R.surface()[px];
-          if (id == hs::kNoSurface || hs::surfaceMesh(id) != 0) continue;
+          if (id == kNoSurface || surfaceMesh(id) != 0) continue;
           if (std::abs(x - cx) <= 1 && std::abs(y - cy) <= 1 &&
               std::abs(R.depthMm()[px] - lc.z()) > 3.0)
             visible = false;
-          const hs::Triangle& t = head.triangles[hs::surfaceTriangle(id)];
-          const Eigen::Vector2f a = head.texUv[t[0]], bb = head.texUv[t[1]], c = head.texUv[t[2]];
+          const Triangle& t = head.triangles[surfaceTriangle(id)];
+          const Eigen::Vector2f a = head.photoUv[t[0]], bb = head.photoUv[t[1]],
+                                c = head.photoUv[t[2]];
           const float det = (bb - a).x() * (c - a).y() - (bb - a).y() * (c - a).x();
           if (std::abs(det) < 1e-12f) continue;
           const float b1 = ((target - a).x() * (c - a).y() - (target - a).y() * (c - a).x()) / det;
@@ -216,30 +215,30 @@ TEST(Synth, TextureLandmarksLandOnTheProjectedSubjectLandmarks) {
 }
 
 TEST(Synth, DepthAgreesWithTheMeshWithinTheNoiseModel) {
-  const SubjectBundle& b = subject0();
-  auto rig = hs::makeRig();
+  const Subject& b = subject0();
+  auto rig = makeRig();
   ASSERT_TRUE(rig.ok());
-  const Se3 neutral = hs::neutralPose(700);
-  hs::HeadMotion m;
+  const Se3 neutral = neutralPose(700);
+  HeadMotion m;
   m.yawRad = 0.2;
-  const Se3 pose = hs::applyMotion(neutral, m);
+  const Se3 pose = applyMotion(neutral, m);
   const auto poseAt = [&](double, Se3& h, Se3& t) {
     h = pose;
     t = neutral;
   };
   // Ground truth by ray casting the subject's PHM (the head above the neck).
-  const auto& phm = b.subject.model;
+  const auto& phm = b.model;
   std::vector<Eigen::Vector3f> inDepth(phm.vertices.size());
-  std::vector<phm::Tri> tris(phm.triangles.begin(), phm.triangles.end());
+  std::vector<Triangle> tris(phm.triangles.begin(), phm.triangles.end());
   for (const bool noisy : {false, true}) {
-    hs::SessionOptions o;
+    SessionOptions o;
     o.outDir = "/unused";
     if (!noisy) {
       o.sensor.depthNoiseAMm = o.sensor.depthNoiseBMm = 0;
       o.sensor.depthSkinBiasMm = 0;
       o.sensor.flyingProbability = 0;
     }
-    hs::DeviceRenderer r(*rig, 1, o, b.head);
+    DeviceRenderer r(*rig, 1, o, b);
     r.render(0.0, 7, poseAt);
     const Se3 d_T_head = r.depth_T_ref() * pose;
     for (std::size_t i = 0; i < inDepth.size(); ++i)
@@ -254,7 +253,7 @@ TEST(Synth, DepthAgreesWithTheMeshWithinTheNoiseModel) {
         ASSERT_TRUE(core::unprojectNormalized(K, core::Vec2(x, y), xy));
         const Vec3 dir = Vec3(xy.x(), xy.y(), 1.0).normalized();
         double t = 0;
-        if (!phm::raycast(inDepth, tris, Vec3::Zero(), dir, t)) continue;
+        if (!raycast(inDepth, tris, Vec3::Zero(), dir, t)) continue;
         const double zTrue = t * dir.z();
         if (zTrue > 900) continue;
         res.push_back(z - zTrue);
@@ -294,8 +293,8 @@ TEST(Synth, DetectorFindsTheFaceInAtLeast99PercentOfFrames) {
   ASSERT_TRUE(truth.ok()) << truth.error().message;
   auto rig = core::loadRig(dir + "/rig.json");
   ASSERT_TRUE(rig.ok());
-  auto srig = hs::makeRig();
-  const SubjectBundle& b = subject0();
+  auto srig = makeRig();
+  const Subject& b = subject0();
   hal::jpeg::Decoder dec;
   int considered = 0, found = 0;
   std::vector<double> nme;
@@ -336,7 +335,7 @@ TEST(Synth, DetectorFindsTheFaceInAtLeast99PercentOfFrames) {
       core::Vec2 eyeL = core::Vec2::Zero(), eyeR = core::Vec2::Zero();
       for (std::size_t i = 0; i < 68; ++i) {
         core::Vec2 uv;
-        ASSERT_TRUE(core::project(K, cam_T_ref * (pose * b.head.landmarks[i].cast<double>()), uv));
+        ASSERT_TRUE(core::project(K, cam_T_ref * (pose * b.model.landmarks[i]), uv));
         if (i == 36) eyeL = uv;
         if (i == 45) eyeR = uv;
         sum += std::hypot(f.points[i].x - uv.x(), f.points[i].y - uv.y());
@@ -394,10 +393,10 @@ TEST(Synth, SessionFilesAreCompleteAndConsistent) {
     ASSERT_TRUE(hal::decodeTrigger({ev[i].payload, ev[i].size}, t));
     EXPECT_EQ(t.index, i);
     EXPECT_EQ(ev[i].deviceTimestampUs,
-              hs::kFirstTimestampUs + static_cast<std::int64_t>(expected[i] * 1e6));
+              kFirstTimestampUs + static_cast<std::int64_t>(expected[i] * 1e6));
   }
   // The PHM: landmarks and named points on the subject's surface; 10-20 layout sanity.
-  const auto& model = subject0().subject.model;
+  const auto& model = subject0().model;
   ASSERT_TRUE(phm::savePhm(model, dir + "/subject.phm").ok());
   auto back = phm::loadPhm(dir + "/subject.phm");
   ASSERT_TRUE(back.ok());
@@ -426,15 +425,15 @@ TEST(Synth, SessionFilesAreCompleteAndConsistent) {
 
 TEST(Synth, SameOptionsGiveTheSameBytes) {
   const auto write = [&](const std::string& d, std::uint64_t seed) {
-    hs::SessionOptions o;
+    SessionOptions o;
     o.outDir = d;
-    o.preset = hs::Preset::Facescan;
+    o.preset = Preset::Facescan;
     o.color = core::ColorResolution::R720p;
     o.durationS = 0.3;
     o.seed = seed;
     o.triggerTimesS = {0.1};
-    o.occlusions.push_back({0.1, 0.1, hs::Occlusion::Kind::Hand});
-    ASSERT_TRUE(hs::writeSession(o, subject0().head).ok());
+    o.occlusions.push_back({0.1, 0.1, Occlusion::Kind::Hand});
+    ASSERT_TRUE(writeSession(o, subject0()).ok());
   };
   const std::string a = ::testing::TempDir() + "/nasion-det-a",
                     b = ::testing::TempDir() + "/nasion-det-b",
@@ -456,4 +455,4 @@ TEST(Synth, SameOptionsGiveTheSameBytes) {
 }
 
 }  // namespace
-}  // namespace nasion::synth
+}  // namespace nasion::sim
