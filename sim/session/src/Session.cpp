@@ -26,18 +26,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 using core::splitMix64;
 
-// A fast deterministic stream: xorshift64* seeded through SplitMix64.
-struct Rng {
-  std::uint64_t s;
-  explicit Rng(std::uint64_t seed) noexcept : s(splitMix64(seed) | 1) {}
-  std::uint64_t next() noexcept {
-    s ^= s >> 12;
-    s ^= s << 25;
-    s ^= s >> 27;
-    return s * 0x2545F4914F6CDD1Dull;
-  }
-  double uniform() noexcept { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-};
+// The per-pixel noise streams.
+using Rng = core::XorShift64Star;
 
 // N(0, 1) samples by the inverse CDF at 65536 equally likely quantiles (exact to the table's
 // resolution, identical everywhere), indexed by a random 16-bit number.

@@ -357,7 +357,7 @@ core::Expected<Subject> buildSubject(const TriangleMesh& scanRas, const ScanAnno
                  smoothstep(static_cast<float>(earZ) - 30.0f, static_cast<float>(earZ), p.z()) *
                      smoothstep(lpaY + 10.0f, lpaY - 15.0f, p.y()));
     const float cloth = smoothstep(chinZ - 70.0f, chinZ - 95.0f, p.z());
-    const std::uint64_t h = (static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull) >> 40;
+    const std::uint64_t h = core::fibonacciHash(static_cast<std::uint64_t>(i)) >> 40;
     const float jitter = 1.0f + 0.06f * (static_cast<float>(h & 0xFFFF) / 65535.0f - 0.5f);
     V3 a = look.skinRgb * tone * (1 - hair) + look.hairRgb * hair;
     a = a * (1 - cloth) + shirt * cloth;

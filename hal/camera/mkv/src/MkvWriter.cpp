@@ -86,29 +86,26 @@ class FdIo final : public ebml::IOCallback {
   int m_fd;
 };
 
-// Track and attachment UIDs: random (as k4arecorder), or a SplitMix64 sequence from
-// RecordingSpec::uidSeed for byte-identical files (the synthetic generator).
+// Track and attachment UIDs: a SplitMix64 sequence from RecordingSpec::uidSeed for byte-identical
+// files (the synthetic generator), or from 64 bits of the system's entropy (random UIDs, as
+// k4arecorder writes).
 class UidSource {
  public:
-  explicit UidSource(std::uint64_t seed) : m_state(seed), m_seeded(seed != 0) {}
+  explicit UidSource(std::uint64_t seed) : m_rng{seed != 0 ? seed : entropy()} {}
   std::uint64_t next() {
-    static std::mt19937_64 rng(std::random_device{}());
     std::uint64_t v;
     do {
-      if (m_seeded) {
-        v = core::splitMix64(m_state);
-        m_state += 0x9E3779B97F4A7C15ull;
-      } else {
-        v = rng();
-      }
-      v &= (std::uint64_t{1} << 60) - 1;
+      v = m_rng.next() & ((std::uint64_t{1} << 60) - 1);
     } while (v == 0);
     return v;
   }
 
  private:
-  std::uint64_t m_state;
-  bool m_seeded;
+  static std::uint64_t entropy() {
+    std::random_device rd;
+    return (std::uint64_t{rd()} << 32) ^ rd();
+  }
+  core::SplitMix64 m_rng;
 };
 
 struct Item {
