@@ -3,5 +3,6 @@
 # uses it (toolchain/check-layers.sh).
 add_subdirectory(raster)
 add_subdirectory(scene)
+add_subdirectory(sensor)
 add_subdirectory(subject)
 add_subdirectory(session)

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "nasion/sim/scene/Rig.hpp"  // a retail Kinect's lens model
+
 namespace nasion::sim {
 namespace {
 

@@ -12,6 +12,7 @@
 #include "nasion/hal/camera/TriggerTrack.hpp"
 #include "nasion/hal/camera/jpeg/Jpeg.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#include "nasion/sim/session/Device.hpp"
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"

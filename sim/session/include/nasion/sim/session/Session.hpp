@@ -1,10 +1,6 @@
-// The synthetic Azure Kinect rig and session writer behind `nasion synth`.
-//
-// Scene (sim/README.md): two virtual Azure Kinects mounted coplanar,
-// 355 mm apart horizontally, master = left = S_ref, each with a real device's depth-to-color
-// geometry and lens model (the calibration of a retail unit, embedded in the library) and that
-// calibration attached to its recording; a textured subject (sim/subject) moving along a motion
-// preset in front of a wall; a sensor model for depth and color. Output: one session directory.
+// A synthetic session: every option of `nasion synth`, and the writer of its directory
+// (sim/README.md): the two devices' Azure Kinect recordings, truth.csv, rig.json, session.json,
+// optionally reference.csv, and subject.phm.
 #pragma once
 
 #include <cstdint>
@@ -12,46 +8,15 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
-#include "nasion/hal/camera/Camera.hpp"
-#include "nasion/sim/raster/Raster.hpp"
-#include "nasion/sim/raster/Shade.hpp"
 #include "nasion/sim/scene/Motion.hpp"
-#include "nasion/sim/scene/Rig.hpp"
+#include "nasion/sim/scene/Rig.hpp"  // the devices' timing: truth.csv's timestamps
+#include "nasion/sim/scene/Scene.hpp"
+#include "nasion/sim/sensor/Sensor.hpp"
 #include "nasion/sim/subject/Subject.hpp"
-#include "nasion/tracking/core/Rig.hpp"
+#include "nasion/tracking/core/Calibration.hpp"
+#include "nasion/tracking/core/Expected.hpp"
 
 namespace nasion::sim {
-
-// Every realism parameter, with its default (sources in the README).
-struct SensorOptions {
-  // Depth (time of flight).
-  double depthNoiseAMm = 0.5;  // sigma(z) = a + b (z / 1 m)^2
-  double depthNoiseBMm = 0.5;
-  double depthSkinBiasMm = 2.0;        // systematic offset on skin and hair (subsurface scattering)
-  double depthMaxIncidenceDeg = 80.0;  // invalid beyond this angle between ray and surface normal
-  double flyingJumpMm = 30.0;          // a depth edge: neighbours differing by more than this
-  double flyingProbability = 0.5;      // chance an edge pixel is a mixed (flying) pixel
-  double depthMinMm = 500.0;           // NFOV unbinned operating range
-  double depthMaxMm = 3860.0;
-  // Color.
-  double colorReadNoise = 1.5;   // DN (8-bit), sigma of the signal-independent noise
-  double colorShotNoise = 0.04;  // DN per DN of signal: sigma^2 = read^2 + shot * I
-  double exposure = 1.0;         // gain on the rendered radiance
-  int jpegQuality = 90;
-  double motionBlurMs = 0.0;  // exposure time integrated over (0: off)
-};
-
-struct Occlusion {
-  double startS = 0, durationS = 0;
-  enum class Kind : std::uint8_t { Hand, Operator } kind = Kind::Hand;
-};
-
-struct DropWindow {
-  int device = 1;  // 0 master, 1 subordinate
-  double startS = 0, durationS = 0;
-};
 
 struct SessionOptions {
   std::string outDir;
@@ -87,36 +52,5 @@ struct Progress {
 // (created if missing). Deterministic in (o, subject).
 core::Status writeSession(const SessionOptions& o, const Subject& subject,
                           const std::function<void(const Progress&)>& progress = {});
-
-// The renderer of one device, exposed for tests and the benchmark.
-class DeviceRenderer {
- public:
-  DeviceRenderer(const Rig& rig, int device, const SessionOptions& o, const Subject& subject);
-  ~DeviceRenderer();
-  DeviceRenderer(const DeviceRenderer&) = delete;
-  DeviceRenderer& operator=(const DeviceRenderer&) = delete;
-
-  // The head's and the torso's pose (ref_T_head, ref_T_torso) at session time t (s).
-  using PoseAt = std::function<void(double t, core::Se3& ref_T_head, core::Se3& ref_T_torso)>;
-  // Renders the frame at session time tS (s); noise is seeded by (seed, device, frame); motion
-  // blur samples poseAt around tS. Results stay valid until the next call.
-  void render(double tS, std::int64_t frame, const PoseAt& poseAt);
-  const std::uint8_t* colorRgb() const noexcept;  // width x height x 3
-  const std::uint16_t* depthMm() const noexcept;  // 640 x 576
-  const std::uint16_t* ir() const noexcept;
-  const core::Intrinsics& colorIntrinsics() const noexcept;
-  const core::Intrinsics& depthIntrinsics() const noexcept;
-  // The color camera's G-buffer of the last render (before noise), for tests.
-  const Rasterizer& colorRaster() const noexcept;
-  const Rasterizer& depthRaster() const noexcept;
-  // S_ref -> this device's color camera.
-  const core::Se3& color_T_ref() const noexcept;
-  const core::Se3& depth_T_ref() const noexcept;
-
-  struct Impl;
-
- private:
-  Impl* m_impl;
-};
 
 }  // namespace nasion::sim
