@@ -1,4 +1,4 @@
-# hal/: devices and recordings (camera: live / recorded / synthetic; gpio; usb; clock).
+# hal/: devices and recordings (camera: live / recorded; gpio; usb; clock).
 # May use tracking/core types only.
 find_package(PkgConfig REQUIRED)
 add_subdirectory(camera)

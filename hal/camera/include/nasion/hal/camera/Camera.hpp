@@ -1,4 +1,4 @@
-// Camera-side value types shared by every camera backend (live, recorded, synthetic) and by the
+// Camera-side value types shared by every camera backend (live, recorded) and by the
 // recording writer: device modes, captures, and the counters a source reports.
 #pragma once
 

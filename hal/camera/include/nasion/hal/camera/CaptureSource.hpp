@@ -1,5 +1,6 @@
 // The interface the pipeline reads one device through. Backends: recorded (playback of an Azure
-// Kinect recording), k4a (a live device, when the SDK is present), synthetic (issue 4).
+// Kinect recording, synthetic sessions from sim/ included), k4a (a live device, when the SDK is
+// present).
 #pragma once
 
 #include <cstdint>
