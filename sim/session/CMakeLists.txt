@@ -1,5 +1,5 @@
 # sim/session: one device's render of the scene through the sensor model, and the session writer
-# (Azure Kinect recordings, truth.csv, rig.json, session.json, reference.csv).
+# (Azure Kinect recordings, truth.csv, rig.json, session.json, reference.csv, subject.phm).
 nasion_add_library(sim_session
   SOURCES src/Options.cpp src/Device.cpp src/Reference.cpp src/Session.cpp
   PUBLIC_DEPS nasion::sim_raster nasion::sim_scene nasion::sim_sensor nasion::sim_subject

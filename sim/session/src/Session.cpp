@@ -26,6 +26,7 @@ using core::makeError;
 using core::Se3;
 using Recordings = std::array<std::unique_ptr<hal::mkv::MkvWriter>, 2>;
 
+// session.json: every option the session was made with.
 std::string sessionJson(const SessionOptions& o, const Rig& rig, std::int64_t frames) {
   std::ostringstream s;
   s.precision(10);
