@@ -2,5 +2,4 @@
 # and the only one that starts threads.
 add_subdirectory(session)
 add_subdirectory(pipeline)
-add_subdirectory(synth)
 add_subdirectory(cli)

@@ -5,7 +5,8 @@
 #include <filesystem>
 
 #include "BenchSupport.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 
 namespace nasion::cli {
 
@@ -16,7 +17,7 @@ int benchSynth(long pairs, const std::string& dir) {
     return 1;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  auto subject = synth::makeSubject(synth::defaultAssets(), 0, *det.value());
+  auto subject = sim::makeSubject(sim::defaultAssets(), 0, *det.value());
   if (!subject.ok()) {
     std::fprintf(stderr, "nasion bench synth: %s\n", subject.error().message.c_str());
     return 1;
@@ -27,13 +28,13 @@ int benchSynth(long pairs, const std::string& dir) {
   std::printf("%-8s %8s %10s %12s %14s\n", "color", "pairs", "pairs/s", "ms/pair", "MB/s written");
   for (const auto res : {core::ColorResolution::R720p, core::ColorResolution::R1080p,
                          core::ColorResolution::R2160p}) {
-    hal::synth::SessionOptions o;
+    sim::SessionOptions o;
     o.outDir = dir + "/nasion-bench-synth";
-    o.preset = hal::synth::Preset::Protocol;
+    o.preset = sim::Preset::Protocol;
     o.color = res;
     o.durationS = static_cast<double>(pairs) / 30.0;
     const auto t1 = std::chrono::steady_clock::now();
-    if (auto s = hal::synth::writeSession(o, subject->head); !s.ok()) {
+    if (auto s = sim::writeSession(o, *subject); !s.ok()) {
       std::fprintf(stderr, "nasion bench synth: %s\n", s.error().message.c_str());
       return 1;
     }

@@ -1,5 +1,5 @@
 // nasion synth: synthetic Azure Kinect sessions with ground truth (issue 4;
-// hal/camera/synthetic/README.md). Every realism parameter is an option; --help lists them with
+// sim/README.md). Every realism parameter is an option; --help lists them with
 // units and defaults.
 #include <chrono>
 #include <cstdio>
@@ -10,14 +10,15 @@
 #include <vector>
 
 #include "Commands.hpp"
-#include "nasion/firmware/synth/Subjects.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/phm/Phm.hpp"
 
 namespace nasion::cli {
 
 namespace {
 
-using hal::synth::SessionOptions;
+using sim::SessionOptions;
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -46,22 +47,22 @@ void writePgm(const landmarks::GrayImage& g,
 }
 
 // START_S:DURATION_S[:hand|operator]
-bool parseOcclusion(const std::string& v, hal::synth::Occlusion& oc) {
+bool parseOcclusion(const std::string& v, sim::Occlusion& oc) {
   const auto parts = split(v, ':');
   if (parts.size() != 2 && parts.size() != 3) return false;
   if (!parseNumber(parts[0], oc.startS) || !parseNumber(parts[1], oc.durationS)) return false;
   if (parts.size() == 2) return true;
   if (parts[2] == "hand")
-    oc.kind = hal::synth::Occlusion::Kind::Hand;
+    oc.kind = sim::Occlusion::Kind::Hand;
   else if (parts[2] == "operator")
-    oc.kind = hal::synth::Occlusion::Kind::Operator;
+    oc.kind = sim::Occlusion::Kind::Operator;
   else
     return false;
   return true;
 }
 
 // master|subordinate:START_S:DURATION_S
-bool parseDrop(const std::string& v, hal::synth::DropWindow& dw) {
+bool parseDrop(const std::string& v, sim::DropWindow& dw) {
   const auto parts = split(v, ':');
   if (parts.size() != 3 || (parts[0] != "master" && parts[0] != "subordinate")) return false;
   dw.device = parts[0] == "master" ? 0 : 1;
@@ -97,8 +98,8 @@ constexpr std::pair<const char*, core::ColorResolution> kColors[] = {
 
 struct SynthArgs {
   SessionOptions o;
-  synth::Assets assets = synth::defaultAssets();
-  std::string preset = hal::synth::toString(SessionOptions{}.preset);
+  sim::Assets assets = sim::defaultAssets();
+  std::string preset = sim::toString(SessionOptions{}.preset);
   std::string color;
   std::vector<std::string> occlusions, drops;
   std::string triggers;
@@ -145,7 +146,7 @@ void addSessionOptions(CLI::App& cmd, SynthArgs& a) {
                          ->check(parsedBy(parseTimes, "seconds T1,T2,..."));
 }
 
-void addSensorOptions(CLI::App& cmd, hal::synth::SensorOptions& s) {
+void addSensorOptions(CLI::App& cmd, sim::SensorOptions& s) {
   cmd.add_option("--depth-noise-a-mm", s.depthNoiseAMm,
                  "depth noise sigma(z) = A + B (z/1 m)^2: A in mm")
       ->type_name("A");
@@ -199,7 +200,7 @@ void addReferenceOptions(CLI::App& cmd, SynthArgs& a) {
 // the preset's names are the synthetic world's).
 core::Status resolve(SynthArgs& a) {
   SessionOptions& o = a.o;
-  auto preset = hal::synth::parsePreset(a.preset);
+  auto preset = sim::parsePreset(a.preset);
   if (!preset.ok()) return preset.error();
   o.preset = preset.value();
   for (const auto& [name, res] : kColors) {
@@ -212,7 +213,7 @@ core::Status resolve(SynthArgs& a) {
   } else {
     const double len = o.durationS > 0
                            ? o.durationS
-                           : hal::synth::Trajectory::make(o.preset, o.seed).naturalDurationS();
+                           : sim::Trajectory::make(o.preset, o.seed).naturalDurationS();
     for (double t = 2.0; t < len; t += 2.0) o.triggerTimesS.push_back(t);
   }
   return core::Ok{};
@@ -226,23 +227,23 @@ int fail(const core::Error& e) {
 int runSynth(SynthArgs& a) {
   if (auto r = resolve(a); !r.ok()) return usageError("synth", r.error().message);
   const SessionOptions& o = a.o;
-  if (auto v = hal::synth::validate(o); !v.ok()) return usageError("synth", v.error().message);
+  if (auto v = sim::validate(o); !v.ok()) return usageError("synth", v.error().message);
 
   const auto t0 = std::chrono::steady_clock::now();
   auto det = landmarks::Detector::create(a.assets.landmarkModel);
   if (!det.ok()) return fail(det.error());
-  auto bundle = synth::makeSubject(a.assets, o.subject, *det.value());
+  auto bundle = sim::makeSubject(a.assets, o.subject, *det.value());
   if (!bundle.ok()) return fail(bundle.error());
   if (!a.annotationOut.empty()) {
     auto scan = phm::loadGlb(a.assets.headScan);
     if (scan.ok()) {
-      auto ann = synth::annotateScan(scan.value(), *det.value());
+      auto ann = sim::annotateScan(scan.value(), *det.value());
       if (ann.ok()) writePgm(ann->frontal, ann->scan.landmarkUv, a.annotationOut);
     }
   }
   const auto t1 = std::chrono::steady_clock::now();
   std::int64_t lastShown = -1;
-  const auto progress = [&](const hal::synth::Progress& p) {
+  const auto progress = [&](const sim::Progress& p) {
     if (a.quiet) return;
     const std::int64_t pct = p.frames ? p.frame * 100 / p.frames : 100;
     if (pct == lastShown && p.frame != p.frames) return;
@@ -252,15 +253,15 @@ int runSynth(SynthArgs& a) {
                  static_cast<long long>(pct));
     if (p.frame == p.frames) std::fprintf(stderr, "\n");
   };
-  if (auto s = hal::synth::writeSession(o, bundle->head, progress); !s.ok()) return fail(s.error());
-  if (auto s = phm::savePhm(bundle->subject.model, o.outDir + "/subject.phm"); !s.ok())
+  if (auto s = sim::writeSession(o, *bundle, progress); !s.ok()) return fail(s.error());
+  if (auto s = phm::savePhm(bundle->model, o.outDir + "/subject.phm"); !s.ok())
     return fail(s.error());
   const auto t2 = std::chrono::steady_clock::now();
   if (!a.quiet) {
     std::printf(
         "nasion synth: %s: subject %d, preset %s, %s; subject built in %.2f s, rendered in %.2f "
         "s\n",
-        o.outDir.c_str(), o.subject, hal::synth::toString(o.preset), core::toString(o.color),
+        o.outDir.c_str(), o.subject, sim::toString(o.preset), core::toString(o.color),
         std::chrono::duration<double>(t1 - t0).count(),
         std::chrono::duration<double>(t2 - t1).count());
   }
@@ -277,7 +278,7 @@ Run addSynth(CLI::App& cmd) {
       "(Azure Kinect recordings: MJPEG color, NFOV unbinned depth + IR, 30 fps),\n"
       "truth.csv (ref_T_head per capture, Pose CSV), subject.phm, rig.json, session.json.\n"
       "The same options and seed give byte-identical files. Sources of the defaults:\n"
-      "hal/camera/synthetic/README.md.");
+      "sim/README.md.");
   addSessionOptions(cmd, *a);
   addSensorOptions(cmd, a->o.sensor);
   addReferenceOptions(cmd, *a);

@@ -2,7 +2,7 @@
 // mm, nasion near the origin) as a triangle mesh with normals, a rig of two color and two NFOV
 // depth cameras (355 mm baseline, as the product's), and exact depth renders of the mesh at a
 // pose. Enough for the depth term, the fused solve and the tracker's decisions; the rendered
-// sessions of firmware/synth (outside tracking/) are for the hil tests.
+// sessions of sim/ (outside tracking/) are for the hil tests.
 #pragma once
 
 #include <algorithm>
