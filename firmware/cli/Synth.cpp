@@ -211,9 +211,8 @@ core::Status resolve(SynthArgs& a) {
   if (a.triggersOption->count() > 0) {
     parseTimes(a.triggers, o.triggerTimesS);
   } else {
-    const double len = o.durationS > 0
-                           ? o.durationS
-                           : sim::Trajectory::make(o.preset, o.seed).naturalDurationS();
+    const double len =
+        o.durationS > 0 ? o.durationS : sim::Trajectory::make(o.preset, o.seed).naturalDurationS();
     for (double t = 2.0; t < len; t += 2.0) o.triggerTimesS.push_back(t);
   }
   return core::Ok{};

@@ -1,7 +1,7 @@
 // The interface the pipeline reads one device through. Backends: recorded (playback of an Azure
-// Kinect recording, a clinic's or a synthetic session from sim/) and k4a (a live device, when the SDK is
-// present). The synthetic world writes recordings rather than serving captures, so that what the
-// tests replay goes through the same reader as a clinic's files.
+// Kinect recording, a clinic's or a synthetic session from sim/) and k4a (a live device, when the
+// SDK is present). The synthetic world writes recordings rather than serving captures, so that what
+// the tests replay goes through the same reader as a clinic's files.
 #pragma once
 
 #include <cstdint>
