@@ -16,13 +16,15 @@ inline constexpr BoardSpec kGenericX86_64{
     .interlockLine = "ADBUS5",
     .ledLine = "ADBUS6",
     .syncLine = "ADBUS7",
+    .heartbeatLine = "",  // choose a free ADBUS/ACBUS pin for the watchdog relay (board/README.md)
     .threads = {{{ThreadId::CaptureMaster, 0, 40},
                  {ThreadId::CaptureSubordinate, 1, 40},
                  {ThreadId::Track, 2, 30},
                  {ThreadId::Publish, 3, 20},
                  {ThreadId::Gpio, 3, 50},
                  {ThreadId::SyncOut, 3, 45},
-                 {ThreadId::Usb, -1, 0}}},
+                 {ThreadId::Usb, -1, 0},
+                 {ThreadId::PulseIo, -1, 0}}},
     .ddsProfile = "generic-x86-64/cyclonedds.xml",
     .notes =
         "Sync out needs a 5 V level shifter (the FT232H drives 3.3 V) to meet the Kinect's Sync "

@@ -16,13 +16,15 @@ inline constexpr BoardSpec kJetsonOrinNano{
     .interlockLine = "PQ.06",
     .ledLine = "PN.01",
     .syncLine = "PAC.06",
+    .heartbeatLine = "",  // choose a free header pin for the watchdog relay (board/README.md)
     .threads = {{{ThreadId::CaptureMaster, 1, 40},
                  {ThreadId::CaptureSubordinate, 2, 40},
                  {ThreadId::Track, 3, 30},
                  {ThreadId::Publish, 4, 20},
                  {ThreadId::Gpio, 5, 50},
                  {ThreadId::SyncOut, 5, 45},
-                 {ThreadId::Usb, 0, 0}}},
+                 {ThreadId::Usb, 0, 0},
+                 {ThreadId::PulseIo, 0, 0}}},
     .ddsProfile = "jetson-orin-nano/cyclonedds.xml",
     .notes =
         "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "

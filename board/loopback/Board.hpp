@@ -16,6 +16,7 @@ inline constexpr BoardSpec kLoopback{
     .interlockLine = "INTERLOCK",
     .ledLine = "LED",
     .syncLine = "",
+    .heartbeatLine = "HEARTBEAT",
     // Firmware's default priorities (SCHED_FIFO where permitted), no pinning: the tracker keeps
     // its latency when the development machine is busy.
     .threads = {{{ThreadId::CaptureMaster, -1, 40},
@@ -24,7 +25,8 @@ inline constexpr BoardSpec kLoopback{
                  {ThreadId::Publish, -1, 20},
                  {ThreadId::Gpio, -1, 50},
                  {ThreadId::SyncOut, -1, 45},
-                 {ThreadId::Usb, -1, 0}}},
+                 {ThreadId::Usb, -1, 0},
+                 {ThreadId::PulseIo, -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",
 };

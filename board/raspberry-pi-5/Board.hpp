@@ -15,13 +15,15 @@ inline constexpr BoardSpec kRaspberryPi5{
     .interlockLine = "GPIO27",  // header pin 13, to the stimulator's enable input
     .ledLine = "GPIO22",        // header pin 15
     .syncLine = "GPIO23",       // header pin 16, to the master Kinect's Sync In
+    .heartbeatLine = "GPIO24",  // header pin 18, to the interlock's watchdog relay
     .threads = {{{ThreadId::CaptureMaster, 1, 40},
                  {ThreadId::CaptureSubordinate, 1, 40},
                  {ThreadId::Track, 2, 30},
                  {ThreadId::Publish, 3, 20},
                  {ThreadId::Gpio, 3, 50},
                  {ThreadId::SyncOut, 3, 45},
-                 {ThreadId::Usb, 0, 0}}},
+                 {ThreadId::Usb, 0, 0},
+                 {ThreadId::PulseIo, 0, 0}}},
     .ddsProfile = "raspberry-pi-5/cyclonedds.xml",
     .notes =
         "GPIO is 3.3 V: the Kinect's Sync In needs a 5 V level shifter; the trigger input an "

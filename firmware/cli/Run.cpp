@@ -2,22 +2,19 @@
 // appliance (firmware/pipeline/Appliance.hpp). Options given on the command line override the
 // configuration file's. SIGTERM and SIGINT stop it cleanly with the interlock low.
 #include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "Commands.hpp"
 #include "nasion/firmware/Appliance.hpp"
+#include "nasion/firmware/FailSafe.hpp"
 
 namespace nasion::cli {
 
 namespace {
 
 std::atomic<bool> g_stop{false};
-void onSignal(int) {
-  g_stop.store(true);
-}
 
 struct RunArgs {
   std::string configPath, replay, posesOut, ddsConfig, pulseLog;
@@ -48,8 +45,9 @@ int runAppliance(const RunArgs& a) {
   if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
   if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
 
-  std::signal(SIGTERM, onSignal);
-  std::signal(SIGINT, onSignal);
+  // SIGTERM, SIGINT, SIGHUP: interlock low from the handler, then an orderly end; a crash
+  // (SIGSEGV, SIGBUS, SIGABRT, ...): interlock low, then the default action.
+  firmware::failsafe::installHandlers(&g_stop);
   firmware::ApplianceHooks hooks;
   hooks.stop = &g_stop;
   auto r = firmware::runAppliance(cfg, hooks);

@@ -3,14 +3,17 @@
 #include "nasion/firmware/Appliance.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <thread>
 #include <vector>
 
+#include "nasion/firmware/FailSafe.hpp"
 #include "nasion/firmware/Topology.hpp"
 #include "nasion/hal/camera/OpenSource.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -59,9 +62,12 @@ struct Parts {
   hal::gpio::Backend* gpio = nullptr;
   std::unique_ptr<hal::gpio::InputLine> trigger;
   std::unique_ptr<hal::gpio::OutputLine> interlock, led;
+  std::unique_ptr<hal::gpio::OutputLine> heartbeat;  // where the board has the relay's line
   hal::gpio::EdgeSink* replayedTriggers = nullptr;
   std::unique_ptr<hal::gpio::PulseLog> pulseLog;
+  std::unique_ptr<PulseQueue> pulses = std::make_unique<PulseQueue>();
   std::unique_ptr<TriggerStage> triggers;
+  std::string sessionId;
   std::unique_ptr<hal::usb::KinectMonitor> usb;  // live only
   std::unique_ptr<hal::gpio::OutputLine> sync;   // live only, where the board has a sync line
   std::FILE* csv = nullptr;
@@ -128,10 +134,13 @@ core::Status openGpio(const ApplianceConfig& cfg, hal::gpio::Backend* given, Par
   const std::string trig = orDefault(cfg.gpio.triggerLine, b.triggerLine);
   const std::string il = orDefault(cfg.gpio.interlockLine, b.interlockLine);
   const std::string led = orDefault(cfg.gpio.ledLine, b.ledLine);
+  const std::string beat(b.heartbeatLine);
   p.gpio = given;
   if (p.gpio == nullptr) {
+    std::vector<std::string> simLines{trig, il, led};
+    if (!beat.empty()) simLines.push_back(beat);
     auto o = hal::gpio::openBackend(backendKind(cfg.gpio.backend),
-                                    orDefault(cfg.gpio.chip, b.gpioChip), {trig, il, led});
+                                    orDefault(cfg.gpio.chip, b.gpioChip), simLines);
     if (!o.ok()) return o.error();
     p.ownedGpio = std::move(o.value());
     p.gpio = p.ownedGpio.get();
@@ -145,18 +154,46 @@ core::Status openGpio(const ApplianceConfig& cfg, hal::gpio::Backend* given, Par
   auto l = p.gpio->requestOutput(led);
   if (!l.ok()) return l.error();
   p.led = std::move(l.value());
+  if (!beat.empty()) {
+    auto h = p.gpio->requestOutput(beat);
+    if (!h.ok()) return h.error();
+    p.heartbeat = std::move(h.value());
+  }
   if (!cfg.input.replayDir.empty()) p.replayedTriggers = p.gpio->edgeSink(trig);
   return core::Ok{};
 }
 
+// The session a run's pulse log belongs to: the configured one, or the start time (UTC).
+std::string sessionIdOf(const ApplianceConfig& cfg) {
+  if (!cfg.sessionId.empty()) return cfg.sessionId;
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char b[40];
+  std::strftime(b, sizeof b, "%Y%m%dT%H%M%SZ", &tm);
+  return std::string(b) + "-" + std::to_string(::getpid());
+}
+
+core::Status openPulseLog(const ApplianceConfig& cfg, Parts& p) {
+  p.sessionId = sessionIdOf(cfg);
+  if (cfg.gpio.pulseLog.empty()) return core::Ok{};
+  std::string path = cfg.gpio.pulseLog;
+  for (std::size_t at; (at = path.find("{session}")) != std::string::npos;)
+    path.replace(at, 9, p.sessionId);
+  hal::gpio::PulseLogHeader h;
+  h.sessionId = p.sessionId;
+  h.boxSerial = p.sources[0]->info().device.serial;
+  h.software = std::string("nasion ") + NASION_VERSION;
+  h.configHash = cfg.configHash;
+  auto l = hal::gpio::PulseLog::open(path, h);
+  if (!l.ok()) return core::makeError("gpio.pulse_log: " + l.error().message);
+  p.pulseLog = std::move(l.value());
+  return core::Ok{};
+}
+
 core::Status openOutputs(const ApplianceConfig& cfg, Parts& p) {
-  if (!cfg.gpio.pulseLog.empty()) {
-    auto l = hal::gpio::PulseLog::open(cfg.gpio.pulseLog);
-    if (!l.ok()) return l.error();
-    p.pulseLog = std::move(l.value());
-  }
-  p.triggers = std::make_unique<TriggerStage>(cfg.gpio.trigger, p.framePeriodUs(),
-                                              p.publisher.get(), p.pulseLog.get());
+  if (core::Status s = openPulseLog(cfg, p); !s.ok()) return s;
+  p.triggers = std::make_unique<TriggerStage>(cfg.gpio.trigger, p.framePeriodUs(), p.pulses.get());
   if (!cfg.posesCsv.empty()) {
     p.csv = std::fopen(cfg.posesCsv.c_str(), "w");
     if (p.csv == nullptr) return core::makeError(cfg.posesCsv + ": cannot create");
@@ -184,6 +221,7 @@ core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, State
   if (core::Status s = validate(cfg); !s.ok()) return s;
   p.board = board::findBoard(cfg.board);
   if (core::Status s = openSources(cfg, p); !s.ok()) return s;
+  sm.setTiming(static_cast<double>(p.framePeriodUs()) * 1e-6, cfg.stallS);
   sm.devicesFound();
   if (core::Status s = openTracker(cfg, p); !s.ok()) return s;
   if (core::Status s = openPublisher(cfg, p); !s.ok()) return s;
@@ -204,7 +242,9 @@ TopologyParts topologyParts(const ApplianceConfig& cfg, Parts& p, StateMachine& 
   t.states = &sm;
   t.publisher = p.publisher.get();
   t.triggers = p.triggers.get();
-  t.lines = {p.trigger.get(), p.interlock.get(), p.led.get()};
+  t.pulses = p.pulses.get();
+  t.pulseLog = p.pulseLog.get();
+  t.lines = {p.trigger.get(), p.interlock.get(), p.led.get(), p.heartbeat.get()};
   t.syncLine = p.sync.get();
   t.syncTrain.periodNs = 1'000'000'000 / p.sources[0]->info().config.fps;
   t.usb = p.usb.get();
@@ -226,7 +266,9 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   t.pose = {cfg.tracker.method, hooks.stallTrackAfter};
   t.publish = {cfg.liveView, p.csv};
   t.gpio.interlock = cfg.gpio.interlock;
-  t.gpio.interlock.framePeriodNs = p.framePeriodUs() * 1500;  // 1.5 periods: jitter is no loss
+  // A pose holds the line high until its capture is 1.5 frame periods (jitter is no loss) plus
+  // the p99 latency budget old (ARCHITECTURE.md 9).
+  t.gpio.interlock.maxPoseAgeNs = p.framePeriodUs() * 1500 + 25'000'000;
   t.gpio.targetCheck = cfg.gpio.targetCheck;
   t.gpio.holdNs = p.framePeriodUs() * 1000 + 100'000'000;  // a frame period + the worst latency
   t.stallNs = static_cast<std::int64_t>(cfg.stallS * 1e9);
@@ -234,30 +276,48 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   return t;
 }
 
-// The main thread while the stages run: the watchdog, and the orderly end.
+// What ends a run as a FAULT (exit 3, interlock low; systemd restarts the service): a stalled
+// stage, a fault the gpio stage latched (a storming trigger, a pulse log that fails), or the
+// state machine's own FAULT (no frames at all). Returns the reason, or nullptr.
+const char* faultOf(Topology& top, StateMachine& sm, const char* stalled) {
+  if (stalled != nullptr) return stalled;
+  const char* g = top.gpio.faultReason();
+  if (g != nullptr && g != GpioStage::kSignalled) return g;
+  if (sm.state() == PipelineState::Fault) return sm.reason();
+  return nullptr;
+}
+
+void onFault(Topology& top, StateMachine& sm, hal::gpio::OutputLine* interlock, const char* why,
+             const char* stalled, ApplianceReport& report) {
+  top.gpio.fault(why);
+  sm.requestFault(why);
+  report.faultReason = why;
+  report.exitCode = 3;
+  if (stalled == Topology::kGpioStalled && interlock) (void)interlock->set(false);
+  std::fprintf(stderr, "\nnasion run: FAULT: %s; interlock low\n", why);
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the gpio thread acts first
+  top.requestStop();
+}
+
+// The main thread while the stages run: the watchdog (and systemd's, fed only while every stage
+// beats), faults, and the orderly end.
 void supervise(Topology& top, StateMachine& sm, hal::gpio::OutputLine* interlock,
                std::atomic<bool>& stop, ApplianceReport& report) {
   while (!top.gpio.done()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (stop.load()) top.requestStop();
+    const std::int64_t now = monotonicNs();
+    const char* stalled = top.watchdog.check(now);
+    if (stalled == nullptr) top.watchdog.notifyAlive(now);
     if (report.exitCode == 0) {
-      if (const char* stalled = top.watchdog.check(monotonicNs())) {
-        top.gpio.fault();
-        sm.fault(stalled);
-        report.faultReason = stalled;
-        report.exitCode = 3;
-        if (stalled == Topology::kGpioStalled && interlock) (void)interlock->set(false);
-        std::fprintf(stderr, "\nnasion run: FAULT: %s; interlock low\n", stalled);
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the gpio thread acts first
-        top.requestStop();
-      }
+      if (const char* why = faultOf(top, sm, stalled)) onFault(top, sm, interlock, why, stalled, report);
     }
     if (top.stopRequested() && (top.pose.done() || report.exitCode != 0)) {
-      // Stopping: the publish and gpio threads drain what is queued, then end.
-      const std::int64_t deadline = monotonicNs() + 1'000'000'000;
-      while (!top.gpio.done() && monotonicNs() < deadline)
+      // Stopping: the publish, gpio and pulse I/O threads drain what is queued, then end.
+      const std::int64_t deadline = monotonicNs() + 1'500'000'000;
+      while (!top.pulseIo.done() && monotonicNs() < deadline)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      if (!top.gpio.done()) {
+      if (!top.pulseIo.done()) {
         // A stage that does not stop cannot be joined: fail safe and let systemd restart us.
         if (interlock) (void)interlock->set(false);
         std::fprintf(stderr, "nasion run: a stage did not stop; exiting with the interlock low\n");
@@ -292,9 +352,12 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   r.masterAlone = top.pairing.counters().masterAlone;
   r.decodeErrors = p.track->decodeErrors();
   r.transitions = sm.transitions();
-  r.pulses = p.triggers->counters().pulses;
-  r.pulsesInvalid = p.triggers->counters().invalidPoses;
-  r.pulseLogFailures = p.triggers->counters().logFailures;
+  const TriggerStageCounters tc = p.triggers->counters();
+  r.pulses = tc.pulses;
+  r.pulsesInvalid = tc.invalidPoses;
+  r.pulsesLost = tc.pulsesLost;
+  r.stormEdges = tc.stormEdges;
+  r.pulseLogFailures = top.pulseIo.counters().logFailures;
   const GpioStageCounters gc = top.gpio.counters();
   r.interlockRises = gc.interlockRises;
   r.interlockHighS = gc.interlockHighS;
@@ -319,21 +382,30 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   StateMachine sm(cfg.state);
   Parts parts;
   if (core::Status s = boot(cfg, hooks, sm, parts); !s.ok()) return s.error();
+  // From here a crash or a stop signal drives the interlock low from the signal handler.
+  failsafe::arm(parts.interlock.get(), parts.heartbeat.get());
+  struct Disarm {
+    ~Disarm() { failsafe::disarm(); }
+  } disarm;
 
   const std::int64_t startNs = monotonicNs();
   const double cpu0 = cpuSeconds();
   ApplianceReport report;
-  Topology top(topologyParts(cfg, parts, sm), topologyConfig(cfg, hooks, parts), startNs);
-  top.start();
+  // On the heap: the queues hold the pulse records of a stalled disk (about a megabyte).
+  auto top =
+      std::make_unique<Topology>(topologyParts(cfg, parts, sm), topologyConfig(cfg, hooks, parts),
+                                 startNs);
+  top->start();
   sdNotify("READY=1");
-  supervise(top, sm, parts.interlock.get(), stop, report);
-  top.requestStop();
-  top.join();
+  supervise(*top, sm, parts.interlock.get(), stop, report);
+  top->requestStop();
+  top->join();
+  (void)sm.applyRequests();  // a FAULT asked for while the track thread could not take it
   stop.store(true);
 
   report.wallS = static_cast<double>(monotonicNs() - startNs) * 1e-9;
   report.cpuCores = (cpuSeconds() - cpu0) / std::max(1e-9, report.wallS);
-  fillReport(cfg, parts, top, sm, report);
+  fillReport(cfg, parts, *top, sm, report);
   return report;
 }
 
@@ -348,15 +420,17 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       "tracked %.1f/%.1f ms\n"
       "nasion run: drops: capture %llu/%llu, skipped pairs %llu while tracking (%llu while "
       "acquiring), master alone %llu, publish %llu; corrupt blocks %llu/%llu, decode errors %llu\n"
-      "nasion run: %llu TMS pulses (%llu without a valid pose); interlock high %.1f s, %llu "
-      "rises, %s at exit; final state %s%s%s\n",
+      "nasion run: %llu TMS pulses (%llu without a valid pose, %llu lost, %llu pulse-log "
+      "failures, %llu storm edges); interlock high %.1f s, %llu rises, %s at exit; final state "
+      "%s%s%s\n",
       cfg.input.replayDir.c_str(), r.poses, r.wallS, static_cast<double>(r.poses) / r.wallS,
       r.poses ? 100.0 * static_cast<double>(r.valid) / static_cast<double>(r.poses) : 0.0,
       r.latencyP50Ms, r.latencyP99Ms, r.latencyMaxMs, r.cpuCores, r.stageP50Ms[0], r.stageP99Ms[0],
       r.stageP50Ms[1], r.stageP99Ms[1], r.stageP50Ms[2], r.stageP99Ms[2], u(r.captureDrops[0]),
       u(r.captureDrops[1]), u(r.skippedTracking), u(r.skippedAcquiring), u(r.masterAlone),
       u(r.publishDrops), u(r.corruptBlocks[0]), u(r.corruptBlocks[1]), u(r.decodeErrors),
-      u(r.pulses), u(r.pulsesInvalid), r.interlockHighS, u(r.interlockRises),
+      u(r.pulses), u(r.pulsesInvalid), u(r.pulsesLost), u(r.pulseLogFailures), u(r.stormEdges),
+      r.interlockHighS, u(r.interlockRises),
       r.interlockLowAtExit ? "low" : "HIGH", comms::toString(r.finalState),
       r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));

@@ -260,8 +260,12 @@ const Key kKeys[] = {
     text<&A::gpio, &G::ledLine>("gpio.led.line", "a line name", "the board's",
                                 "the status LED output"),
     text<&A::gpio, &G::pulseLog>("gpio.pulse_log", "a file", "—",
-                                 "CSV of every pulse and its pose, flushed per pulse "
-                                 "(`hal/gpio/PulsePose.hpp`)"),
+                                 "the pulse log: each pulse's raw edge at once, then its pose, "
+                                 "on disk before the next (`hal/gpio/PulsePose.hpp`); "
+                                 "`{session}` in the name is replaced by the session id"),
+    text<&A::sessionId>("session.id", "text", "the start time, UTC",
+                        "the session the pulse log belongs to; a log of another session is "
+                        "never appended to"),
     text<&A::posesCsv>("output.poses_csv", "a file", "—",
                        "every published pose (Pose CSV + `state`, `latency_ms`)"),
     flag<&A::liveView>("output.live_view", "the one-line terminal view"),
@@ -438,9 +442,21 @@ Columns columns(const PointKey& k, ApplianceConfig& d) {
 
 }  // namespace
 
+std::string fnv1a64(std::string_view text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const char ch : text) {
+    h ^= static_cast<unsigned char>(ch);
+    h *= 1099511628211ull;
+  }
+  char b[32];
+  std::snprintf(b, sizeof b, "fnv1a64:%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
 ApplianceConfig replayDefaults(const std::string& dir) {
   ApplianceConfig c;
   c.source = "defaults";
+  c.configHash = fnv1a64("replay defaults: " + dir);
   c.input.replayDir = dir;
   c.gpio.backend = GpioBackendKind::Sim;
   c.gpio.targetCheck = TargetCheck::OnTracking;
@@ -456,6 +472,7 @@ core::Expected<ApplianceConfig> parseConfig(std::string_view yaml, const std::st
   }
   ApplianceConfig c;
   c.source = name;
+  c.configHash = fnv1a64(yaml);
   const Reader r(name);
   try {
     const YAML::Node root = YAML::Load(std::string(yaml));

@@ -2,6 +2,8 @@
 
 #include <poll.h>
 
+#include "nasion/firmware/FailSafe.hpp"
+
 #include <chrono>
 #include <thread>
 
@@ -22,12 +24,24 @@ hal::gpio::LedState ledFor(PipelineState s) noexcept {
 }
 
 GpioStage::GpioStage(GpioQueue& in, TriggerStage& triggers, const GpioLines& lines,
-                     const GpioStageConfig& config)
+                     const GpioStageConfig& config, const PulseIoStage* io)
     : m_in(in),
       m_triggers(triggers),
       m_lines(lines),
       m_config(config),
-      m_interlock(config.interlock) {}
+      m_interlock(config.interlock),
+      m_io(io) {}
+
+void GpioStage::fault(const char* reason) noexcept {
+  const char* none = nullptr;
+  (void)m_faultReason.compare_exchange_strong(none, reason);
+}
+
+void GpioStage::checkFaults() noexcept {
+  if (const char* r = m_triggers.fault()) fault(r);
+  if (m_io != nullptr && m_io->failed()) fault("the pulse log cannot be written");
+  if (failsafe::tripped()) fault(kSignalled);
+}
 
 void GpioStage::run(const std::atomic<bool>& producerDone) noexcept {
   m_lastNs = monotonicNs();
@@ -46,12 +60,12 @@ void GpioStage::run(const std::atomic<bool>& producerDone) noexcept {
   m_heartbeat.finish();
 }
 
-void GpioStage::takePoses(std::int64_t nowNs) noexcept {
+void GpioStage::takePoses() noexcept {
   GpioPose g;
   while (m_in.pop(g)) {
-    m_clock.add(g.deviceUs, g.hostNs);
+    if (!g.statusOnly) m_clock.add(g.deviceUs, g.hostNs);
     m_history.add(g.deviceUs, g.pose, g.valid);
-    m_interlock.onPose(nowNs, g.pose, g.valid);
+    m_interlock.onPose(g.captureNs, g.pose, g.valid);
     m_state = g.state;
     if (m_state == PipelineState::Lost || m_state == PipelineState::Acquire) m_checked = false;
     if (m_config.targetCheck == TargetCheck::OnTracking && !m_checked && g.valid &&
@@ -70,16 +84,28 @@ void GpioStage::drive(std::int64_t nowNs) noexcept {
     if (!before && m_lines.interlock->level()) m_rises.fetch_add(1);
   }
   if (m_lines.led) (void)m_lines.led->set(hal::gpio::ledLevel(ledFor(m_state), nowNs));
+  if (m_lines.heartbeat) {
+    // Stops on a fault: the relay drops the interlock in hardware as well.
+    if (faultReason() != nullptr) {
+      if (m_heartbeatLevel) (void)m_lines.heartbeat->set(false);
+      m_heartbeatLevel = false;
+    } else if (nowNs - m_lastToggleNs >= m_config.heartbeatHalfPeriodNs) {
+      m_heartbeatLevel = !m_heartbeatLevel;
+      (void)m_lines.heartbeat->set(m_heartbeatLevel);
+      m_lastToggleNs = nowNs;
+    }
+  }
   m_lastNs = nowNs;
 }
 
 void GpioStage::step(std::int64_t nowNs) noexcept {
-  takePoses(nowNs);
-  if (m_fault.load()) {
+  takePoses();
+  if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);
+  checkFaults();
+  if (faultReason() != nullptr) {
     m_interlock.fault();
     m_state = PipelineState::Fault;
   }
-  if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);
   drive(nowNs);
 }
 
@@ -89,6 +115,7 @@ void GpioStage::finish() noexcept {
   m_triggers.flush(m_clock, m_history);
   if (m_lines.interlock) (void)m_lines.interlock->set(false);
   if (m_lines.led) (void)m_lines.led->set(false);
+  if (m_lines.heartbeat) (void)m_lines.heartbeat->set(false);
 }
 
 GpioStageCounters GpioStage::counters() const noexcept {

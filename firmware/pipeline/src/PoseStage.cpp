@@ -48,12 +48,15 @@ void PoseStage::run(const std::atomic<bool>& stop) noexcept {
   hal::CapturePair work;
   while (!stop.load()) {
     if (m_config.stallAfter == 0 || m_seq < m_config.stallAfter) m_heartbeat.beat();
-    const PairingOutcome o = m_pairing.next(work, monotonicNs());
+    const std::int64_t now = monotonicNs();
+    if (m_states.applyRequests()) emitStatus(now);
+    const PairingOutcome o = m_pairing.next(work, now);
     countSkips();
     if (o == PairingOutcome::Ended) break;
     if (o == PairingOutcome::Work) {
       process(work);
     } else {
+      if (m_states.onIdle(now)) emitStatus(now);
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   }
@@ -65,6 +68,22 @@ void PoseStage::countSkips() noexcept {
   if (skips == m_skipsSeen) return;
   (m_detected ? m_skippedAcq : m_skippedTrk).fetch_add(skips - m_skipsSeen);
   m_skipsSeen = skips;
+}
+
+void PoseStage::emitStatus(std::int64_t nowNs) noexcept {
+  PoseOut p;
+  p.statusOnly = true;
+  p.transition = true;
+  p.pose.deviceTimeUs =
+      m_lastFrameNs == 0 ? 0 : m_lastDeviceUs + (nowNs - m_lastFrameNs) / 1000;  // estimated
+  p.pose.hostMonotonicNs = nowNs;
+  p.pose.valid = false;
+  p.pose.status = statusFor(m_states.state(), 0);
+  p.pose.method = methodFor(m_config.method);
+  p.captureNs = nowNs;
+  p.state = m_states.state();
+  p.reason = m_states.reason();
+  if (!m_out.tryPush(p)) m_publishDrops.fetch_add(1);
 }
 
 void PoseStage::process(hal::CapturePair& work) noexcept {
@@ -80,11 +99,14 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
                        static_cast<double>(monotonicNs() - pairNs) * 1e-6);
   m_detected = r.outcome == track::Outcome::Acquired || r.outcome == track::Outcome::NoFace;
   PoseOut p;
-  p.transition = m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded});
+  p.transition = m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, pairNs});
+  m_lastDeviceUs = m.capture.deviceTimestampUs;
+  m_lastFrameNs = pairNs;
   p.pose.captureSequence = m_seq++;
   p.pose.deviceTimeUs = m.capture.deviceTimestampUs;
   p.pose.hostMonotonicNs = m.capture.hostTimestampNs;
-  p.pose.valid = r.valid;
+  // In FAULT nothing is vouched for: the pose may be right, but it is published as not valid.
+  p.pose.valid = r.valid && m_states.state() != PipelineState::Fault;
   p.pose.status = statusFor(m_states.state(), r.degraded);
   p.pose.method = methodFor(m_config.method);
   p.pose.ref_T_head = r.ref_T_head;

@@ -1,34 +1,16 @@
 #include "nasion/firmware/PublishStage.hpp"
 
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cstring>
 #include <thread>
 
 #include "nasion/firmware/CaptureStage.hpp"
-#include "nasion/firmware/TriggerStage.hpp"
+#include "nasion/firmware/PulseIoStage.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 
 namespace nasion::firmware {
-
-void sdNotify(const char* message) noexcept {
-  const char* path = std::getenv("NOTIFY_SOCKET");
-  if (path == nullptr || path[0] == '\0') return;
-  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return;
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, path, sizeof addr.sun_path - 1);
-  if (addr.sun_path[0] == '@') addr.sun_path[0] = '\0';  // abstract namespace
-  (void)::sendto(fd, message, std::strlen(message), 0, reinterpret_cast<sockaddr*>(&addr),
-                 sizeof addr);
-  ::close(fd);
-}
 
 void PublishStage::run(const std::atomic<bool>& producerDone) noexcept {
   PoseOut p;
@@ -44,7 +26,21 @@ void PublishStage::run(const std::atomic<bool>& producerDone) noexcept {
   m_heartbeat.finish();
 }
 
+void PublishStage::publishStatus(PoseOut& p) noexcept {
+  // No image behind it: no HeadPose, no CSV row, no statistics; the interlock hears "not valid".
+  GpioPose g{p.pose.deviceTimeUs, p.captureNs, p.captureNs, p.pose.ref_T_head, false, p.state,
+             true};
+  (void)m_gpio.tryPush(g);
+  sendStatus(p);
+  std::fprintf(stderr, "%s[state] %s%s%s\n", m_config.liveView ? "\n" : "",
+               comms::toString(p.state), p.reason[0] ? ": " : "", p.reason);
+}
+
 void PublishStage::publish(PoseOut& p) noexcept {
+  if (p.statusOnly) {
+    publishStatus(p);
+    return;
+  }
   p.pose.latencyMs = static_cast<float>(monotonicNs() - p.captureNs) * 1e-6f;
   (void)m_publisher.publish(p.pose);
   const std::int64_t now = monotonicNs();
@@ -53,7 +49,10 @@ void PublishStage::publish(PoseOut& p) noexcept {
       m_stats.recordPublished(lat, {p.pose.deviceTimeUs, p.pose.valid, p.pose.ref_T_head, {}});
   GpioPose g{p.pose.deviceTimeUs,
              m_clock.hostNs(p.pose.deviceTimeUs, p.pose.deviceTimeUs, p.pose.hostMonotonicNs),
-             p.pose.ref_T_head, p.pose.valid, p.state};
+             p.pose.hostMonotonicNs,
+             p.pose.ref_T_head,
+             p.pose.valid,
+             p.state};
   (void)m_gpio.tryPush(g);
   if (m_onPose) m_onPose(p.pose, p.state);
   if (p.transition) {
@@ -62,10 +61,6 @@ void PublishStage::publish(PoseOut& p) noexcept {
                  comms::toString(p.state), p.reason[0] ? ": " : "", p.reason);
   }
   writeCsv(p, lat);
-  if (now - m_lastWatchdogNs > 1'000'000'000) {
-    sdNotify("WATCHDOG=1");
-    m_lastWatchdogNs = now;
-  }
   showLive(p, lat, n, now);
 }
 
@@ -75,7 +70,7 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
   s.state = p.state;
   comms::setText(s.reason, p.reason);
   s.posesPublished = m_stats.poses();
-  s.triggersPublished = m_status.triggers ? m_status.triggers->counters().published : 0;
+  s.triggersPublished = m_status.pulses ? m_status.pulses->counters().published : 0;
   for (int d = 0; d < 2; ++d) {
     const hal::CaptureSource* src = m_status.sources[d];
     if (src == nullptr) continue;

@@ -3,37 +3,76 @@
 namespace nasion::firmware {
 
 bool StateMachine::moveTo(PipelineState s) noexcept {
-  if (s == m_state) return false;
-  m_state = s;
+  if (s == state()) return false;
+  m_state.store(s);
   ++m_transitions;
   return true;
 }
 
 bool StateMachine::fault(const char* reason) noexcept {
+  if (state() == PipelineState::Fault) return false;  // the first reason stands
   m_reason = reason;
   return moveTo(PipelineState::Fault);
 }
 
+void StateMachine::requestFault(const char* reason) noexcept {
+  const char* none = nullptr;
+  (void)m_requested.compare_exchange_strong(none, reason);
+}
+
+bool StateMachine::applyRequests() noexcept {
+  const char* r = m_requested.load();
+  return r != nullptr && fault(r);
+}
+
 bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
-  if (m_state == PipelineState::Fault || m_state == PipelineState::Boot ||
-      m_state == PipelineState::Discover)
+  const PipelineState s = state();
+  if (s == PipelineState::Fault || s == PipelineState::Boot || s == PipelineState::Discover)
     return false;
+  if (f.hostNs != 0) m_lastFrameNs = f.hostNs;
   if (f.valid) {
     m_haveGood = true;
     m_lastGoodUs = f.tUs;
+    m_lastGoodNs = f.hostNs;
     m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
     return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking);
   }
-  const bool wasTracking = m_state == PipelineState::Tracking ||
-                           m_state == PipelineState::Degraded || m_state == PipelineState::Coasting;
+  const bool wasTracking = s == PipelineState::Tracking || s == PipelineState::Degraded ||
+                           s == PipelineState::Coasting;
   if (wasTracking && m_haveGood &&
       static_cast<double>(f.tUs - m_lastGoodUs) * 1e-6 <= m_config.maxCoastS) {
     m_reason = "brief loss: predicted pose";
     return moveTo(PipelineState::Coasting);
   }
-  if (m_state == PipelineState::Acquire) return false;
+  if (s == PipelineState::Acquire) return false;
   m_reason = "face lost";
   return moveTo(PipelineState::Lost);
+}
+
+bool StateMachine::onIdle(std::int64_t nowNs) noexcept {
+  const PipelineState s = state();
+  if (s == PipelineState::Fault || s == PipelineState::Boot || s == PipelineState::Discover)
+    return false;
+  if (m_lastFrameNs == 0) {
+    m_lastFrameNs = nowNs;  // the clock of "no frames" starts at the first idle pass
+    return false;
+  }
+  const double silentS = static_cast<double>(nowNs - m_lastFrameNs) * 1e-9;
+  if (m_config.noFramesFaultS > 0 && silentS > m_config.noFramesFaultS) {
+    m_reason = "no frames from the cameras";
+    return moveTo(PipelineState::Fault);
+  }
+  if ((s == PipelineState::Tracking || s == PipelineState::Degraded) &&
+      silentS > 2 * m_config.framePeriodS) {
+    m_reason = "no frames: predicted pose";
+    return moveTo(PipelineState::Coasting);
+  }
+  if (s == PipelineState::Coasting && m_lastGoodNs != 0 &&
+      static_cast<double>(nowNs - m_lastGoodNs) * 1e-9 > m_config.maxCoastS) {
+    m_reason = "no frames";
+    return moveTo(PipelineState::Lost);
+  }
+  return false;
 }
 
 }  // namespace nasion::firmware

@@ -10,9 +10,10 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
               c.pairing),
       pose(pairing, *p.track, *p.states, poses, stats, c.pose),
       publish(poses, gpioPoses, *p.publisher, stats, clock,
-              {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, p.triggers}, c.publish,
+              {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, &pulseIo}, c.publish,
               c.onPose),
-      gpio(gpioPoses, *p.triggers, p.lines, c.gpio),
+      pulseIo(*p.pulses, p.publisher, p.pulseLog),
+      gpio(gpioPoses, *p.triggers, p.lines, c.gpio, &pulseIo),
       usb(p.serials[0], p.serials[1]),
       watchdog(c.stallNs),
       m_parts(p) {
@@ -23,6 +24,7 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
   watchdog.watch(pose.heartbeat(), "track stage stalled");
   watchdog.watch(publish.heartbeat(), "publish stage stalled");
   watchdog.watch(gpio.heartbeat(), kGpioStalled);
+  watchdog.watch(pulseIo.heartbeat(), "pulse.io stage stalled (the pulse log's disk or DDS)");
 }
 
 Topology::~Topology() {
@@ -45,7 +47,11 @@ void Topology::start() {
     publish.run(m_trackDone);
     m_publishDone.store(true);
   });
-  thread(ThreadId::Gpio, [this] { gpio.run(m_publishDone); });
+  thread(ThreadId::Gpio, [this] {
+    gpio.run(m_publishDone);
+    m_gpioDone.store(true);
+  });
+  thread(ThreadId::PulseIo, [this] { pulseIo.run(m_gpioDone); });
   if (m_parts.usb != nullptr) thread(ThreadId::Usb, [this] { usb.run(*m_parts.usb, m_stop); });
   if (m_sync) m_sync->start();  // ThreadId::SyncOut, started by SyncOutput itself
   watchdog.start(monotonicNs());

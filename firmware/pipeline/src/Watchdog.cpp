@@ -1,5 +1,12 @@
 #include "nasion/firmware/Watchdog.hpp"
 
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+
 namespace nasion::firmware {
 
 bool Watchdog::watch(const Heartbeat& heartbeat, const char* reason) noexcept {
@@ -28,6 +35,29 @@ const char* Watchdog::check(std::int64_t nowNs) noexcept {
     }
   }
   return nullptr;
+}
+
+bool Watchdog::notifyAlive(std::int64_t nowNs, std::int64_t intervalNs) noexcept {
+  if (m_notified && nowNs - m_notifiedNs < intervalNs) return false;
+  m_notified = true;
+  m_notifiedNs = nowNs;
+  return sdNotify("WATCHDOG=1");
+}
+
+bool sdNotify(const char* message) noexcept {
+  const char* path = std::getenv("NOTIFY_SOCKET");
+  if (path == nullptr || path[0] == '\0') return false;
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path, sizeof addr.sun_path - 1);
+  if (addr.sun_path[0] == '@') addr.sun_path[0] = '\0';  // abstract namespace
+  const std::size_t n = std::strlen(message);
+  const bool sent = ::sendto(fd, message, n, 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr) ==
+                    static_cast<ssize_t>(n);
+  ::close(fd);
+  return sent;
 }
 
 }  // namespace nasion::firmware

@@ -36,6 +36,53 @@ TEST(StateMachine, TrackingCoastingLostTrackingAndDegraded) {
   EXPECT_STREQ(sm.reason(), "stage stalled");
 }
 
+TEST(StateMachine, TimeAloneMovesItWhenNoFramesCome) {
+  StateMachine sm({0.3, 1.0 / 30, 2.0});
+  sm.devicesFound();
+  sm.devicesReady();
+  const std::int64_t t0 = 5'000'000'000;
+  ASSERT_TRUE(sm.onFrame({500'000, true, 0, t0}));
+  ASSERT_EQ(sm.state(), PipelineState::Tracking);
+  EXPECT_FALSE(sm.onIdle(t0 + 50'000'000)) << "1.5 frame periods: jitter, not a loss";
+  EXPECT_TRUE(sm.onIdle(t0 + 70'000'000));
+  EXPECT_EQ(sm.state(), PipelineState::Coasting);
+  EXPECT_FALSE(sm.onIdle(t0 + 290'000'000));
+  EXPECT_TRUE(sm.onIdle(t0 + 310'000'000));
+  EXPECT_EQ(sm.state(), PipelineState::Lost);
+  EXPECT_FALSE(sm.onIdle(t0 + 1'900'000'000));
+  EXPECT_TRUE(sm.onIdle(t0 + 2'100'000'000));
+  EXPECT_EQ(sm.state(), PipelineState::Fault);
+  EXPECT_STREQ(sm.reason(), "no frames from the cameras");
+  EXPECT_FALSE(sm.onFrame({3'000'000, true, 0, t0 + 2'200'000'000})) << "FAULT is terminal";
+}
+
+TEST(StateMachine, NoFrameEverIsAFaultToo) {
+  StateMachine sm({0.3, 1.0 / 30, 2.0});
+  sm.devicesFound();
+  sm.devicesReady();
+  EXPECT_FALSE(sm.onIdle(1'000'000'000));  // the clock starts
+  EXPECT_FALSE(sm.onIdle(2'500'000'000));
+  EXPECT_EQ(sm.state(), PipelineState::Acquire);
+  EXPECT_TRUE(sm.onIdle(3'100'000'000));
+  EXPECT_EQ(sm.state(), PipelineState::Fault);
+}
+
+TEST(StateMachine, AFaultFromAnotherThreadIsAppliedByTheOwner) {
+  StateMachine sm;
+  sm.devicesFound();
+  sm.devicesReady();
+  ASSERT_TRUE(sm.onFrame({0, true, 0, 1}));
+  std::thread other([&] { sm.requestFault("watchdog: publish stage stalled"); });
+  other.join();
+  EXPECT_EQ(sm.state(), PipelineState::Tracking) << "not until the owner applies it";
+  EXPECT_TRUE(sm.applyRequests());
+  EXPECT_EQ(sm.state(), PipelineState::Fault);
+  EXPECT_STREQ(sm.reason(), "watchdog: publish stage stalled");
+  sm.requestFault("a second reason");
+  EXPECT_FALSE(sm.applyRequests());
+  EXPECT_STREQ(sm.reason(), "watchdog: publish stage stalled") << "the first reason stands";
+}
+
 TEST(SpscQueue, HandsOverEverythingInOrderBetweenThreads) {
   SpscQueue<int, 8> q;
   constexpr int kN = 100'000;

@@ -1,12 +1,18 @@
 // Pulses on a simulated trigger line become TriggerEvents on real DDS (loopback) and lines in the
-// pulse log, with the head pose interpolated at each pulse; no allocation per pulse.
+// pulse log (through the pulse I/O stage), with the head pose interpolated at each pulse; no
+// allocation per pulse. A stalled pulse log and a storming line hold the interlock low (the stage's
+// fault) and lose no pulse.
 #include "nasion/firmware/TriggerStage.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <chrono>
 #include <fstream>
+#include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -48,9 +54,11 @@ TEST(TriggerStage, EveryPulseIsLoggedAndPublishedWithItsPose) {
   const std::string logPath =
       ::testing::TempDir() + "/nasion-stage-" + std::to_string(getpid()) + ".csv";
   std::remove(logPath.c_str());
-  auto log = hal::gpio::PulseLog::open(logPath);
+  auto log = hal::gpio::PulseLog::open(logPath, {"T-1", "000000000001", "nasion test", "h"});
   ASSERT_TRUE(log.ok());
-  TriggerStage stage({}, kP, pub->get(), log->get());
+  auto queue = std::make_unique<PulseQueue>();
+  PulseIoStage io(*queue, pub->get(), log->get());
+  TriggerStage stage({}, kP, queue.get());
   hal::gpio::SimInput line;
 
   // 50 pulses at 10 Hz with contact bounce, inside the recorded span (device 0.5 s .. 3.9 s).
@@ -63,10 +71,13 @@ TEST(TriggerStage, EveryPulseIsLoggedAndPublishedWithItsPose) {
     line.inject({kernel + 60'000, true});  // bounce
     if (i == 0) {
       ASSERT_EQ(stage.run(line, clock, history), 1u);  // warm-up
+      io.drain();
       continue;
     }
     nasion::test::AllocationScope scope;
-    ASSERT_EQ(stage.run(line, clock, history), 1u)
+    const std::size_t pulses = stage.run(line, clock, history);
+    io.drain();
+    ASSERT_EQ(pulses, 1u)
         << "pulse " << i << ": pulses " << stage.filter().counters().pulses << " bounces "
         << stage.filter().counters().bounces << " wrong edge "
         << stage.filter().counters().wrongEdge << " storm " << stage.filter().counters().stormEdges;
@@ -74,7 +85,9 @@ TEST(TriggerStage, EveryPulseIsLoggedAndPublishedWithItsPose) {
   }
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(stage.counters().pulses, 50u);
-  EXPECT_EQ(stage.counters().published, 50u);
+  EXPECT_EQ(io.counters().published, 50u);
+  EXPECT_EQ(io.counters().logged, 100u) << "an EDGE and a POSE row per pulse";
+  EXPECT_EQ(stage.fault(), nullptr);
   EXPECT_EQ(stage.counters().invalidPoses, 0u);
   EXPECT_EQ(stage.filter().counters().bounces, 50u);
 
@@ -99,8 +112,108 @@ TEST(TriggerStage, EveryPulseIsLoggedAndPublishedWithItsPose) {
   std::ifstream in(logPath);
   int lines = 0;
   for (std::string l; std::getline(in, l);) ++lines;
-  EXPECT_EQ(lines, 51);  // header + one line per pulse
+  EXPECT_EQ(lines, 7 + 100);  // the header + an EDGE and a POSE row per pulse
   std::remove(logPath.c_str());
+}
+
+struct Recorded {
+  hal::ClockMapper clock{300};
+  core::PoseHistory history{128};
+  Recorded() {
+    for (int k = 0; k < 120; ++k) {
+      clock.add(k * kP, kHost0 + k * kP * 1000 + 1'000'000);
+      history.add(k * kP, truth(k * kP), true);
+    }
+  }
+};
+
+TEST(TriggerStage, AStalledPulseLogLosesNoPulseAndIsAFault) {
+  Recorded r;
+  auto queue = std::make_unique<PulseQueue>();
+  TriggerStage stage({}, kP, queue.get());  // nobody drains the queue: the disk is stalled
+  hal::gpio::SimInput line(64);
+  // 4100 pulses 2 ms apart (faster than any stimulator sustains, below the storm rate): 8200
+  // records, more than the queue holds.
+  const int kPulses = 4100;
+  for (int i = 0; i < kPulses; ++i) {
+    line.inject({kHost0 + 500'000'000 + i * 2'000'000LL, true});
+    stage.run(line, r.clock, r.history);
+  }
+  EXPECT_EQ(stage.counters().pulses, static_cast<std::uint64_t>(kPulses));
+  EXPECT_EQ(queue->size(), PulseQueue::capacity());
+  EXPECT_GT(stage.pending(), 0u) << "the pulses that did not fit wait";
+  EXPECT_EQ(stage.counters().pulsesLost, 0u);
+  ASSERT_NE(stage.fault(), nullptr) << "a pulse log that cannot keep up holds the interlock low";
+  // The disk comes back: every pulse reaches it, in order, each EDGE before its POSE.
+  PulseIoStage io(*queue, nullptr, nullptr);
+  std::size_t poses = 0, edges = 0;
+  std::uint64_t lastSeq = 0;
+  PulseRecord rec;
+  for (int pass = 0; pass < 10 && (stage.pending() > 0 || queue->size() > 0); ++pass) {
+    while (queue->pop(rec)) {
+      if (rec.kind == hal::gpio::PulseLog::Record::Edge) {
+        ++edges;
+      } else {
+        ASSERT_EQ(rec.pulse.seq, lastSeq + 1);
+        lastSeq = rec.pulse.seq;
+        ++poses;
+      }
+    }
+    stage.run(line, r.clock, r.history);
+  }
+  EXPECT_EQ(poses, static_cast<std::size_t>(kPulses));
+  EXPECT_EQ(edges, static_cast<std::size_t>(kPulses));
+  EXPECT_EQ(stage.counters().pulsesLost, 0u);
+}
+
+TEST(TriggerStage, AStormIsAFaultAndEverySwallowedEdgeIsHandedOver) {
+  Recorded r;
+  auto queue = std::make_unique<PulseQueue>();
+  TriggerStage stage({}, kP, queue.get());
+  hal::gpio::SimInput line(4096);
+  line.inject({kHost0 + 400'000'000, true});  // one real pulse first
+  stage.run(line, r.clock, r.history);
+  EXPECT_EQ(stage.fault(), nullptr);
+  // A loose wire: 10 kHz of edges for 100 ms.
+  for (int i = 0; i < 1000; ++i) line.inject({kHost0 + 500'000'000 + i * 100'000LL, i % 2 == 0});
+  stage.run(line, r.clock, r.history);
+  ASSERT_NE(stage.fault(), nullptr);
+  EXPECT_NE(std::string(stage.fault()).find("storming"), std::string::npos);
+  EXPECT_GT(stage.counters().stormEdges, 900u);
+  std::size_t storms = 0;
+  PulseRecord rec;
+  while (queue->pop(rec)) storms += rec.kind == hal::gpio::PulseLog::Record::Storm ? 1 : 0;
+  EXPECT_EQ(storms, stage.counters().stormEdges) << "every swallowed edge is on its way to the log";
+  EXPECT_EQ(stage.counters().stormRowsLost, 0u);
+}
+
+TEST(PulseIoStage, AWriteErrorIsAFault) {
+  const std::string path =
+      ::testing::TempDir() + "/nasion-pulses-efbig-" + std::to_string(getpid()) + ".csv";
+  std::remove(path.c_str());
+  auto log = hal::gpio::PulseLog::open(path, {"T-2", "000000000001", "nasion test", "h"});
+  ASSERT_TRUE(log.ok());
+  auto queue = std::make_unique<PulseQueue>();
+  PulseIoStage io(*queue, nullptr, log->get());
+  PulseRecord rec;
+  ASSERT_TRUE(queue->tryPush(rec));
+  io.drain();
+  ASSERT_FALSE(io.failed());
+  // The disk is full: the file may not grow (RLIMIT_FSIZE makes write() fail with EFBIG).
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 64;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  rec = PulseRecord{};
+  ASSERT_TRUE(queue->tryPush(rec));
+  io.drain();
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &old), 0);
+  std::signal(SIGXFSZ, previous);
+  EXPECT_TRUE(io.failed());
+  EXPECT_EQ(io.counters().logFailures, 1u);
+  std::remove(path.c_str());
 }
 
 }  // namespace

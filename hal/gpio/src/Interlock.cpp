@@ -22,10 +22,12 @@ const char* toString(InterlockReason r) noexcept {
   return "?";
 }
 
-void Interlock::onPose(std::int64_t nowNs, const core::Se3& ref_T_head, bool valid) noexcept {
+void Interlock::onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool valid) noexcept {
+  if (captureNs < m_newestNs) return;
+  m_newestNs = captureNs;
   m_valid = valid;
   if (!valid) return;
-  m_lastValidNs = nowNs;
+  m_lastValidNs = captureNs;
   m_current = ref_T_head;
   if (m_haveCheck) {
     // Motion of the target point and of the head's orientation, since the check.
@@ -46,7 +48,7 @@ void Interlock::targetCheck() noexcept {
 InterlockReason Interlock::reason(std::int64_t nowNs) const noexcept {
   if (m_fault) return InterlockReason::Fault;
   if (!m_valid) return InterlockReason::PoseInvalid;
-  if (nowNs - m_lastValidNs > m_c.framePeriodNs) return InterlockReason::PoseStale;
+  if (nowNs - m_lastValidNs > m_c.maxPoseAgeNs) return InterlockReason::PoseStale;
   if (!m_haveCheck) return InterlockReason::NoTargetCheck;
   if (m_motionMm > m_c.maxMotionMm || m_motionDeg > m_c.maxMotionDeg) return InterlockReason::Moved;
   return InterlockReason::Ok;

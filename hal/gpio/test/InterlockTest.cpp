@@ -19,6 +19,7 @@ Se3 head(double xMm, double yawDeg = 0) {
 InterlockConfig config() {
   InterlockConfig c;
   c.targetInHeadMm = Vec3(0, 0, 90);  // a scalp point 9 cm from the nasion
+  c.maxPoseAgeNs = kPeriod;
   return c;
 }
 
@@ -43,6 +44,25 @@ TEST(Interlock, LowWithinOneFramePeriodWhenPosesStop) {
   EXPECT_TRUE(il.allowed(t + kPeriod));       // still within one frame period
   EXPECT_FALSE(il.allowed(t + kPeriod + 1));  // a stalled tracker: low
   EXPECT_EQ(il.reason(t + kPeriod + 1), InterlockReason::PoseStale);
+}
+
+TEST(Interlock, APoseIsJudgedByItsCaptureTimeNotItsArrival) {
+  Interlock il(config());
+  const std::int64_t t = 5'000'000'000;
+  il.onPose(t, head(0), true);
+  il.targetCheck();
+  ASSERT_TRUE(il.allowed(t + 1'000'000));
+  // The next pose was captured on time but reaches the interlock 200 ms late (a tracker or a
+  // queue that fell behind): it is already too old to hold the line high.
+  il.onPose(t + kPeriod, head(0), true);
+  EXPECT_EQ(il.reason(t + kPeriod + 200'000'000), InterlockReason::PoseStale);
+  // A pose older than the newest one (out of order) refreshes nothing.
+  il.onPose(t + kPeriod / 2, head(0), true);
+  EXPECT_EQ(il.reason(t + kPeriod + 200'000'000), InterlockReason::PoseStale);
+  // Nor can it hide that the newest pose was invalid.
+  il.onPose(t + 2 * kPeriod, head(0), false);
+  il.onPose(t + kPeriod + 1, head(0), true);
+  EXPECT_EQ(il.reason(t + 2 * kPeriod + 1), InterlockReason::PoseInvalid);
 }
 
 TEST(Interlock, LowWhenTheHeadMovesPastTheThreshold) {

@@ -70,43 +70,76 @@ TEST(PoseAtPulse, ExtrapolatesOneFramePeriodAtMostThenInvalid) {
   EXPECT_FALSE(poseAtPulse(3, kHost0, empty.clock, empty.history, kP).valid);
 }
 
+PulseLogHeader header(const std::string& session) {
+  return {session, "000123456712", "nasion 0.2.0", "fnv1a64:0123456789abcdef"};
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream all;
+  all << in.rdbuf();
+  return all.str();
+}
+
 TEST(PulseLog, EveryLineIsOnDiskAsSoonAsItIsAppended) {
   const std::string path =
       ::testing::TempDir() + "/nasion-pulses-" + std::to_string(getpid()) + ".csv";
   std::remove(path.c_str());
   Session s;
   s.frames(30);
+  const std::size_t headerLines = 7;
   {
-    auto log = PulseLog::open(path);
+    auto log = PulseLog::open(path, header("S-1"));
     ASSERT_TRUE(log.ok()) << log.error().message;
     for (int i = 1; i <= 20; ++i) {
       const PulsePose p = poseAtPulse(static_cast<std::uint64_t>(i), hostOf(i * kP) + 1'000'000,
                                       s.clock, s.history, kP);
-      ASSERT_TRUE((*log)->append(p));
+      // The raw edge first, at once; its pose when it is known.
+      ASSERT_TRUE((*log)->append(PulseLog::Record::Edge, p, 1'700'000'000'000'000'000 + i));
+      ASSERT_TRUE((*log)->append(PulseLog::Record::Pose, p, 1'700'000'000'000'000'000 + i));
       // Read back through another descriptor: the line is there before the log is closed.
       std::ifstream in(path);
       std::string line, lastLine;
-      int lines = 0;
+      std::size_t lines = 0;
       while (std::getline(in, line)) ++lines, lastLine = line;
-      ASSERT_EQ(lines, i + 1);
-      EXPECT_EQ(lastLine.rfind(std::to_string(i) + ",", 0), 0u) << lastLine;
+      ASSERT_EQ(lines, headerLines + 2 * static_cast<std::size_t>(i));
+      EXPECT_EQ(lastLine.rfind("POSE," + std::to_string(i) + ",", 0), 0u) << lastLine;
     }
   }
-  auto again = PulseLog::open(path);  // appending to an existing log: no second header
-  ASSERT_TRUE(again.ok());
+  auto again = PulseLog::open(path, header("S-1"));  // the same session: appends, no header
+  ASSERT_TRUE(again.ok()) << again.error().message;
   ASSERT_TRUE((*again)->append(PulsePose{}));
-  std::ifstream in(path);
-  std::stringstream all;
-  all << in.rdbuf();
-  const std::string text = all.str();
-  EXPECT_EQ(text.rfind(kPulseLogHeader, 0), 0u);
-  EXPECT_EQ(text.find("seq,", 1), std::string::npos);
+  const std::string text = slurp(path);
+  EXPECT_EQ(text.rfind(kPulseLogMagic, 0), 0u);
+  EXPECT_NE(text.find("\n# session_id: S-1\n"), std::string::npos);
+  EXPECT_NE(text.find("\n# box_serial: 000123456712\n"), std::string::npos);
+  EXPECT_NE(text.find("\n# config_hash: fnv1a64:0123456789abcdef\n"), std::string::npos);
+  EXPECT_NE(text.find("\n# created_wall: 20"), std::string::npos);
+  EXPECT_EQ(text.find(kPulseLogColumns), text.rfind(kPulseLogColumns)) << "one header only";
+  EXPECT_NE(text.find("\nEDGE,1,"), std::string::npos);
+  EXPECT_NE(text.find(",1700000000000000001,"), std::string::npos) << "rows carry the wall clock";
   EXPECT_NE(text.find(",1,INTERPOLATED,"), std::string::npos);
-  EXPECT_NE(text.find("0,0,0,0,NO_POSE,"), std::string::npos);
+  EXPECT_NE(text.find("POSE,0,0,0,0,0,NO_POSE,"), std::string::npos);
+
+  // Another session's record is never appended to; nor is a file that is not a pulse log.
+  const auto other = PulseLog::open(path, header("S-2"));
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.error().message.find("belongs to session 'S-1'"), std::string::npos)
+      << other.error().message;
+  EXPECT_EQ(slurp(path), text) << "a refused open leaves the log as it was";
   std::remove(path.c_str());
-  const auto bad = PulseLog::open("/nonexistent-dir/pulses.csv");
+  {
+    std::ofstream(path) << "seq,kernel_ns\n1,2\n";
+  }
+  const auto foreign = PulseLog::open(path, header("S-1"));
+  ASSERT_FALSE(foreign.ok());
+  EXPECT_NE(foreign.error().message.find("offset 0"), std::string::npos);
+  std::remove(path.c_str());
+  const auto bad = PulseLog::open("/nonexistent-dir/pulses.csv", header("S-1"));
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("/nonexistent-dir/pulses.csv"), std::string::npos);
+  const auto dir = PulseLog::open(::testing::TempDir(), header("S-1"));
+  EXPECT_FALSE(dir.ok()) << "a directory is not a log";
 }
 
 }  // namespace

@@ -18,7 +18,27 @@ void PoseHistory::add(std::int64_t tUs, const Se3& pose, bool valid) noexcept {
   e = {{tUs, pose}, valid};
 }
 
-PoseQuery PoseHistory::at(std::int64_t tUs, std::int64_t maxExtrapolationUs) const noexcept {
+PoseQuery PoseHistory::extrapolate(std::size_t i, std::int64_t tUs,
+                                   std::int64_t maxExtrapolationUs) const noexcept {
+  PoseQuery q;
+  const Entry& n = get(i);
+  q.ageUs = tUs - n.p.tUs;
+  q.pose = n.p.pose;
+  // Constant velocity from the previous valid pose, if it is the neighbour.
+  if (i > 0 && get(i - 1).valid) {
+    if (auto e = interpolatePose(get(i - 1).p, n.p, tUs,
+                                 std::max<std::int64_t>(maxExtrapolationUs, 0))) {
+      q.pose = *e;
+    }
+  }
+  q.kind = q.ageUs <= maxExtrapolationUs ? PoseQuery::Kind::Extrapolated : PoseQuery::Kind::Stale;
+  if (q.ageUs == 0) q.kind = PoseQuery::Kind::Interpolated;
+  return q;
+}
+
+PoseQuery PoseHistory::at(std::int64_t tUs, std::int64_t maxExtrapolationUs,
+                          std::int64_t maxGapUs) const noexcept {
+  if (maxGapUs <= 0) maxGapUs = 2 * maxExtrapolationUs;
   PoseQuery q;
   // Newest valid pose.
   std::size_t newest = m_count;
@@ -29,21 +49,7 @@ PoseQuery PoseHistory::at(std::int64_t tUs, std::int64_t maxExtrapolationUs) con
     }
   }
   if (newest == m_count) return q;  // NoPose
-  const Entry& n = get(newest);
-  if (tUs >= n.p.tUs) {
-    q.ageUs = tUs - n.p.tUs;
-    q.pose = n.p.pose;
-    // Constant velocity from the previous valid pose, if it is the neighbour.
-    if (newest > 0 && get(newest - 1).valid) {
-      if (auto e = interpolatePose(get(newest - 1).p, n.p, tUs,
-                                   std::max<std::int64_t>(maxExtrapolationUs, 0))) {
-        q.pose = *e;
-      }
-    }
-    q.kind = q.ageUs <= maxExtrapolationUs ? PoseQuery::Kind::Extrapolated : PoseQuery::Kind::Stale;
-    if (q.ageUs == 0) q.kind = PoseQuery::Kind::Interpolated;
-    return q;
-  }
+  if (tUs >= get(newest).p.tUs) return extrapolate(newest, tUs, maxExtrapolationUs);
   // Bracketing pair a <= t < b.
   for (std::size_t i = newest; i-- > 0;) {
     const Entry& a = get(i);
@@ -53,6 +59,8 @@ PoseQuery PoseHistory::at(std::int64_t tUs, std::int64_t maxExtrapolationUs) con
         q.kind = PoseQuery::Kind::NoPose;  // t falls into a gap of invalid poses
         return q;
       }
+      // Frames were lost between a and b: what the head did there is unknown.
+      if (b.p.tUs - a.p.tUs > maxGapUs) return extrapolate(i, tUs, maxExtrapolationUs);
       q.pose = *interpolatePose(a.p, b.p, tUs);
       q.kind = PoseQuery::Kind::Interpolated;
       q.ageUs = tUs - b.p.tUs;

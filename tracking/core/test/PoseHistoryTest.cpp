@@ -54,6 +54,25 @@ TEST(PoseHistory, NeverBridgesInvalidPoses) {
   EXPECT_EQ(PoseHistory(4).at(0, kP).kind, PoseQuery::Kind::NoPose);
 }
 
+TEST(PoseHistory, NeverInterpolatesAcrossDroppedFrames) {
+  PoseHistory h(16);
+  h.add(0, truth(0), true);
+  h.add(kP, truth(kP), true);
+  h.add(5 * kP, truth(5 * kP), true);  // frames 2..4 were dropped
+  h.add(6 * kP, truth(6 * kP), true);
+  // Within a frame period of the last pose before the gap: extrapolated from it, with its age.
+  const PoseQuery near = h.at(kP + kP / 2, kP, 3 * kP / 2);
+  EXPECT_EQ(near.kind, PoseQuery::Kind::Extrapolated);
+  EXPECT_EQ(near.ageUs, kP / 2);
+  // Deep in the gap: not usable, although valid poses bracket it.
+  const PoseQuery deep = h.at(3 * kP, kP, 3 * kP / 2);
+  EXPECT_EQ(deep.kind, PoseQuery::Kind::Stale);
+  EXPECT_FALSE(deep.usable());
+  EXPECT_EQ(deep.ageUs, 2 * kP);
+  // A normal neighbour pair is still interpolated.
+  EXPECT_EQ(h.at(5 * kP + kP / 2, kP, 3 * kP / 2).kind, PoseQuery::Kind::Interpolated);
+}
+
 TEST(PoseHistory, ForgetsBeyondItsCapacityAndIgnoresOldTimes) {
   PoseHistory h(4);
   for (int k = 0; k < 10; ++k) h.add(k * kP, truth(k * kP), true);

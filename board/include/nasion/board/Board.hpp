@@ -19,6 +19,7 @@ enum class ThreadId : std::uint8_t {
   Gpio,
   SyncOut,
   Usb,
+  PulseIo,
   Count
 };
 inline constexpr std::size_t kThreadCount = static_cast<std::size_t>(ThreadId::Count);
@@ -39,6 +40,10 @@ struct BoardSpec {
   std::string_view interlockLine;  // output, high = pulses allowed
   std::string_view ledLine;        // status LED
   std::string_view syncLine;       // optional 30 Hz sync out to the master's Sync In; empty: none
+  // Optional: a square wave while the gpio thread runs, into a retriggerable monostable (a
+  // watchdog relay) in series with the interlock, so that a dead or frozen process cannot hold
+  // the stimulator enabled (board/README.md). Empty: none.
+  std::string_view heartbeatLine;
   std::array<CpuAssignment, kThreadCount> threads;  // each thread once, in any order
   std::string_view ddsProfile;  // relative to board/, e.g. "raspberry-pi-5/cyclonedds.xml"
   std::string_view notes;
@@ -49,9 +54,10 @@ constexpr bool validate(const BoardSpec& b) {
       b.ledLine.empty() || b.ddsProfile.empty() || b.cpuCount < 2) {
     return false;
   }
-  const std::string_view lines[] = {b.triggerLine, b.interlockLine, b.ledLine, b.syncLine};
-  for (std::size_t i = 0; i < 4; ++i) {
-    for (std::size_t j = i + 1; j < 4; ++j) {
+  const std::string_view lines[] = {b.triggerLine, b.interlockLine, b.ledLine, b.syncLine,
+                                    b.heartbeatLine};
+  for (std::size_t i = 0; i < 5; ++i) {
+    for (std::size_t j = i + 1; j < 5; ++j) {
       if (!lines[i].empty() && lines[i] == lines[j]) return false;  // one line, one role
     }
   }

@@ -3,6 +3,7 @@
 #include <gpiod.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 
@@ -46,16 +47,18 @@ class LibgpiodOutput final : public OutputLine {
     gpiod_line_set_value(m_line, 0);  // fail low: the interlock must not stay high
     gpiod_line_release(m_line);
   }
+  // Async-signal-safe: libgpiod 1.6's gpiod_line_set_value is one GPIOHANDLE_SET_LINE_VALUES
+  // ioctl on the line's handle, with its data on the stack (no lock, no allocation).
   bool set(bool high) noexcept override {
     if (gpiod_line_set_value(m_line, high ? 1 : 0) != 0) return false;
-    m_level = high;
+    m_level.store(high);
     return true;
   }
-  bool level() const noexcept override { return m_level; }
+  bool level() const noexcept override { return m_level.load(); }
 
  private:
   gpiod_line* m_line;
-  bool m_level = false;
+  std::atomic<bool> m_level{false};
 };
 
 class LibgpiodBackend final : public Backend {

@@ -36,6 +36,8 @@ struct ApplianceReport {
   std::uint64_t decodeErrors = 0;           // color images that would not decode
   std::uint64_t transitions = 0;
   std::uint64_t pulses = 0, pulsesInvalid = 0, pulseLogFailures = 0;
+  std::uint64_t pulsesLost = 0;  // could not be handed to the pulse log (must be 0)
+  std::uint64_t stormEdges = 0;  // trigger edges a storm swallowed (each logged as STORM)
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
   bool interlockLowAtExit = true;

@@ -41,7 +41,8 @@ struct GpioConfig {
   hal::gpio::TriggerConfig trigger;
   hal::gpio::InterlockConfig interlock;
   TargetCheck targetCheck = TargetCheck::Operator;
-  std::string pulseLog;  // CSV of every pulse's pose, flushed per pulse; empty: none
+  std::string pulseLog;  // the pulse log (hal/gpio/PulsePose.hpp); "{session}" in it is
+                         // replaced by the session id; empty: none
 };
 
 // The appliance's tracker: the library's defaults, but its prediction lasts exactly as long as
@@ -53,7 +54,9 @@ inline track::TrackerConfig applianceTrackerDefaults() {
 }
 
 struct ApplianceConfig {
-  std::string source;  // where the configuration came from (file name or "defaults")
+  std::string source;      // where the configuration came from (file name or "defaults")
+  std::string configHash;  // FNV-1a 64 of the configuration's text ("fnv1a64:<hex>")
+  std::string sessionId;   // the pulse log's session; empty: one made from the wall clock
   std::string board = "loopback";
   SourceConfig input;
   std::string rigPath;  // empty: <replay>/rig.json
@@ -81,6 +84,9 @@ core::Expected<ApplianceConfig> loadConfig(const std::string& path);
 // parser reads; `nasion run --print-config-keys` prints it and unit.firmware.config checks the
 // README against it.
 std::string configKeysMarkdown();
+
+// FNV-1a 64 of a configuration's text, "fnv1a64:<16 hex digits>" (the pulse log's config_hash).
+std::string fnv1a64(std::string_view text);
 
 // Checks ranges and combinations (a source, a known board, lines named for libgpiod, ...).
 core::Status validate(const ApplianceConfig& c);

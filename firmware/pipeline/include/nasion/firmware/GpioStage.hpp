@@ -1,14 +1,18 @@
-// The gpio thread: the TMS trigger (each pulse resolved against the pose history and published,
-// none dropped), the interlock (high only while a fresh valid pose is on target) and the status
-// LED. Each pose from the publish thread feeds the device->host clock mapping, the pose history
-// and the interlock. A fault (the watchdog's) drives the interlock low at once; at the end the
-// pulses still waiting are resolved and both outputs go low.
+// The gpio thread: the TMS trigger (each pulse resolved against the pose history and handed to
+// the pulse I/O thread, none dropped), the interlock (high only while a fresh valid pose is on
+// target), the status LED and, where the board has one, the heartbeat line of the interlock's
+// watchdog relay. Each pose from the publish thread feeds the device->host clock mapping, the
+// pose history and the interlock. Nothing here waits on a disk or the network. A fault (the
+// watchdog's, a storming trigger line, a pulse log that fails or backs up, a fail-safe signal)
+// drives the interlock low at once and latches; at the end the pulses still waiting are resolved
+// and every output goes low.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 
 #include "nasion/firmware/Config.hpp"
+#include "nasion/firmware/PulseIoStage.hpp"
 #include "nasion/firmware/Stage.hpp"
 #include "nasion/firmware/TriggerStage.hpp"
 #include "nasion/hal/clock/ClockMapper.hpp"
@@ -22,12 +26,16 @@ struct GpioLines {
   hal::gpio::InputLine* trigger = nullptr;  // each may be absent (no GPIO backend)
   hal::gpio::OutputLine* interlock = nullptr;
   hal::gpio::OutputLine* led = nullptr;
+  hal::gpio::OutputLine* heartbeat = nullptr;  // the watchdog relay's input (board-dependent)
 };
 
 struct GpioStageConfig {
   hal::gpio::InterlockConfig interlock;
   TargetCheck targetCheck = TargetCheck::Operator;
   std::int64_t holdNs = 0;  // how long a pulse waits for the pose of its frame
+  // The heartbeat line toggles this often while the stage runs and is not faulted (a 100 Hz
+  // square wave: a relay that drops after 20 ms without an edge opens within a frame period).
+  std::int64_t heartbeatHalfPeriodNs = 5'000'000;
 };
 
 struct GpioStageCounters {
@@ -39,8 +47,9 @@ hal::gpio::LedState ledFor(PipelineState s) noexcept;
 
 class GpioStage {
  public:
+  // `io`, if given, is the pulse I/O thread whose failures are this stage's faults.
   GpioStage(GpioQueue& in, TriggerStage& triggers, const GpioLines& lines,
-            const GpioStageConfig& config);
+            const GpioStageConfig& config, const PulseIoStage* io = nullptr);
 
   // Until the producer is done and the queue is empty.
   void run(const std::atomic<bool>& producerDone) noexcept;
@@ -48,8 +57,12 @@ class GpioStage {
   void step(std::int64_t nowNs) noexcept;
   // At the end: every waiting pulse resolved, the outputs low.
   void finish() noexcept;
-  // From any thread: the interlock goes low and stays low.
-  void fault() noexcept { m_fault.store(true); }
+  // The fault a stop signal leaves (the interlock is held low; the run ends in order).
+  static constexpr const char* kSignalled = "a signal drove the interlock low";
+  // From any thread: the interlock goes low and stays low. `reason` outlives the stage.
+  void fault(const char* reason = "fault") noexcept;
+  // Why the interlock is held low for good, or nullptr.
+  const char* faultReason() const noexcept { return m_faultReason.load(); }
 
   Heartbeat& heartbeat() noexcept { return m_heartbeat; }
   bool done() const noexcept { return m_heartbeat.finished(); }
@@ -57,8 +70,9 @@ class GpioStage {
   bool interlockLow() const noexcept { return !m_lines.interlock || !m_lines.interlock->level(); }
 
  private:
-  void takePoses(std::int64_t nowNs) noexcept;
+  void takePoses() noexcept;
   void drive(std::int64_t nowNs) noexcept;
+  void checkFaults() noexcept;
 
   GpioQueue& m_in;
   TriggerStage& m_triggers;
@@ -70,7 +84,10 @@ class GpioStage {
   PipelineState m_state = PipelineState::Acquire;
   bool m_checked = false;
   std::int64_t m_lastNs = 0;
-  std::atomic<bool> m_fault{false};
+  const PulseIoStage* m_io;
+  std::atomic<const char*> m_faultReason{nullptr};
+  std::int64_t m_lastToggleNs = 0;
+  bool m_heartbeatLevel = false;
   Heartbeat m_heartbeat;
   std::atomic<std::uint64_t> m_rises{0};
   std::atomic<std::int64_t> m_highNs{0};

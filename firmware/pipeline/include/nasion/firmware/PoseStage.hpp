@@ -49,6 +49,8 @@ class PoseStage {
 
  private:
   void countSkips() noexcept;
+  // The state moved without a frame (time, a requested FAULT): out as a status.
+  void emitStatus(std::int64_t nowNs) noexcept;
   PairingStage& m_pairing;
   TrackStage& m_track;
   StateMachine& m_states;
@@ -58,6 +60,7 @@ class PoseStage {
   Heartbeat m_heartbeat;
   std::uint64_t m_seq = 0;
   bool m_detected = false;  // the last frame ran the face detector (acquisition)
+  std::int64_t m_lastDeviceUs = 0, m_lastFrameNs = 0;
   std::uint64_t m_skipsSeen = 0;
   std::atomic<std::uint64_t> m_skippedAcq{0}, m_skippedTrk{0}, m_publishDrops{0};
 };

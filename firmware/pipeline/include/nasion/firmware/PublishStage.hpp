@@ -17,18 +17,18 @@
 namespace nasion::firmware {
 
 class CaptureStage;
-class TriggerStage;
+class PulseIoStage;
 
 struct PublishStageConfig {
   bool liveView = false;          // a status line on stderr twice a second
   std::FILE* posesCsv = nullptr;  // the pose CSV (owned by the caller), or none
 };
 
-// What a DeviceStatus reports of the devices and the trigger stage.
+// What a DeviceStatus reports of the devices and the pulses.
 struct StatusSources {
   const hal::CaptureSource* sources[2] = {nullptr, nullptr};
   const CaptureStage* captures[2] = {nullptr, nullptr};
-  const TriggerStage* triggers = nullptr;
+  const PulseIoStage* pulses = nullptr;
 };
 
 class PublishStage {
@@ -57,6 +57,7 @@ class PublishStage {
 
  private:
   void sendStatus(const PoseOut& p) noexcept;
+  void publishStatus(PoseOut& p) noexcept;
   void writeCsv(const PoseOut& p, float latencyMs) noexcept;
   void showLive(const PoseOut& p, float latencyMs, std::size_t n, std::int64_t now) noexcept;
 
@@ -70,10 +71,8 @@ class PublishStage {
   PoseHook m_onPose;
   Heartbeat m_heartbeat;
   comms::DeviceStatusMsg m_statusMsg;
-  std::int64_t m_lastShownNs = 0, m_lastWatchdogNs = 0;
+  std::int64_t m_lastShownNs = 0;
 };
 
-// systemd's notification protocol (sd_notify without libsystemd): a datagram to $NOTIFY_SOCKET.
-void sdNotify(const char* message) noexcept;
 
 }  // namespace nasion::firmware

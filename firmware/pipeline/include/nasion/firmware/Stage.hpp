@@ -38,15 +38,20 @@ struct PoseOut {
   std::int64_t captureNs = 0;  // when the capture pair was complete (latency runs from here)
   PipelineState state = PipelineState::Boot;
   bool transition = false;  // the state machine moved on this frame
+  bool statusOnly = false;  // time alone moved it (no frame): a DeviceStatus, no HeadPose
   const char* reason = "";
 };
 
 // What the gpio thread needs of each pose.
 struct GpioPose {
-  std::int64_t deviceUs = 0, hostNs = 0;
+  std::int64_t deviceUs = 0;
+  std::int64_t hostNs = 0;     // deviceUs on the run's host clock (the clock mapping's sample)
+  std::int64_t captureNs = 0;  // when the images arrived, CLOCK_MONOTONIC: the pose's age runs
+                               // from here (the interlock judges freshness by it)
   core::Se3 pose;
   bool valid = false;
   PipelineState state = PipelineState::Boot;
+  bool statusOnly = false;  // no frame behind it: not a clock-mapping sample
 };
 
 using CaptureQueue = SpscQueue<hal::PooledCapture, 8>;  // a detection frame's worth at 30 Hz

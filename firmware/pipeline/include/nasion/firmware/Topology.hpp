@@ -7,7 +7,9 @@
 //                                                          │ PoseQueue
 //   publish         PublishStage ◄─────────────────────────┘   (DDS, pose CSV, live view)
 //                        │ GpioQueue
-//   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED)
+//   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED,
+//                        │ PulseQueue     heartbeat line)
+//   pulse.io        PulseIoStage (the pulse log on disk, TriggerEvent on DDS)
 //   sync.out        SyncOutput (live, where the board has a sync line)
 //   usb             UsbMonitorStage (live: Kinect hotplug)
 //   main thread     Watchdog over every heartbeat above
@@ -39,6 +41,8 @@ struct TopologyParts {
   StateMachine* states = nullptr;
   comms::Publisher* publisher = nullptr;
   TriggerStage* triggers = nullptr;
+  PulseQueue* pulses = nullptr;            // the trigger stage's output
+  hal::gpio::PulseLog* pulseLog = nullptr;  // nullptr: no log
   GpioLines lines;
   hal::gpio::OutputLine* syncLine = nullptr;  // nullptr: no sync output
   hal::gpio::SyncPulseTrain syncTrain;
@@ -82,6 +86,7 @@ class Topology {
   PairingStage pairing;
   PoseStage pose;
   PublishStage publish;
+  PulseIoStage pulseIo;
   GpioStage gpio;
   UsbMonitorStage usb;
   SyncOutput* sync() noexcept { return m_sync.get(); }
@@ -89,7 +94,7 @@ class Topology {
 
  private:
   const TopologyParts m_parts;
-  std::atomic<bool> m_stop{false}, m_trackDone{false}, m_publishDone{false};
+  std::atomic<bool> m_stop{false}, m_trackDone{false}, m_publishDone{false}, m_gpioDone{false};
   std::unique_ptr<SyncOutput> m_sync;
   std::array<std::thread, board::kThreadCount> m_threads;
 };

@@ -41,6 +41,8 @@ class EdgeSink {
 class OutputLine {
  public:
   virtual ~OutputLine() = default;  // implementations drive the line low before releasing it
+  // Must be async-signal-safe (no lock, no allocation: one store or one ioctl), as the fail-safe
+  // signal handler drives the interlock low with it (firmware's FailSafe.hpp).
   virtual bool set(bool high) noexcept = 0;
   virtual bool level() const noexcept = 0;
 };

@@ -1,11 +1,15 @@
 // The interlock line: high only while the pose is valid, fresh, and the head has moved less
 // than a threshold since the last target check; the stimulator can be wired to refuse pulses
-// otherwise. Fail-safe: it goes low within one frame period of the last valid pose (a stalled
-// tracker counts as lost), on every fault (latched until cleared), and when its output is
-// destroyed (the libgpiod backend drives the line low before releasing it). Pure logic.
+// otherwise. Freshness is the pose's age, judged by when its images were captured (host clock),
+// not by when the pose arrived: a pose that is late (a slow tracker, a queue that backed up)
+// keeps the line low, and the line goes low maxPoseAgeNs after the capture of the last valid
+// pose (a stalled tracker counts as lost). Fail-safe also on every fault (latched until
+// cleared), and when its output is destroyed (the libgpiod backend drives the line low before
+// releasing it). Pure logic.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/tracking/core/Lie.hpp"
@@ -13,7 +17,9 @@
 namespace nasion::hal::gpio {
 
 struct InterlockConfig {
-  std::int64_t framePeriodNs = 33'333'333;  // low at most this long after the last valid pose
+  // The oldest a valid pose may be (from its capture) and still hold the line high: a frame
+  // period with jitter, plus the latency budget (ARCHITECTURE.md 9: p99 25 ms).
+  std::int64_t maxPoseAgeNs = 33'333'333 * 3 / 2 + 25'000'000;
   double maxMotionMm = 3.0;                 // since the last target check, at the target point
   double maxMotionDeg = 2.0;
   core::Vec3 targetInHeadMm = core::Vec3::Zero();  // where the coil aims, in S_head
@@ -33,8 +39,9 @@ class Interlock {
  public:
   explicit Interlock(const InterlockConfig& c) : m_c(c) {}
 
-  // A new pose from the tracker (host time of the capture).
-  void onPose(std::int64_t nowNs, const core::Se3& ref_T_head, bool valid) noexcept;
+  // A new pose from the tracker; captureNs is when its images were captured (CLOCK_MONOTONIC).
+  // A pose older than the newest one seen is ignored (it cannot make the state fresher).
+  void onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool valid) noexcept;
   // The operator confirmed the coil on target with the head at the current pose.
   void targetCheck() noexcept;
   void fault() noexcept { m_fault = true; }
@@ -54,6 +61,7 @@ class Interlock {
   bool m_fault = false;
   bool m_haveCheck = false;
   bool m_valid = false;
+  std::int64_t m_newestNs = std::numeric_limits<std::int64_t>::min();  // capture time of the newest pose
   std::int64_t m_lastValidNs = 0;
   core::Se3 m_current, m_atCheck;
   double m_motionMm = 0, m_motionDeg = 0;

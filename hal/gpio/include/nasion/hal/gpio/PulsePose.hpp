@@ -26,14 +26,38 @@ struct PulsePose {
 PulsePose poseAtPulse(std::uint64_t seq, std::int64_t kernelNs, const ClockMapper& clock,
                       const core::PoseHistory& history, std::int64_t framePeriodUs) noexcept;
 
-// Appends one CSV line per pulse and flushes it to the disk (write + fdatasync), so a power loss
-// loses nothing already logged. Columns:
-//   seq,kernel_ns,device_us,valid,kind,age_ms,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz
+// Who wrote a pulse log: its header, written once when the log is created.
+struct PulseLogHeader {
+  std::string sessionId;    // a log belongs to one session; appending to another's is refused
+  std::string boxSerial;    // the master camera's serial (or the box's)
+  std::string software;     // "nasion <version>"
+  std::string configHash;   // of the configuration the run was started with
+};
+
+// The pulse log, a clinical record (CSV, one line per record, each written and flushed to the
+// disk before the next: write + fdatasync; the directory is fsynced when the log is created, so
+// a power loss loses nothing already written):
+//   # nasion pulse log v2                      (then one '# key: value' line per header field)
+//   record,seq,kernel_ns,wall_ns,device_us,valid,kind,age_ms,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz
+//   EDGE,...   the raw edge of a pulse, written at once (kernel and wall clock; no pose yet)
+//   POSE,...   the same pulse's head pose, when it is known (one frame + latency later)
+//   STORM,...  an edge the storm filter did not accept as a pulse
+// Writing may block on the disk: the appliance does it on its own thread (firmware's
+// PulseIoStage), never on the gpio thread.
 class PulseLog {
  public:
-  static core::Expected<std::unique_ptr<PulseLog>> open(const std::string& path);
+  enum class Record : std::uint8_t { Edge, Pose, Storm };
+  // Creates the log with its header, or opens an existing log of the same session to append.
+  static core::Expected<std::unique_ptr<PulseLog>> open(const std::string& path,
+                                                        const PulseLogHeader& header);
   ~PulseLog();
-  bool append(const PulsePose& p) noexcept;  // no heap allocation
+  PulseLog(const PulseLog&) = delete;
+  PulseLog& operator=(const PulseLog&) = delete;
+  // One record (no heap allocation); `sync` flushes it to the disk before returning. A batch
+  // of records can be written with sync only on the last.
+  bool append(Record kind, const PulsePose& p, std::int64_t wallNs, bool sync = true) noexcept;
+  bool append(const PulsePose& p) noexcept { return append(Record::Pose, p, 0, true); }
+  bool sync() noexcept;
   std::uint64_t failures() const noexcept { return m_failures; }
 
  private:
@@ -42,7 +66,11 @@ class PulseLog {
   std::uint64_t m_failures = 0;
 };
 
-inline constexpr const char* kPulseLogHeader =
-    "seq,kernel_ns,device_us,valid,kind,age_ms,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz\n";
+inline constexpr const char* kPulseLogMagic = "# nasion pulse log v2\n";
+inline constexpr const char* kPulseLogColumns =
+    "record,seq,kernel_ns,wall_ns,device_us,valid,kind,age_ms,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz\n";
+
+// CLOCK_REALTIME in nanoseconds (the wall clock of the log's rows).
+std::int64_t wallClockNs() noexcept;
 
 }  // namespace nasion::hal::gpio

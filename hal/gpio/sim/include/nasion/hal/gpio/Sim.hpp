@@ -2,6 +2,8 @@
 // into inputs and read the level history of outputs.
 #pragma once
 
+#include <atomic>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <string>
@@ -28,21 +30,22 @@ class SimInput final : public InputLine, public EdgeSink {
   std::uint64_t m_overflow = 0;
 };
 
+// Lock-free, as OutputLine::set must be (the fail-safe signal handler calls it).
 class SimOutput final : public OutputLine {
  public:
   bool set(bool high) noexcept override {
-    m_level = high;
-    ++m_writes;
-    return !m_failWrites;
+    m_level.store(high);
+    m_writes.fetch_add(1);
+    return !m_failWrites.load();
   }
-  bool level() const noexcept override { return m_level; }
-  std::uint64_t writes() const noexcept { return m_writes; }
-  void failWrites(bool fail) noexcept { m_failWrites = fail; }
+  bool level() const noexcept override { return m_level.load(); }
+  std::uint64_t writes() const noexcept { return m_writes.load(); }
+  void failWrites(bool fail) noexcept { m_failWrites.store(fail); }
 
  private:
-  bool m_level = false;
-  bool m_failWrites = false;
-  std::uint64_t m_writes = 0;
+  std::atomic<bool> m_level{false};
+  std::atomic<bool> m_failWrites{false};
+  std::atomic<std::uint64_t> m_writes{0};
 };
 
 // Hands out lines with the given names. The backend owns each line's state, so tests can drive

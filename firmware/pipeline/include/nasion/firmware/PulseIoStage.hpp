@@ -1,0 +1,62 @@
+// The pulse I/O thread: what the gpio thread hands over about each TMS pulse (its raw edge at
+// once, its head pose when known, the edges a storm swallowed) is written to the pulse log and
+// the pose published as a TriggerEvent, here, so that neither the disk (fdatasync on a slow SD
+// card) nor the network (a reliable DDS write to a reader that never acknowledges) can ever
+// hold up the interlock's decision. The queue between them is bounded; the gpio thread keeps a
+// pulse pending rather than drop it when the queue is full. A log write that fails is a FAULT.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "nasion/comms/Bus.hpp"
+#include "nasion/firmware/SpscQueue.hpp"
+#include "nasion/firmware/Stage.hpp"
+#include "nasion/hal/gpio/PulsePose.hpp"
+
+namespace nasion::firmware {
+
+struct PulseRecord {
+  hal::gpio::PulseLog::Record kind = hal::gpio::PulseLog::Record::Pose;
+  hal::gpio::PulsePose pulse;  // an Edge or Storm record carries only seq and kernelNs
+  std::int64_t wallNs = 0;     // CLOCK_REALTIME of the edge
+};
+
+// Most of a second of a 10 kHz storm, or a minute of 50 Hz theta bursts, behind a stalled disk.
+using PulseQueue = SpscQueue<PulseRecord, 8192>;
+
+struct PulseIoCounters {
+  std::uint64_t logged = 0, logFailures = 0;
+  std::uint64_t published = 0, publishFailures = 0;
+};
+
+class PulseIoStage {
+ public:
+  PulseIoStage(PulseQueue& in, comms::Publisher* publisher, hal::gpio::PulseLog* log)
+      : m_in(in), m_publisher(publisher), m_log(log) {}
+
+  // Until the producer is done and the queue is empty.
+  void run(const std::atomic<bool>& producerDone) noexcept;
+  // Everything queued now: each record written, one flush to the disk for the batch, then the
+  // poses published. Returns the records handled. No heap allocation.
+  std::size_t drain() noexcept;
+
+  // A log write failed (latched): the gpio thread turns it into a FAULT, interlock low.
+  bool failed() const noexcept { return m_failed.load(); }
+  Heartbeat& heartbeat() noexcept { return m_heartbeat; }
+  bool done() const noexcept { return m_heartbeat.finished(); }
+  PulseIoCounters counters() const noexcept;
+
+ private:
+  void publish(const hal::gpio::PulsePose& p) noexcept;
+  PulseQueue& m_in;
+  comms::Publisher* m_publisher;
+  hal::gpio::PulseLog* m_log;
+  static constexpr std::size_t kBatch = 256;
+  PulseRecord m_batch[kBatch];
+  std::atomic<bool> m_failed{false};
+  std::atomic<std::uint64_t> m_logged{0}, m_logFailures{0}, m_published{0}, m_publishFailures{0};
+  Heartbeat m_heartbeat;
+};
+
+}  // namespace nasion::firmware
