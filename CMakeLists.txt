@@ -47,3 +47,7 @@ add_subdirectory(comms)
 add_subdirectory(board)
 add_subdirectory(firmware)
 add_subdirectory(tests)
+
+# The per-label build targets (nasion_unit_tests, ...; nasion_fuzz_targets): toolchain/run.sh test
+# builds only these for the asan and fuzz presets.
+nasion_add_label_targets()

@@ -5,6 +5,8 @@
 #   toolchain/run.sh bench  install what is missing, build (release + Open3D), run the benchmarks
 #                           (not CI: about 10 minutes, plus `nasion bench accuracy`'s 26 on two
 #                           processes)
+#   toolchain/run.sh fuzz-long [RUNS]  every fuzz target for RUNS executions (default 10^6) from
+#                           its seed corpus (not CI); crashes are left in build/fuzz/crash_*
 # Both are idempotent and work from any directory.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -14,9 +16,9 @@ stage_start=0
 stage() { stage_start=$SECONDS; echo; echo "== $* =="; }
 stage_done() { echo "-- $((SECONDS - stage_start)) s"; }
 
-build() {  # build PRESET
+build() {  # build PRESET [TARGET]: everything, or only TARGET and what it needs
   cmake --preset "$1" >/dev/null
-  cmake --build --preset "$1"
+  cmake --build --preset "$1" ${2:+--target "$2"}
 }
 
 main_job() {
@@ -56,9 +58,10 @@ test_job() {
   stage "build (ci: -O2, assertions, -Werror)"; build ci; stage_done
   stage "tests: unit, hil, integration, fuzz corpus replay"; ctest --preset ci; stage_done
   stage "clang-tidy (focused, toolchain/.clang-tidy)"; toolchain/run-clang-tidy.sh build/ci; stage_done
-  stage "build (asan: ASan+UBSan)"; build asan; stage_done
+  # The sanitizer presets run one label each: only its tests (and what they run) are built.
+  stage "build (asan: ASan+UBSan; the unit tests)"; build asan nasion_unit_tests; stage_done
   stage "unit tests under ASan+UBSan"; ctest --preset asan; stage_done
-  stage "build (fuzz: clang libFuzzer)"; build fuzz; stage_done
+  stage "build (fuzz: clang libFuzzer; the fuzz targets)"; build fuzz nasion_fuzz_targets; stage_done
   stage "fuzz smoke"; ctest --preset fuzz; stage_done
   echo
   echo "all checks passed in $((SECONDS - t0)) s"
@@ -88,9 +91,35 @@ bench_job() {
   echo "  $nasion bench accuracy --subjects 10 --reuse    # the table over all ten"
 }
 
+fuzz_long_job() {
+  local runs=${1:-1000000}
+  stage "bootstrap (build + test packages)"; toolchain/bootstrap.sh --test; stage_done
+  stage "build (fuzz: clang libFuzzer; the fuzz targets)"; build fuzz nasion_fuzz_targets; stage_done
+  local failed=0
+  # Each target's corpus is the one its ctest smoke uses (the last argument of its command).
+  while read -r name; do
+    local cmdline corpus bin work
+    cmdline=$(ctest --test-dir build/fuzz -R "^fuzz\.${name}\$" --show-only=json-v1 |
+              python3 -c 'import json,sys; t=json.load(sys.stdin)["tests"]; print(" ".join(t[0]["command"]) if t else "")')
+    corpus=${cmdline##* }
+    bin=$(find build/fuzz -name "fuzz_${name}" -type f -perm -u+x | head -n 1)
+    work=build/fuzz/long_${name}
+    mkdir -p "$work"
+    stage "fuzz_${name}: ${runs} runs"
+    if ! ASAN_OPTIONS=detect_leaks=1 "$bin" -runs="$runs" -timeout=5 -rss_limit_mb=2048 \
+        -print_final_stats=1 -artifact_prefix="build/fuzz/crash_${name}_" "$work" "$corpus" \
+        2>&1 | tail -n 12; then
+      failed=1
+    fi
+    stage_done
+  done < <(ctest --test-dir build/fuzz -N -L fuzz | sed -n 's/.*Test *#[0-9]*: fuzz\.\(.*\)$/\1/p')
+  [ "$failed" = 0 ] || { echo "fuzz-long: a target failed (see build/fuzz/crash_*)"; exit 1; }
+}
+
 case "${1:-}" in
+  fuzz-long) shift; fuzz_long_job "$@" ;;
   main) main_job ;;
   test) test_job ;;
   bench) bench_job ;;
-  *) echo "usage: $0 main|test|bench" >&2; exit 2 ;;
+  *) echo "usage: $0 main|test|bench|fuzz-long [RUNS]" >&2; exit 2 ;;
 esac

@@ -17,6 +17,7 @@ inline constexpr BoardSpec kGenericX86_64{
     .ledLine = "ADBUS6",
     .syncLine = "ADBUS7",
     .heartbeatLine = "",  // choose a free ADBUS/ACBUS pin for the watchdog relay (board/README.md)
+    .confirmLine = "",
     .threads = {{{ThreadId::CaptureMaster, 0, 40},
                  {ThreadId::CaptureSubordinate, 1, 40},
                  {ThreadId::Track, 2, 30},

@@ -23,7 +23,7 @@ gpio:
     target_check: operator            # high only after the operator confirms the coil on target
     max_motion_mm: 3.0
     max_motion_deg: 2.0
-  pulse_log: /var/log/nasion/pulses.csv
+  pulse_log: /var/log/nasion/pulses-{session}.csv
 
 output:
   live_view: false                    # under systemd

@@ -17,6 +17,7 @@ inline constexpr BoardSpec kJetsonOrinNano{
     .ledLine = "PN.01",
     .syncLine = "PAC.06",
     .heartbeatLine = "",  // choose a free header pin for the watchdog relay (board/README.md)
+    .confirmLine = "",
     .threads = {{{ThreadId::CaptureMaster, 1, 40},
                  {ThreadId::CaptureSubordinate, 2, 40},
                  {ThreadId::Track, 3, 30},

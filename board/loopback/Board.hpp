@@ -17,6 +17,7 @@ inline constexpr BoardSpec kLoopback{
     .ledLine = "LED",
     .syncLine = "",
     .heartbeatLine = "HEARTBEAT",
+    .confirmLine = "CONFIRM",
     // Firmware's default priorities (SCHED_FIFO where permitted), no pinning: the tracker keeps
     // its latency when the development machine is busy.
     .threads = {{{ThreadId::CaptureMaster, -1, 40},

@@ -47,7 +47,12 @@ gpio:
     max_motion_mm: 3.0          # at the target point, since the target check
     max_motion_deg: 2.0
     target_in_head_mm: [0, 0, 0]
-  pulse_log: ""                 # CSV of every pulse and its pose, flushed per pulse
+  pulse_log: ""                 # the pulse log (EDGE at once, POSE when known); {session} -> session.id
+  confirm:
+    line: ""                    # the operator's confirm input; empty: the board's (CONFIRM, simulated)
+
+session:
+  id: ""                        # the pulse log's session; empty: the start time (UTC)
 
 output:
   poses_csv: ""                 # every published pose, Pose CSV format

@@ -16,6 +16,7 @@ inline constexpr BoardSpec kRaspberryPi5{
     .ledLine = "GPIO22",        // header pin 15
     .syncLine = "GPIO23",       // header pin 16, to the master Kinect's Sync In
     .heartbeatLine = "GPIO24",  // header pin 18, to the interlock's watchdog relay
+    .confirmLine = "GPIO25",    // header pin 22, the operator's foot pedal
     .threads = {{{ThreadId::CaptureMaster, 1, 40},
                  {ThreadId::CaptureSubordinate, 1, 40},
                  {ThreadId::Track, 2, 30},

@@ -204,7 +204,7 @@ TEST(HilAppliance, AStalledStageIsAFaultWithTheInterlockLow) {
   const RemoveAtEnd cleanup{dir};
   firmware::ApplianceConfig c = configFor(dir, 76);
   c.stallS = 0.5;
-  hal::gpio::SimBackend gpio({"TMS_TRIGGER", "INTERLOCK", "LED"});
+  hal::gpio::SimBackend gpio({"TMS_TRIGGER", "INTERLOCK", "LED", "HEARTBEAT", "CONFIRM"});
   firmware::ApplianceHooks hooks;
   hooks.gpio = &gpio;
   hooks.stallTrackAfter = 45;  // the track stage's heartbeat stops after 1.5 s

@@ -8,3 +8,5 @@ if(TARGET test_run)
 endif()
 nasion_add_unit_test(appliance SOURCES ApplianceTest.cpp LABEL hil TIMEOUT 900
   LIBS nasion::firmware_pipeline nasion::sim_session nasion::hal_gpio_sim nasion_test_alloc)
+nasion_add_unit_test(faults SOURCES FaultInjectionTest.cpp LABEL hil TIMEOUT 600
+  LIBS nasion::firmware_pipeline nasion::sim_session nasion::hal_gpio_sim nasion::tracking_eval)

@@ -63,6 +63,7 @@ struct Parts {
   std::unique_ptr<hal::gpio::InputLine> trigger;
   std::unique_ptr<hal::gpio::OutputLine> interlock, led;
   std::unique_ptr<hal::gpio::OutputLine> heartbeat;  // where the board has the relay's line
+  std::unique_ptr<hal::gpio::InputLine> confirm;     // where the board has a confirm input
   hal::gpio::EdgeSink* replayedTriggers = nullptr;
   std::unique_ptr<hal::gpio::PulseLog> pulseLog;
   std::unique_ptr<PulseQueue> pulses = std::make_unique<PulseQueue>();
@@ -77,7 +78,7 @@ struct Parts {
   std::int64_t framePeriodUs() const { return hal::framePeriodUs(sources[0]->info().config.fps); }
 };
 
-core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
+core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
   const std::string paths[2] = {dir + "/master.mkv", dir + "/subordinate.mkv"};
   for (int d = 0; d < 2; ++d) {
@@ -89,6 +90,7 @@ core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);
     p.sources[d] = std::move(s.value());
+    if (hooks.wrapSource) p.sources[d] = hooks.wrapSource(d, std::move(p.sources[d]));
     const std::string& where = dir.empty() ? spec.serial : paths[d];
     auto c = core::parseK4aCalibration(p.sources[d]->info().calibrationJson, where);
     if (!c.ok()) return c.error();
@@ -135,10 +137,12 @@ core::Status openGpio(const ApplianceConfig& cfg, hal::gpio::Backend* given, Par
   const std::string il = orDefault(cfg.gpio.interlockLine, b.interlockLine);
   const std::string led = orDefault(cfg.gpio.ledLine, b.ledLine);
   const std::string beat(b.heartbeatLine);
+  const std::string confirm = orDefault(cfg.gpio.confirmLine, b.confirmLine);
   p.gpio = given;
   if (p.gpio == nullptr) {
     std::vector<std::string> simLines{trig, il, led};
     if (!beat.empty()) simLines.push_back(beat);
+    if (!confirm.empty()) simLines.push_back(confirm);
     auto o = hal::gpio::openBackend(backendKind(cfg.gpio.backend),
                                     orDefault(cfg.gpio.chip, b.gpioChip), simLines);
     if (!o.ok()) return o.error();
@@ -158,6 +162,11 @@ core::Status openGpio(const ApplianceConfig& cfg, hal::gpio::Backend* given, Par
     auto h = p.gpio->requestOutput(beat);
     if (!h.ok()) return h.error();
     p.heartbeat = std::move(h.value());
+  }
+  if (!confirm.empty()) {
+    auto c = p.gpio->requestInput(confirm, hal::gpio::Edge::Rising);
+    if (!c.ok()) return c.error();
+    p.confirm = std::move(c.value());
   }
   if (!cfg.input.replayDir.empty()) p.replayedTriggers = p.gpio->edgeSink(trig);
   return core::Ok{};
@@ -220,7 +229,7 @@ core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, State
                   Parts& p) {
   if (core::Status s = validate(cfg); !s.ok()) return s;
   p.board = board::findBoard(cfg.board);
-  if (core::Status s = openSources(cfg, p); !s.ok()) return s;
+  if (core::Status s = openSources(cfg, hooks, p); !s.ok()) return s;
   sm.setTiming(static_cast<double>(p.framePeriodUs()) * 1e-6, cfg.stallS);
   sm.devicesFound();
   if (core::Status s = openTracker(cfg, p); !s.ok()) return s;
@@ -244,7 +253,7 @@ TopologyParts topologyParts(const ApplianceConfig& cfg, Parts& p, StateMachine& 
   t.triggers = p.triggers.get();
   t.pulses = p.pulses.get();
   t.pulseLog = p.pulseLog.get();
-  t.lines = {p.trigger.get(), p.interlock.get(), p.led.get(), p.heartbeat.get()};
+  t.lines = {p.trigger.get(), p.interlock.get(), p.led.get(), p.heartbeat.get(), p.confirm.get()};
   t.syncLine = p.sync.get();
   t.syncTrain.periodNs = 1'000'000'000 / p.sources[0]->info().config.fps;
   t.usb = p.usb.get();
@@ -310,7 +319,8 @@ void supervise(Topology& top, StateMachine& sm, hal::gpio::OutputLine* interlock
     const char* stalled = top.watchdog.check(now);
     if (stalled == nullptr) top.watchdog.notifyAlive(now);
     if (report.exitCode == 0) {
-      if (const char* why = faultOf(top, sm, stalled)) onFault(top, sm, interlock, why, stalled, report);
+      if (const char* why = faultOf(top, sm, stalled))
+        onFault(top, sm, interlock, why, stalled, report);
     }
     if (top.stopRequested() && (top.pose.done() || report.exitCode != 0)) {
       // Stopping: the publish, gpio and pulse I/O threads drain what is queued, then end.
@@ -392,9 +402,8 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   const double cpu0 = cpuSeconds();
   ApplianceReport report;
   // On the heap: the queues hold the pulse records of a stalled disk (about a megabyte).
-  auto top =
-      std::make_unique<Topology>(topologyParts(cfg, parts, sm), topologyConfig(cfg, hooks, parts),
-                                 startNs);
+  auto top = std::make_unique<Topology>(topologyParts(cfg, parts, sm),
+                                        topologyConfig(cfg, hooks, parts), startNs);
   top->start();
   sdNotify("READY=1");
   supervise(*top, sm, parts.interlock.get(), stop, report);
@@ -430,9 +439,8 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       u(r.captureDrops[1]), u(r.skippedTracking), u(r.skippedAcquiring), u(r.masterAlone),
       u(r.publishDrops), u(r.corruptBlocks[0]), u(r.corruptBlocks[1]), u(r.decodeErrors),
       u(r.pulses), u(r.pulsesInvalid), u(r.pulsesLost), u(r.pulseLogFailures), u(r.stormEdges),
-      r.interlockHighS, u(r.interlockRises),
-      r.interlockLowAtExit ? "low" : "HIGH", comms::toString(r.finalState),
-      r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
+      r.interlockHighS, u(r.interlockRises), r.interlockLowAtExit ? "low" : "HIGH",
+      comms::toString(r.finalState), r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
   if (r.haveTruth) {
     n = std::snprintf(buf, sizeof buf,

@@ -257,6 +257,10 @@ const Key kKeys[] = {
     {"gpio.interlock.target_in_head_mm",
      PointKey{-500, 500, [](A& c) -> core::Vec3& { return c.gpio.interlock.targetInHeadMm; }},
      "the target point in S_head, mm"},
+    text<&A::gpio, &G::confirmLine>(
+        "gpio.confirm.line", "a line name", "the board's",
+        "the operator's confirm input (button or foot pedal): each press (debounced 20 ms) "
+        "confirms the coil on target (`target_check: operator`), logged in the pulse log"),
     text<&A::gpio, &G::ledLine>("gpio.led.line", "a line name", "the board's",
                                 "the status LED output"),
     text<&A::gpio, &G::pulseLog>("gpio.pulse_log", "a file", "—",

@@ -37,6 +37,22 @@ void GpioStage::fault(const char* reason) noexcept {
   (void)m_faultReason.compare_exchange_strong(none, reason);
 }
 
+void GpioStage::readConfirm() noexcept {
+  if (m_lines.confirm == nullptr) return;
+  hal::gpio::EdgeEvent edges[16];
+  constexpr std::int64_t kDebounceNs = 20'000'000;  // a pedal's contacts bounce for a few ms
+  for (std::size_t n; (n = m_lines.confirm->read(edges)) > 0;) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!edges[i].rising || edges[i].kernelNs - m_lastConfirmNs < kDebounceNs) continue;
+      m_lastConfirmNs = edges[i].kernelNs;
+      m_confirms.fetch_add(1);
+      m_triggers.logConfirm(edges[i].kernelNs);
+      // On target with the head where it is now; only with a valid pose (else it stays low).
+      if (m_config.targetCheck == TargetCheck::Operator) m_interlock.targetCheck();
+    }
+  }
+}
+
 void GpioStage::checkFaults() noexcept {
   if (const char* r = m_triggers.fault()) fault(r);
   if (m_io != nullptr && m_io->failed()) fault("the pulse log cannot be written");
@@ -100,6 +116,7 @@ void GpioStage::drive(std::int64_t nowNs) noexcept {
 
 void GpioStage::step(std::int64_t nowNs) noexcept {
   takePoses();
+  readConfirm();
   if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);
   checkFaults();
   if (faultReason() != nullptr) {
@@ -119,7 +136,7 @@ void GpioStage::finish() noexcept {
 }
 
 GpioStageCounters GpioStage::counters() const noexcept {
-  return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9};
+  return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9, m_confirms.load()};
 }
 
 }  // namespace nasion::firmware

@@ -99,7 +99,10 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
                        static_cast<double>(monotonicNs() - pairNs) * 1e-6);
   m_detected = r.outcome == track::Outcome::Acquired || r.outcome == track::Outcome::NoFace;
   PoseOut p;
-  p.transition = m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, pairNs});
+  // The state machine's clock of "no frames" runs from when this frame was done with (a slow
+  // acquisition frame is not a silence of the cameras).
+  p.transition =
+      m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, monotonicNs()});
   m_lastDeviceUs = m.capture.deviceTimestampUs;
   m_lastFrameNs = pairNs;
   p.pose.captureSequence = m_seq++;

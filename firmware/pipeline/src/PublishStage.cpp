@@ -1,6 +1,5 @@
 #include "nasion/firmware/PublishStage.hpp"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -28,8 +27,8 @@ void PublishStage::run(const std::atomic<bool>& producerDone) noexcept {
 
 void PublishStage::publishStatus(PoseOut& p) noexcept {
   // No image behind it: no HeadPose, no CSV row, no statistics; the interlock hears "not valid".
-  GpioPose g{p.pose.deviceTimeUs, p.captureNs, p.captureNs, p.pose.ref_T_head, false, p.state,
-             true};
+  GpioPose g{
+      p.pose.deviceTimeUs, p.captureNs, p.captureNs, p.pose.ref_T_head, false, p.state, true};
   (void)m_gpio.tryPush(g);
   sendStatus(p);
   std::fprintf(stderr, "%s[state] %s%s%s\n", m_config.liveView ? "\n" : "",

@@ -37,8 +37,8 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
     m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
     return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking);
   }
-  const bool wasTracking = s == PipelineState::Tracking || s == PipelineState::Degraded ||
-                           s == PipelineState::Coasting;
+  const bool wasTracking =
+      s == PipelineState::Tracking || s == PipelineState::Degraded || s == PipelineState::Coasting;
   if (wasTracking && m_haveGood &&
       static_cast<double>(f.tUs - m_lastGoodUs) * 1e-6 <= m_config.maxCoastS) {
     m_reason = "brief loss: predicted pose";

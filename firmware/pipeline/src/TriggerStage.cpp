@@ -51,6 +51,14 @@ bool TriggerStage::resolveOldest(const hal::ClockMapper& clock,
   return true;
 }
 
+void TriggerStage::logConfirm(std::int64_t kernelNs) noexcept {
+  hal::gpio::PulsePose raw;
+  raw.seq = ++m_confirms;
+  raw.kernelNs = kernelNs;
+  (void)hand(hal::gpio::PulseLog::Record::Confirm, raw,
+             kernelNs + hal::gpio::wallClockNs() - monotonicNs());
+}
+
 void TriggerStage::accept(const hal::gpio::EdgeEvent& e, std::int64_t wallOffsetNs,
                           const hal::ClockMapper& clock,
                           const core::PoseHistory& history) noexcept {
@@ -75,8 +83,8 @@ void TriggerStage::accept(const hal::gpio::EdgeEvent& e, std::int64_t wallOffset
     m_pendingHead = (m_pendingHead + 1) % kMaxPending;
     --m_pendingCount;
   }
-  m_pending[(m_pendingHead + m_pendingCount) % kMaxPending] = {
-      m_filter.pulseSequence(), e.kernelNs, e.kernelNs + wallOffsetNs, false};
+  m_pending[(m_pendingHead + m_pendingCount) % kMaxPending] = {m_filter.pulseSequence(), e.kernelNs,
+                                                               e.kernelNs + wallOffsetNs, false};
   ++m_pendingCount;
   handEdges();  // the raw edge goes to the log at once
 }

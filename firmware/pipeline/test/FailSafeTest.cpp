@@ -20,8 +20,8 @@ namespace {
 // which outlives the process).
 struct SharedLines {
   SharedLines() {
-    void* p = ::mmap(nullptr, sizeof(Lines), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS,
-                     -1, 0);
+    void* p =
+        ::mmap(nullptr, sizeof(Lines), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
     lines = p == MAP_FAILED ? nullptr : new (p) Lines;
   }
   ~SharedLines() {

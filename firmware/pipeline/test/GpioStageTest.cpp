@@ -12,25 +12,30 @@ namespace {
 constexpr std::int64_t kPeriodNs = 33'333'333;
 
 struct Rig {
-  Rig() {
+  explicit Rig(TargetCheck check = TargetCheck::OnTracking) {
     trigger = std::move(sim.requestInput("TMS_TRIGGER", hal::gpio::Edge::Rising).value());
     interlock = std::move(sim.requestOutput("INTERLOCK").value());
     led = std::move(sim.requestOutput("LED").value());
     heartbeat = std::move(sim.requestOutput("HEARTBEAT").value());
+    confirm = std::move(sim.requestInput("CONFIRM", hal::gpio::Edge::Rising).value());
     GpioStageConfig c;
     c.interlock.maxPoseAgeNs = kPeriodNs * 3 / 2;
-    c.targetCheck = TargetCheck::OnTracking;
+    c.targetCheck = check;
     c.holdNs = 0;
     stage = std::make_unique<GpioStage>(
-        q, triggers, GpioLines{trigger.get(), interlock.get(), led.get(), heartbeat.get()}, c);
+        q, triggers,
+        GpioLines{trigger.get(), interlock.get(), led.get(), heartbeat.get(), confirm.get()}, c);
   }
   // A pose captured at hostNs (its age runs from there, whenever it reaches the stage).
-  void pose(std::int64_t hostNs, bool valid, PipelineState s = PipelineState::Tracking) {
-    GpioPose g{hostNs / 1000, hostNs, hostNs, core::Se3(), valid, s};
+  void pose(std::int64_t hostNs, bool valid, PipelineState s = PipelineState::Tracking,
+            double xMm = 0) {
+    GpioPose g{hostNs / 1000, hostNs,
+               hostNs,        core::Se3(core::Mat3::Identity(), core::Vec3(xMm, 0, 700)),
+               valid,         s};
     ASSERT_TRUE(q.tryPush(g));
   }
-  hal::gpio::SimBackend sim{{"TMS_TRIGGER", "INTERLOCK", "LED", "HEARTBEAT"}};
-  std::unique_ptr<hal::gpio::InputLine> trigger;
+  hal::gpio::SimBackend sim{{"TMS_TRIGGER", "INTERLOCK", "LED", "HEARTBEAT", "CONFIRM"}};
+  std::unique_ptr<hal::gpio::InputLine> trigger, confirm;
   std::unique_ptr<hal::gpio::OutputLine> interlock, led, heartbeat;
   GpioQueue q;
   TriggerStage triggers{{}, kPeriodNs / 1000, nullptr};
@@ -83,6 +88,36 @@ TEST(GpioStage, AFaultHoldsTheInterlockLow) {
   r.stage->step(t0 + kPeriodNs + 1'000'000);
   EXPECT_FALSE(r.sim.output("INTERLOCK")->level());
   EXPECT_TRUE(r.stage->interlockLow());
+}
+
+TEST(GpioStage, InClinicalModeOnlyTheOperatorsConfirmationRaisesTheInterlock) {
+  Rig r(TargetCheck::Operator);
+  const std::int64_t t0 = 1'000'000'000;
+  const auto at = [&](int k) { return t0 + k * kPeriodNs; };
+  const auto high = [&] { return r.sim.output("INTERLOCK")->level(); };
+  hal::gpio::EdgeSink* pedal = r.sim.edgeSink("CONFIRM");
+  ASSERT_NE(pedal, nullptr);
+  r.pose(at(0), true);
+  r.stage->step(at(0) + 1'000'000);
+  EXPECT_FALSE(high()) << "tracking and still, but nobody confirmed";
+  pedal->inject({at(0) + 2'000'000, true});
+  pedal->inject({at(0) + 2'000'000 + 3'000'000, false});  // contact bounce
+  pedal->inject({at(0) + 2'000'000 + 4'000'000, true});
+  r.pose(at(1), true, PipelineState::Tracking, 0.5);
+  r.stage->step(at(1) + 1'000'000);
+  EXPECT_TRUE(high()) << "confirmed, tracked, still";
+  EXPECT_EQ(r.stage->counters().confirms, 1u) << "a bouncing press is one confirmation";
+  r.pose(at(2), true, PipelineState::Tracking, 4.0);  // the head moves past 3 mm
+  r.stage->step(at(2) + 1'000'000);
+  EXPECT_FALSE(high());
+  r.pose(at(3), true, PipelineState::Tracking, 0.0);  // and back
+  r.stage->step(at(3) + 1'000'000);
+  EXPECT_FALSE(high()) << "moving away spent the confirmation";
+  pedal->inject({at(3) + 2'000'000, true});
+  r.pose(at(4), true);
+  r.stage->step(at(4) + 1'000'000);
+  EXPECT_TRUE(high()) << "a new confirmation";
+  EXPECT_EQ(r.stage->counters().confirms, 2u);
 }
 
 TEST(GpioStage, TheHeartbeatLineTogglesUntilAFault) {

@@ -8,8 +8,8 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -77,10 +77,10 @@ TEST(TriggerStage, EveryPulseIsLoggedAndPublishedWithItsPose) {
     nasion::test::AllocationScope scope;
     const std::size_t pulses = stage.run(line, clock, history);
     io.drain();
-    ASSERT_EQ(pulses, 1u)
-        << "pulse " << i << ": pulses " << stage.filter().counters().pulses << " bounces "
-        << stage.filter().counters().bounces << " wrong edge "
-        << stage.filter().counters().wrongEdge << " storm " << stage.filter().counters().stormEdges;
+    ASSERT_EQ(pulses, 1u) << "pulse " << i << ": pulses " << stage.filter().counters().pulses
+                          << " bounces " << stage.filter().counters().bounces << " wrong edge "
+                          << stage.filter().counters().wrongEdge << " storm "
+                          << stage.filter().counters().stormEdges;
     allocations += scope.count();
   }
   EXPECT_EQ(allocations, 0u);

@@ -36,12 +36,16 @@ void Interlock::onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool
     m_motionMm = (now - then).norm();
     m_motionDeg = core::logSo3(ref_T_head.rotation() * m_atCheck.rotation().conjugate()).norm() *
                   180.0 / M_PI;
+    // Moved past a limit: the check is spent; only a new confirmation raises the line again,
+    // even if the head comes back.
+    if (m_motionMm > m_c.maxMotionMm || m_motionDeg > m_c.maxMotionDeg) m_movedAway = true;
   }
 }
 
 void Interlock::targetCheck() noexcept {
   m_atCheck = m_current;
   m_haveCheck = m_valid;
+  m_movedAway = false;
   m_motionMm = m_motionDeg = 0;
 }
 
@@ -50,7 +54,7 @@ InterlockReason Interlock::reason(std::int64_t nowNs) const noexcept {
   if (!m_valid) return InterlockReason::PoseInvalid;
   if (nowNs - m_lastValidNs > m_c.maxPoseAgeNs) return InterlockReason::PoseStale;
   if (!m_haveCheck) return InterlockReason::NoTargetCheck;
-  if (m_motionMm > m_c.maxMotionMm || m_motionDeg > m_c.maxMotionDeg) return InterlockReason::Moved;
+  if (m_movedAway) return InterlockReason::Moved;
   return InterlockReason::Ok;
 }
 

@@ -78,8 +78,7 @@ core::Expected<std::string> sessionOf(const std::string& path, int fd) {
                            "'); give gpio.pulse_log a new file");
   const std::string key = "\n# session_id: ";
   const std::size_t at = head.find(key);
-  if (at == std::string::npos)
-    return core::makeError(path + ": the header has no session_id line");
+  if (at == std::string::npos) return core::makeError(path + ": the header has no session_id line");
   const std::size_t from = at + key.size();
   return head.substr(from, head.find('\n', from) - from);
 }
@@ -91,7 +90,9 @@ bool writeAll(int fd, const std::string& s) {
 // The directory entry of a new file survives a power loss only once the directory is synced.
 bool syncDirectoryOf(const std::string& path) {
   const std::size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  const std::string dir = slash == std::string::npos ? "."
+                          : slash == 0               ? "/"
+                                                     : path.substr(0, slash);
   const int d = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (d < 0) return false;
   const bool ok = ::fsync(d) == 0;
@@ -123,8 +124,8 @@ core::Expected<std::unique_ptr<PulseLog>> PulseLog::open(const std::string& path
       return core::makeError(path + ": this pulse log belongs to session '" + *session +
                              "', not to this run's '" + header.sessionId +
                              "': refusing to append to another session's clinical record (give "
-                             "gpio.pulse_log a new file, or session.id '" + *session +
-                             "' to continue that session)");
+                             "gpio.pulse_log a new file, or session.id '" +
+                             *session + "' to continue that session)");
     return log;
   }
   std::string h = kPulseLogMagic;
@@ -163,8 +164,10 @@ bool PulseLog::append(Record kind, const PulsePose& p, std::int64_t wallNs, bool
                       p.ageMs, t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z());
   } else {
     n = std::snprintf(line, sizeof line, "%s,%lld,%lld,%lld,,,,,,,,,,,\n",
-                      kind == Record::Edge ? "EDGE" : "STORM", seq,
-                      static_cast<long long>(p.kernelNs), static_cast<long long>(wallNs));
+                      kind == Record::Edge    ? "EDGE"
+                      : kind == Record::Storm ? "STORM"
+                                              : "CONFIRM",
+                      seq, static_cast<long long>(p.kernelNs), static_cast<long long>(wallNs));
   }
   if (n <= 0 || static_cast<std::size_t>(n) >= sizeof line ||
       ::write(m_fd, line, static_cast<std::size_t>(n)) != n || (sync && ::fdatasync(m_fd) != 0)) {

@@ -78,6 +78,11 @@ TEST(Interlock, LowWhenTheHeadMovesPastTheThreshold) {
   EXPECT_TRUE(il.allowed(2 * kPeriod));
   il.onPose(3 * kPeriod, head(3.1, 2.5), true);  // 2.5 degrees of yaw
   EXPECT_EQ(il.reason(3 * kPeriod), InterlockReason::Moved);
+  // Back where it was checked: still low; the check was spent when the head moved away.
+  il.onPose(4 * kPeriod, head(3.1), true);
+  EXPECT_EQ(il.reason(4 * kPeriod), InterlockReason::Moved);
+  il.targetCheck();
+  EXPECT_TRUE(il.allowed(4 * kPeriod));
 }
 
 TEST(Interlock, FaultsLatchLowAndAFailedWriteIsAFault) {

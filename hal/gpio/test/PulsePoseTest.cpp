@@ -128,9 +128,7 @@ TEST(PulseLog, EveryLineIsOnDiskAsSoonAsItIsAppended) {
       << other.error().message;
   EXPECT_EQ(slurp(path), text) << "a refused open leaves the log as it was";
   std::remove(path.c_str());
-  {
-    std::ofstream(path) << "seq,kernel_ns\n1,2\n";
-  }
+  { std::ofstream(path) << "seq,kernel_ns\n1,2\n"; }
   const auto foreign = PulseLog::open(path, header("S-1"));
   ASSERT_FALSE(foreign.ok());
   EXPECT_NE(foreign.error().message.find("offset 0"), std::string::npos);

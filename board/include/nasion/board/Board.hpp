@@ -44,6 +44,9 @@ struct BoardSpec {
   // watchdog relay) in series with the interlock, so that a dead or frozen process cannot hold
   // the stimulator enabled (board/README.md). Empty: none.
   std::string_view heartbeatLine;
+  // Optional: the operator's confirmation that the coil is on target (a button or foot pedal to
+  // GND with a pull-up; each press is a rising edge after release). Empty: none.
+  std::string_view confirmLine;
   std::array<CpuAssignment, kThreadCount> threads;  // each thread once, in any order
   std::string_view ddsProfile;  // relative to board/, e.g. "raspberry-pi-5/cyclonedds.xml"
   std::string_view notes;
@@ -54,10 +57,10 @@ constexpr bool validate(const BoardSpec& b) {
       b.ledLine.empty() || b.ddsProfile.empty() || b.cpuCount < 2) {
     return false;
   }
-  const std::string_view lines[] = {b.triggerLine, b.interlockLine, b.ledLine, b.syncLine,
-                                    b.heartbeatLine};
-  for (std::size_t i = 0; i < 5; ++i) {
-    for (std::size_t j = i + 1; j < 5; ++j) {
+  const std::string_view lines[] = {b.triggerLine, b.interlockLine, b.ledLine,
+                                    b.syncLine,    b.heartbeatLine, b.confirmLine};
+  for (std::size_t i = 0; i < 6; ++i) {
+    for (std::size_t j = i + 1; j < 6; ++j) {
       if (!lines[i].empty() && lines[i] == lines[j]) return false;  // one line, one role
     }
   }

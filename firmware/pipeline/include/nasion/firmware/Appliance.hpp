@@ -13,10 +13,12 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "nasion/comms/Messages.hpp"
 #include "nasion/firmware/Config.hpp"
+#include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/tracking/core/Expected.hpp"
 
@@ -59,6 +61,10 @@ struct ApplianceHooks {
   hal::gpio::Backend* gpio = nullptr;
   // Tests: make the named stage stop its heartbeat after this many poses (0: never).
   std::size_t stallTrackAfter = 0;
+  // Tests (the capture source seam): wraps each opened source (0: master, 1: subordinate), e.g.
+  // in one that injects faults (unplugs, drops, timestamp jumps, damaged images).
+  std::function<std::unique_ptr<hal::CaptureSource>(int, std::unique_ptr<hal::CaptureSource>)>
+      wrapSource;
 };
 
 // Runs the appliance. Errors at BOOT (a file, the DDS profile, a GPIO line) are returned; once

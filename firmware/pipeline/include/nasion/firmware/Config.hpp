@@ -38,6 +38,7 @@ struct GpioConfig {
   GpioBackendKind backend = GpioBackendKind::Sim;
   std::string chip;                                 // empty: the board's
   std::string triggerLine, interlockLine, ledLine;  // empty: the board's
+  std::string confirmLine;  // the operator's confirm input; empty: the board's (if it has one)
   hal::gpio::TriggerConfig trigger;
   hal::gpio::InterlockConfig interlock;
   TargetCheck targetCheck = TargetCheck::Operator;

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 
 #include "nasion/firmware/Config.hpp"
 #include "nasion/firmware/PulseIoStage.hpp"
@@ -27,6 +28,7 @@ struct GpioLines {
   hal::gpio::OutputLine* interlock = nullptr;
   hal::gpio::OutputLine* led = nullptr;
   hal::gpio::OutputLine* heartbeat = nullptr;  // the watchdog relay's input (board-dependent)
+  hal::gpio::InputLine* confirm = nullptr;     // the operator's confirm button (board-dependent)
 };
 
 struct GpioStageConfig {
@@ -41,6 +43,7 @@ struct GpioStageConfig {
 struct GpioStageCounters {
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
+  std::uint64_t confirms = 0;  // operator confirmations (debounced presses)
 };
 
 hal::gpio::LedState ledFor(PipelineState s) noexcept;
@@ -73,6 +76,7 @@ class GpioStage {
   void takePoses() noexcept;
   void drive(std::int64_t nowNs) noexcept;
   void checkFaults() noexcept;
+  void readConfirm() noexcept;
 
   GpioQueue& m_in;
   TriggerStage& m_triggers;
@@ -87,6 +91,8 @@ class GpioStage {
   const PulseIoStage* m_io;
   std::atomic<const char*> m_faultReason{nullptr};
   std::int64_t m_lastToggleNs = 0;
+  std::int64_t m_lastConfirmNs = std::numeric_limits<std::int64_t>::min() / 2;
+  std::atomic<std::uint64_t> m_confirms{0};
   bool m_heartbeatLevel = false;
   Heartbeat m_heartbeat;
   std::atomic<std::uint64_t> m_rises{0};

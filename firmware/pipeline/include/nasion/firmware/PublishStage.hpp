@@ -74,5 +74,4 @@ class PublishStage {
   std::int64_t m_lastShownNs = 0;
 };
 
-
 }  // namespace nasion::firmware

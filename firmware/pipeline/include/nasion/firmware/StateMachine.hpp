@@ -17,16 +17,16 @@ namespace nasion::firmware {
 using comms::PipelineState;
 
 struct StateConfig {
-  double maxCoastS = 0.3;        // predicted poses at most this long after the last good one
+  double maxCoastS = 0.3;          // predicted poses at most this long after the last good one
   double framePeriodS = 1.0 / 30;  // the cameras' (time alone: COASTING after two of them)
-  double noFramesFaultS = 0;     // no frame at all this long: FAULT (0: never)
+  double noFramesFaultS = 0;       // no frame at all this long: FAULT (0: never)
 };
 
 struct FrameOutcome {
   std::int64_t tUs = 0;
   bool valid = false;         // the tracker's pose passed its gates
   std::uint8_t degraded = 0;  // track::DegradedBits
-  std::int64_t hostNs = 0;    // when the frame arrived (CLOCK_MONOTONIC; 0: not known)
+  std::int64_t hostNs = 0;    // when the frame was tracked (CLOCK_MONOTONIC; 0: not known)
 };
 
 class StateMachine {

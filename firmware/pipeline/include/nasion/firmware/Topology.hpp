@@ -41,7 +41,7 @@ struct TopologyParts {
   StateMachine* states = nullptr;
   comms::Publisher* publisher = nullptr;
   TriggerStage* triggers = nullptr;
-  PulseQueue* pulses = nullptr;            // the trigger stage's output
+  PulseQueue* pulses = nullptr;             // the trigger stage's output
   hal::gpio::PulseLog* pulseLog = nullptr;  // nullptr: no log
   GpioLines lines;
   hal::gpio::OutputLine* syncLine = nullptr;  // nullptr: no sync output

@@ -27,8 +27,7 @@ struct TriggerStageCounters {
 class TriggerStage {
  public:
   // `out` may be nullptr (no log, no DDS: pulses are only counted).
-  TriggerStage(const hal::gpio::TriggerConfig& trigger, std::int64_t framePeriodUs,
-               PulseQueue* out)
+  TriggerStage(const hal::gpio::TriggerConfig& trigger, std::int64_t framePeriodUs, PulseQueue* out)
       : m_filter(trigger), m_framePeriodUs(framePeriodUs), m_out(out) {}
 
   // Handles every edge waiting on the line and resolves each pulse at once; returns the number
@@ -45,6 +44,8 @@ class TriggerStage {
   std::size_t run(hal::gpio::InputLine& line, const hal::ClockMapper& clock,
                   const core::PoseHistory& history, std::int64_t nowNs,
                   std::int64_t holdNs) noexcept;
+  // The operator's confirmation at kernelNs, for the log (a CONFIRM row).
+  void logConfirm(std::int64_t kernelNs) noexcept;
   // Resolves every waiting pulse with what the history holds (at shutdown).
   void flush(const hal::ClockMapper& clock, const core::PoseHistory& history) noexcept;
   std::size_t pending() const noexcept { return m_pendingCount; }
@@ -78,6 +79,7 @@ class TriggerStage {
   PulseQueue* m_out;
   TriggerStageCounters m_counters;
   const char* m_fault = nullptr;
+  std::uint64_t m_confirms = 0;
 };
 
 }  // namespace nasion::firmware

@@ -20,7 +20,7 @@ struct InterlockConfig {
   // The oldest a valid pose may be (from its capture) and still hold the line high: a frame
   // period with jitter, plus the latency budget (ARCHITECTURE.md 9: p99 25 ms).
   std::int64_t maxPoseAgeNs = 33'333'333 * 3 / 2 + 25'000'000;
-  double maxMotionMm = 3.0;                 // since the last target check, at the target point
+  double maxMotionMm = 3.0;  // since the last target check, at the target point
   double maxMotionDeg = 2.0;
   core::Vec3 targetInHeadMm = core::Vec3::Zero();  // where the coil aims, in S_head
 };
@@ -60,8 +60,10 @@ class Interlock {
   InterlockConfig m_c;
   bool m_fault = false;
   bool m_haveCheck = false;
+  bool m_movedAway = false;  // past a limit since the check (latched until the next check)
   bool m_valid = false;
-  std::int64_t m_newestNs = std::numeric_limits<std::int64_t>::min();  // capture time of the newest pose
+  std::int64_t m_newestNs =
+      std::numeric_limits<std::int64_t>::min();  // capture time of the newest pose
   std::int64_t m_lastValidNs = 0;
   core::Se3 m_current, m_atCheck;
   double m_motionMm = 0, m_motionDeg = 0;

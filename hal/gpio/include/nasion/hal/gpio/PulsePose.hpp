@@ -28,10 +28,10 @@ PulsePose poseAtPulse(std::uint64_t seq, std::int64_t kernelNs, const ClockMappe
 
 // Who wrote a pulse log: its header, written once when the log is created.
 struct PulseLogHeader {
-  std::string sessionId;    // a log belongs to one session; appending to another's is refused
-  std::string boxSerial;    // the master camera's serial (or the box's)
-  std::string software;     // "nasion <version>"
-  std::string configHash;   // of the configuration the run was started with
+  std::string sessionId;   // a log belongs to one session; appending to another's is refused
+  std::string boxSerial;   // the master camera's serial (or the box's)
+  std::string software;    // "nasion <version>"
+  std::string configHash;  // of the configuration the run was started with
 };
 
 // The pulse log, a clinical record (CSV, one line per record, each written and flushed to the
@@ -42,11 +42,12 @@ struct PulseLogHeader {
 //   EDGE,...   the raw edge of a pulse, written at once (kernel and wall clock; no pose yet)
 //   POSE,...   the same pulse's head pose, when it is known (one frame + latency later)
 //   STORM,...  an edge the storm filter did not accept as a pulse
+//   CONFIRM,.. the operator confirmed the coil on target (the confirm input's edge)
 // Writing may block on the disk: the appliance does it on its own thread (firmware's
 // PulseIoStage), never on the gpio thread.
 class PulseLog {
  public:
-  enum class Record : std::uint8_t { Edge, Pose, Storm };
+  enum class Record : std::uint8_t { Edge, Pose, Storm, Confirm };
   // Creates the log with its header, or opens an existing log of the same session to append.
   static core::Expected<std::unique_ptr<PulseLog>> open(const std::string& path,
                                                         const PulseLogHeader& header);
