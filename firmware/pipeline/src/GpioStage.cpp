@@ -81,7 +81,9 @@ void GpioStage::takePoses() noexcept {
   while (m_in.pop(g)) {
     if (!g.statusOnly) m_clock.add(g.deviceUs, g.hostNs);
     m_history.add(g.deviceUs, g.pose, g.valid);
-    m_interlock.onPose(g.captureNs, g.pose, g.valid);
+    // Only a fully tracked pose may hold the line high: DEGRADED (a camera or the landmarks
+    // missing) and COASTING poses are for display, not for stimulating.
+    m_interlock.onPose(g.captureNs, g.pose, g.valid && g.state == PipelineState::Tracking);
     m_state = g.state;
     if (m_state == PipelineState::Lost || m_state == PipelineState::Acquire) m_checked = false;
     if (m_config.targetCheck == TargetCheck::OnTracking && !m_checked && g.valid &&

@@ -77,6 +77,23 @@ TEST(GpioStage, ALatePoseNeverRaisesTheInterlock) {
   }
 }
 
+TEST(GpioStage, OnlyAFullyTrackedPoseHoldsTheInterlockHigh) {
+  Rig r;
+  const std::int64_t t0 = 1'000'000'000;
+  r.pose(t0, true);
+  r.stage->step(t0 + 1'000'000);
+  ASSERT_TRUE(r.sim.output("INTERLOCK")->level());
+  r.pose(t0 + kPeriodNs, true, PipelineState::Degraded);  // valid, but one camera missing
+  r.stage->step(t0 + kPeriodNs + 1'000'000);
+  EXPECT_FALSE(r.sim.output("INTERLOCK")->level()) << "DEGRADED";
+  r.pose(t0 + 2 * kPeriodNs, true, PipelineState::Coasting);
+  r.stage->step(t0 + 2 * kPeriodNs + 1'000'000);
+  EXPECT_FALSE(r.sim.output("INTERLOCK")->level()) << "COASTING";
+  r.pose(t0 + 3 * kPeriodNs, true);
+  r.stage->step(t0 + 3 * kPeriodNs + 1'000'000);
+  EXPECT_TRUE(r.sim.output("INTERLOCK")->level()) << "TRACKING again";
+}
+
 TEST(GpioStage, AFaultHoldsTheInterlockLow) {
   Rig r;
   const std::int64_t t0 = 1'000'000'000;

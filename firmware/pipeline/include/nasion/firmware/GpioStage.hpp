@@ -1,11 +1,11 @@
 // The gpio thread: the TMS trigger (each pulse resolved against the pose history and handed to
-// the pulse I/O thread, none dropped), the interlock (high only while a fresh valid pose is on
-// target), the status LED and, where the board has one, the heartbeat line of the interlock's
-// watchdog relay. Each pose from the publish thread feeds the device->host clock mapping, the
-// pose history and the interlock. Nothing here waits on a disk or the network. A fault (the
-// watchdog's, a storming trigger line, a pulse log that fails or backs up, a fail-safe signal)
-// drives the interlock low at once and latches; at the end the pulses still waiting are resolved
-// and every output goes low.
+// the pulse I/O thread, none dropped), the interlock (high only while a fresh valid pose of the
+// TRACKING state is on target: not DEGRADED, not COASTING), the status LED and, where the board has
+// one, the heartbeat line of the interlock's watchdog relay. Each pose from the publish thread
+// feeds the device->host clock mapping, the pose history and the interlock. Nothing here waits on a
+// disk or the network. A fault (the watchdog's, a storming trigger line, a pulse log that fails or
+// backs up, a fail-safe signal) drives the interlock low at once and latches; at the end the pulses
+// still waiting are resolved and every output goes low.
 #pragma once
 
 #include <atomic>
