@@ -102,3 +102,14 @@ function(nasion_find_opencv)
     endif()
   endforeach()
 endfunction()
+
+# The Azure Kinect SDK's public headers, for hal/camera/k4a where the SDK is not installed (it is
+# not in Debian). An optional extra of the development machines: the workspace keeps the SDK's
+# headers (MIT) in ../shared/third-party/azure-kinect-sdk beside the checkout. They are searched
+# after the system's, so a box with the SDK installed uses its own. Nothing is copied.
+set(NASION_K4A_EXTRA_INCLUDE_DIRS "")
+get_filename_component(_nasion_k4a_shared
+  "${CMAKE_SOURCE_DIR}/../shared/third-party/azure-kinect-sdk/include" ABSOLUTE)
+if(EXISTS "${_nasion_k4a_shared}/k4a/k4a.h")
+  list(APPEND NASION_K4A_EXTRA_INCLUDE_DIRS "${_nasion_k4a_shared}")
+endif()

@@ -1,12 +1,18 @@
-# hal/camera/k4a: live Azure Kinect capture. The Azure Kinect Sensor SDK is not in Debian; this
-# unit is built only when its header and library are found (e.g. -DCMAKE_PREFIX_PATH=/opt/k4a).
-find_path(K4A_INCLUDE_DIR k4a/k4a.h)
-find_library(K4A_LIBRARY k4a)
-if(K4A_INCLUDE_DIR AND K4A_LIBRARY)
-  nasion_add_library(hal_camera_k4a SOURCES src/K4aSource.cpp PUBLIC_DEPS nasion::hal_camera
-    PRIVATE_DEPS ${K4A_LIBRARY})
-  target_include_directories(nasion_hal_camera_k4a PRIVATE ${K4A_INCLUDE_DIR})
-  message(STATUS "Azure Kinect SDK found: live camera backend enabled")
+# hal/camera/k4a: live Azure Kinect capture. Compiled against the Azure Kinect SDK's public
+# headers (NASION_K4A_INCLUDE_DIR: the installed SDK's, found on the usual prefixes, e.g.
+# -DCMAKE_PREFIX_PATH=/opt/k4a; toolchain/ may add a copy to search with NASION_K4A_EXTRA_INCLUDE_DIRS).
+# libk4a itself is not linked: the backend loads it at run time (src/K4aApi.hpp), so one binary
+# runs with and without the SDK.
+find_path(NASION_K4A_INCLUDE_DIR k4a/k4a.h PATHS ${NASION_K4A_EXTRA_INCLUDE_DIRS}
+  DOC "the Azure Kinect SDK's include directory (holding k4a/k4a.h)")
+if(NASION_K4A_INCLUDE_DIR)
+  nasion_add_library(hal_camera_k4a SOURCES src/K4aSource.cpp src/K4aApi.cpp
+    PUBLIC_DEPS nasion::hal_camera PRIVATE_DEPS ${CMAKE_DL_LIBS})
+  # SYSTEM: the SDK's headers are not ours to keep free of our warnings.
+  target_include_directories(nasion_hal_camera_k4a SYSTEM PRIVATE ${NASION_K4A_INCLUDE_DIR})
+  message(STATUS "Azure Kinect SDK headers: ${NASION_K4A_INCLUDE_DIR}: live camera backend built "
+                 "(libk4a is loaded at run time)")
 else()
-  message(STATUS "Azure Kinect SDK not found: live camera backend not built (recordings only)")
+  message(STATUS "Azure Kinect SDK headers not found (NASION_K4A_INCLUDE_DIR): live camera "
+                 "backend not built (recordings only)")
 endif()

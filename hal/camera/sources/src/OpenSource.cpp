@@ -11,6 +11,10 @@ namespace {
 
 core::Expected<std::unique_ptr<CaptureSource>> openLive(const SourceSpec& spec) {
 #if NASION_HAVE_K4A
+  if (core::Status lib = K4aSource::libraryStatus(); !lib.ok()) {
+    return core::makeError("camera " + (spec.serial.empty() ? std::string("(first)") : spec.serial) +
+                           ": live devices need libk4a: " + lib.error().message);
+  }
   K4aSourceOptions o;
   o.serial = spec.serial;
   o.config = spec.config;
@@ -27,8 +31,21 @@ core::Expected<std::unique_ptr<CaptureSource>> openLive(const SourceSpec& spec) 
 
 }  // namespace
 
+core::Status liveCapturesStatus() {
+#if NASION_HAVE_K4A
+  return K4aSource::libraryStatus();
+#else
+  return core::makeError(
+      "this build has no live camera backend (built without the Azure Kinect SDK's headers)");
+#endif
+}
+
 bool liveCapturesAvailable() noexcept {
-  return NASION_HAVE_K4A != 0;
+  try {
+    return liveCapturesStatus().ok();
+  } catch (...) {  // a message that could not be allocated: not available either way
+    return false;
+  }
 }
 
 core::Expected<std::unique_ptr<CaptureSource>> openCaptureSource(const SourceSpec& spec) {

@@ -1,5 +1,5 @@
 // The one place a capture backend is chosen: a recording played back, or a live Azure Kinect
-// (hal/camera/k4a, where the Azure Kinect SDK is present). Callers see only CaptureSource.
+// (hal/camera/k4a, with libk4a loaded at run time). Callers see only CaptureSource.
 #pragma once
 
 #include <cstddef>
@@ -25,7 +25,9 @@ struct SourceSpec {
 // built says so and what to do instead.
 core::Expected<std::unique_ptr<CaptureSource>> openCaptureSource(const SourceSpec& spec);
 
-// Whether live devices can be opened by this build.
+// Whether live devices can be opened: the build has the k4a backend and libk4a loads (the SDK's
+// soname, or NASION_K4A_LIBRARY) with every function it needs. The error says why not.
+core::Status liveCapturesStatus();
 bool liveCapturesAvailable() noexcept;
 
 }  // namespace nasion::hal

@@ -1,5 +1,6 @@
-// The live backend: one Azure Kinect through the Azure Kinect Sensor SDK (libk4a). Built only
-// when the SDK is found (it is not in Debian); see README "Live cameras".
+// The live backend: one Azure Kinect through the Azure Kinect Sensor SDK (libk4a), which is
+// loaded at run time (dlopen: the SDK's soname, or NASION_K4A_LIBRARY). Compiled against the
+// SDK's public headers; see README "Live cameras".
 #pragma once
 
 #include <memory>
@@ -19,7 +20,12 @@ struct K4aSourceOptions {
 
 class K4aSource final : public CaptureSource {
  public:
+  // Opens the device by serial and starts its cameras in options.config's modes and sync role.
+  // Of a wired sync pair, open the subordinate first (the SDK's rule: the master's first pulse
+  // must find the subordinate started).
   static core::Expected<std::unique_ptr<K4aSource>> open(const K4aSourceOptions& options);
+  // Whether libk4a loads and has every function this backend calls; the error says why not.
+  static core::Status libraryStatus();
   ~K4aSource() override;
 
   const SourceInfo& info() const noexcept override { return m_info; }
@@ -41,6 +47,11 @@ class K4aSource final : public CaptureSource {
   std::int64_t m_lastUs = 0;
   bool m_haveLast = false;
   std::string m_error;
+  bool m_syncIn = false, m_syncOut = false;  // the sync jacks' cables, at open
+
+ public:
+  bool syncInConnected() const noexcept { return m_syncIn; }
+  bool syncOutConnected() const noexcept { return m_syncOut; }
 };
 
 }  // namespace nasion::hal
