@@ -1,6 +1,7 @@
 # Cross-layer tests: hil/ (recorded streams), integration/ (processes over DDS), fuzz/, bench/.
 # Unit tests live beside the code they test.
 add_subdirectory(bench)
+add_subdirectory(k4a_double)
 if(NOT NASION_TESTS)
   return()
 endif()

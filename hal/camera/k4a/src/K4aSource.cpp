@@ -81,6 +81,12 @@ std::string version(const k4a_version_t& v) {
 
 }  // namespace
 
+core::Status K4aSource::probeLibrary(const std::string& path) {
+  auto a = k4a::load(path);
+  if (!a.ok()) return a.error();
+  return core::Ok{};
+}
+
 core::Status K4aSource::libraryStatus() {
   auto a = k4a::api();
   if (!a.ok()) return a.error();
@@ -199,9 +205,12 @@ ReadStatus K4aSource::next(PooledCapture& out) noexcept {
   std::int64_t hostNs = 0;
   bool incomplete = false;
   auto copy = [&](k4a_image_t img, std::span<std::uint8_t> dst, ImageView& v) {
-    if (dst.empty()) return;  // not enabled
     if (img == nullptr) {
-      incomplete = true;
+      incomplete = incomplete || !dst.empty();
+      return;
+    }
+    if (dst.empty()) {  // not wanted (the SDK gives IR with every depth mode)
+      api.image_release(img);
       return;
     }
     const size_t n = api.image_get_size(img);

@@ -26,6 +26,8 @@ class K4aSource final : public CaptureSource {
   static core::Expected<std::unique_ptr<K4aSource>> open(const K4aSourceOptions& options);
   // Whether libk4a loads and has every function this backend calls; the error says why not.
   static core::Status libraryStatus();
+  // Whether the library at `path` (a file or a soname) has every function; it stays loaded.
+  static core::Status probeLibrary(const std::string& path);
   ~K4aSource() override;
 
   const SourceInfo& info() const noexcept override { return m_info; }
