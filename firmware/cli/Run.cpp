@@ -9,6 +9,7 @@
 
 #include "Commands.hpp"
 #include "nasion/firmware/Appliance.hpp"
+#include "nasion/hal/camera/OpenSource.hpp"
 
 namespace nasion::cli {
 
@@ -48,6 +49,14 @@ int runAppliance(const RunArgs& a) {
   if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
   if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
 
+  // A live rig on a box where libk4a does not load cannot run at all: say so before BOOT.
+  if (!cfg.input.masterSerial.empty() || !cfg.input.subordinateSerial.empty()) {
+    if (core::Status lib = hal::liveCapturesStatus(); !lib.ok()) {
+      std::fprintf(stderr, "nasion run: %s: live cameras are not available: %s\n",
+                   cfg.source.c_str(), lib.error().message.c_str());
+      return 2;
+    }
+  }
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
   firmware::ApplianceHooks hooks;
@@ -74,7 +83,10 @@ Run addRun(CLI::App& cmd) {
       "(nasion/head_pose and its ROS 2 mirror), TMS pulses as nasion/trigger_event, the device\n"
       "status on every state change. Ends with a summary: poses, % valid, latency, drops,\n"
       "pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
-      "Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage,\n"
+      "A live configuration (source.master_serial/subordinate_serial) loads libk4a at run time:\n"
+      "the SDK's libk4a.so.1.4, or NASION_K4A_LIBRARY=PATH.\n"
+      "Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage or no\n"
+      "      libk4a for a live configuration,\n"
       "      3 a stage stalled (FAULT; systemd restarts the service).");
   CLI::Option_group* source = cmd.add_option_group("source", "what to run (one of)");
   source->add_option("--config", a->configPath, "the YAML configuration")->type_name("FILE");

@@ -108,7 +108,8 @@ struct Double {
   std::vector<std::unique_ptr<Device>> devices;
   std::vector<Fault> faults;
   std::int64_t sessionStartNs = 0;   // the first start_cameras
-  std::int64_t masterStartNs = 0;    // when the master (the sync pulses) started; 0: not running
+  std::int64_t masterStartNs = 0;    // the first master start: time 0 of every capture
+  bool pulses = false;               // a master (or standalone device) is running
   std::int64_t firstUs = 0;          // the master recording's first capture: its time 0
   bool haveFirst = false;
   std::string error;
@@ -503,8 +504,10 @@ K4A_EXPORT k4a_result_t k4a_device_start_cameras(k4a_device_t h, const k4a_devic
   if (s.sessionStartNs == 0) s.sessionStartNs = now;
   // A master's (or a standalone device's) start is time 0 of the captures; a subordinate waits
   // for the master's sync pulses.
-  if (c->wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE && s.masterStartNs == 0)
-    s.masterStartNs = now;
+  if (c->wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE) {
+    if (s.masterStartNs == 0) s.masterStartNs = now;
+    s.pulses = true;
+  }
   logLine("start " + d.serial + " " + syncName(c->wired_sync_mode));
   return K4A_RESULT_SUCCEEDED;
 }
@@ -521,7 +524,7 @@ K4A_EXPORT void k4a_device_stop_cameras(k4a_device_t h) {
     for (const auto& o : s.devices)
       masterLeft = masterLeft ||
                    (o->started && o->config.wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE);
-    if (!masterLeft) s.masterStartNs = 0;
+    if (!masterLeft) s.pulses = false;
   }
   logLine("stop " + d.serial);
 }
@@ -542,7 +545,7 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
       return K4A_WAIT_RESULT_FAILED;
     }
     std::int64_t due = INT64_MAX;
-    if (s.masterStartNs != 0) {
+    if (s.pulses) {
       if (!s.haveFirst) readAhead(s, *s.devices[0]);  // the master's first capture is time 0
       readAhead(s, d);
       if (d.havePending)

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstdio>
 #include <string>
 
 #include "TinySession.hpp"
@@ -34,7 +35,9 @@ class DoubleEnv : public ::testing::Environment {
   void SetUp() override {
     setenv("K4A_DOUBLE_DEVICES", sessionDir().c_str(), 1);
     setenv("NASION_K4A_LIBRARY", NASION_K4A_DOUBLE, 1);
-    setenv("K4A_DOUBLE_LOG", (sessionDir() + "/double.log").c_str(), 1);
+    const std::string log = sessionDir() + "/double.log";
+    std::remove(log.c_str());
+    setenv("K4A_DOUBLE_LOG", log.c_str(), 1);
   }
 };
 const auto* const g_env = ::testing::AddGlobalTestEnvironment(new DoubleEnv);

@@ -71,14 +71,29 @@ struct Parts {
   std::int64_t framePeriodUs() const { return hal::framePeriodUs(sources[0]->info().config.fps); }
 };
 
+// The modes a live device is started in: the configuration's, in its role on the sync cable.
+hal::DeviceConfig liveConfig(const SourceConfig& in, int role) {
+  hal::DeviceConfig c;
+  c.colorResolution = in.colorResolution;
+  c.depthMode = in.depthMode;
+  c.fps = in.fps;
+  c.syncMode = role == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
+  c.subordinateDelayOffMasterUs = role == 0 ? 0 : in.subordinateDelayUs;
+  return c;
+}
+
 core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
   const std::string paths[2] = {dir + "/master.mkv", dir + "/subordinate.mkv"};
-  for (int d = 0; d < 2; ++d) {
+  // Live: the subordinate first, then the master, whose start begins the sync pulses (the SDK's
+  // rule for wired sync: a subordinate started late misses the master's first frames).
+  const int order[2] = {dir.empty() ? 1 : 0, dir.empty() ? 0 : 1};
+  for (const int d : order) {
     hal::SourceSpec spec;
     spec.kind = dir.empty() ? hal::SourceKind::Live : hal::SourceKind::Recorded;
     spec.path = paths[d];
     spec.serial = d == 0 ? cfg.input.masterSerial : cfg.input.subordinateSerial;
+    if (dir.empty()) spec.config = liveConfig(cfg.input, d);
     spec.poolDepth = kPoolDepth;
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);

@@ -135,6 +135,10 @@ constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
 constexpr const char* kEdges[] = {"rising", "falling", "both"};
 constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
 constexpr const char* kDetectors[] = {"hog", "blazeface"};  // ApplianceConfig::blazeFace
+// core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
+constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};
+constexpr const char* kDepthModes[] = {"nfov_2x2binned", "nfov_unbinned", "wfov_2x2binned",
+                                       "wfov_unbinned", "passive_ir"};
 
 // track::Method's names in its enum's order (toString is not constexpr).
 static_assert([] {
@@ -173,6 +177,16 @@ const Key kKeys[] = {
     text<&A::input, &SourceConfig::subordinateSerial>(
         "source.subordinate_serial", "a serial", "—",
         "a live rig's subordinate device (distinct from the master)"),
+    choice<&A::input, &SourceConfig::colorResolution>("source.color_resolution", kResolutions,
+                                                      "a live rig's colour mode (MJPEG)"),
+    choice<&A::input, &SourceConfig::depthMode>("source.depth_mode", kDepthModes,
+                                                "a live rig's depth mode"),
+    integer<&A::input, &SourceConfig::fps>("source.fps", 5, 30,
+                                           "a live rig's frame rate: 5, 15 or 30"),
+    integer<&A::input, &SourceConfig::subordinateDelayUs>(
+        "source.subordinate_delay_us", 0, 33333,
+        "a live rig's subordinate exposure delay after the master (keeps the two depth lasers "
+        "apart; at most one frame period)"),
     text<&A::rigPath>("calibration.rig", "a file", "`<replay>/rig.json`",
                       "the rig calibration: ref_T_sub"),
     text<&A::phmPath>("phm", "a file", "`<replay>/subject.phm`", "the personalized head model"),
@@ -516,6 +530,11 @@ core::Status validate(const ApplianceConfig& c) {
       return core::makeError(n + ": key 'source': a live rig needs both serials");
     if (c.input.masterSerial == c.input.subordinateSerial)
       return core::makeError(n + ": key 'source.subordinate_serial': the same device as master");
+    if (c.input.fps != 5 && c.input.fps != 15 && c.input.fps != 30)
+      return core::makeError(n + ": key 'source.fps': " + std::to_string(c.input.fps) +
+                             ": the Azure Kinect runs at 5, 15 or 30");
+    if (c.input.subordinateDelayUs > 1'000'000 / c.input.fps)
+      return core::makeError(n + ": key 'source.subordinate_delay_us': more than one frame period");
   }
   if (!replay && c.input.fast)
     return core::makeError(n + ": key 'source.fast': only a replay can run faster than real time");

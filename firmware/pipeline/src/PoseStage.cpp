@@ -4,7 +4,20 @@
 #include <chrono>
 #include <thread>
 
+#include <time.h>
+
 namespace nasion::firmware {
+
+namespace {
+// CLOCK_REALTIME minus CLOCK_MONOTONIC now: maps a capture's arrival to wall time (HeadPose's
+// host_wall_ns, the ROS mirror's stamp). Read per pose, so a clock step (NTP) shows at once.
+std::int64_t wallMinusMonotonicNs() noexcept {
+  timespec w{}, m{};
+  clock_gettime(CLOCK_REALTIME, &w);
+  clock_gettime(CLOCK_MONOTONIC, &m);
+  return (static_cast<std::int64_t>(w.tv_sec) - m.tv_sec) * 1'000'000'000 + (w.tv_nsec - m.tv_nsec);
+}
+}  // namespace
 
 comms::TrackingStatus statusFor(PipelineState s, std::uint8_t degraded) noexcept {
   switch (s) {
@@ -84,6 +97,7 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
   p.pose.captureSequence = m_seq++;
   p.pose.deviceTimeUs = m.capture.deviceTimestampUs;
   p.pose.hostMonotonicNs = m.capture.hostTimestampNs;
+  p.pose.hostWallNs = m.capture.hostTimestampNs + wallMinusMonotonicNs();
   p.pose.valid = r.valid;
   p.pose.status = statusFor(m_states.state(), r.degraded);
   p.pose.method = methodFor(m_config.method);

@@ -11,6 +11,7 @@
 #include "nasion/firmware/StateMachine.hpp"
 #include "nasion/hal/gpio/Interlock.hpp"
 #include "nasion/hal/gpio/Trigger.hpp"
+#include "nasion/tracking/core/Calibration.hpp"
 #include "nasion/tracking/core/Expected.hpp"
 #include "nasion/tracking/track/Tracker.hpp"
 
@@ -32,6 +33,11 @@ struct SourceConfig {
   bool fast = false;      // replay as fast as possible instead of at the recorded timing
   double durationS = 0;   // stop after this much device time (0: the whole recording)
   std::string masterSerial, subordinateSerial;  // live: the devices and their roles
+  // Live: the modes both devices are started in (a replay has its recording's).
+  core::ColorResolution colorResolution = core::ColorResolution::R1080p;
+  core::DepthMode depthMode = core::DepthMode::NfovUnbinned;
+  int fps = 30;                      // 5, 15 or 30
+  int subordinateDelayUs = 160;      // the subordinate's exposure after the master's, us
 };
 
 struct GpioConfig {
