@@ -19,3 +19,10 @@ if(TARGET test_hal.k4a_double)
   add_dependencies(test_hal.k4a_double k4a_double)
   target_compile_definitions(test_hal.k4a_double PRIVATE NASION_K4A_DOUBLE="$<TARGET_FILE:k4a_double>")
 endif()
+nasion_add_unit_test(hal.k4a_double_faults SOURCES K4aFaultTest.cpp
+  LIBS nasion::hal_camera_k4a nasion::hal_camera_mkv)
+if(TARGET test_hal.k4a_double_faults)
+  add_dependencies(test_hal.k4a_double_faults k4a_double)
+  target_compile_definitions(test_hal.k4a_double_faults PRIVATE
+    NASION_K4A_DOUBLE="$<TARGET_FILE:k4a_double>")
+endif()

@@ -1,0 +1,133 @@
+// The libk4a double's injected faults, seen through the live backend: an unplugged subordinate
+// (captures fail, the device is gone, then opens again), a stalled master (timeouts, the stalled
+// captures lost), a jump of the master's clock, random drops on the subordinate. One timeline per
+// process (times from the first start), hence its own test executable.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "TinySession.hpp"
+#include "nasion/hal/camera/k4a/K4aSource.hpp"
+
+namespace nasion::hal {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Read {
+  double tS;  // since the master's start
+  ReadStatus status;
+  std::int64_t deviceUs;
+};
+
+K4aSourceOptions options(bool master) {
+  K4aSourceOptions o;
+  o.serial = master ? test::kMasterSerial : test::kSubordinateSerial;
+  o.config = test::tinyConfig(master);
+  return o;
+}
+
+TEST(K4aDoubleFaults, UnplugStallJumpAndDropAsTheBackendSeesThem) {
+  const std::string dir = ::testing::TempDir() + "/nasion-k4a-double-faults";
+  mkdir(dir.c_str(), 0755);
+  ASSERT_TRUE(test::writeTinySession(dir, 90));
+  setenv("K4A_DOUBLE_DEVICES", dir.c_str(), 1);
+  setenv("NASION_K4A_LIBRARY", NASION_K4A_DOUBLE, 1);
+  const std::string faults = "unplug:subordinate:1.0:0.5,stall:master:1.3:0.3,jump:" +
+                             std::string(test::kMasterSerial) + ":2.0:5000,drop:subordinate:0.3";
+  setenv("K4A_DOUBLE_FAULTS", faults.c_str(), 1);
+  auto sub = K4aSource::open(options(false));
+  ASSERT_TRUE(sub.ok()) << sub.error().message;
+  auto master = K4aSource::open(options(true));
+  ASSERT_TRUE(master.ok()) << master.error().message;
+  const auto t0 = Clock::now();
+  const auto since = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+
+  std::vector<Read> m;
+  std::thread reader([&] {
+    PooledCapture c;
+    while (since() < 2.6) {
+      const ReadStatus st = (*master)->next(c);
+      m.push_back({since(), st, st == ReadStatus::Ok ? c.capture.deviceTimestampUs : 0});
+      c.frame.reset();
+    }
+  });
+  // The subordinate: read until it is lost, then reopen it as the appliance would.
+  std::unique_ptr<K4aSource> s = std::move(sub.value());
+  PooledCapture c;
+  double lostS = -1, backS = -1;
+  std::string whileAway;
+  std::uint64_t okBefore = 0, droppedBefore = 0;
+  std::int64_t firstAfterUs = 0;
+  while (since() < 2.6) {
+    if (s == nullptr) {
+      auto again = K4aSource::open(options(false));
+      if (!again.ok()) {
+        whileAway = again.error().message;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        continue;
+      }
+      s = std::move(again.value());
+      backS = since();
+    }
+    const ReadStatus st = s->next(c);
+    if (st == ReadStatus::Ok && backS > 0 && firstAfterUs == 0)
+      firstAfterUs = c.capture.deviceTimestampUs;
+    c.frame.reset();
+    if (st == ReadStatus::Failed && s->lastError().find("lost") != std::string::npos) {
+      lostS = since();
+      okBefore = s->counters().captures;
+      droppedBefore = s->counters().dropped;
+      s.reset();
+    }
+  }
+  reader.join();
+
+  // Unplugged at 1.0 s for 0.5 s: lost within a frame period, not openable while away, back after.
+  EXPECT_GT(lostS, 0.98);
+  EXPECT_LT(lostS, 1.0 + 0.034 + 0.02);
+  EXPECT_NE(whileAway.find("no Azure Kinect with serial " + std::string(test::kSubordinateSerial)),
+            std::string::npos)
+      << whileAway;
+  EXPECT_NE(whileAway.find("(1 attached"), std::string::npos) << whileAway;
+  EXPECT_GT(backS, 1.49);
+  EXPECT_LT(backS, 1.6);
+  // The capture after the replug is the recording's at that time, not where it was left.
+  EXPECT_GE(firstAfterUs, test::kFirstUs + 1'450'000);
+  EXPECT_LT(firstAfterUs, test::kFirstUs + 1'650'000);
+  // drop:subordinate:0.3 before the unplug: about 30 of 100 captures are missing.
+  ASSERT_GT(okBefore + droppedBefore, 20u);
+  const double dropped =
+      static_cast<double>(droppedBefore) / static_cast<double>(okBefore + droppedBefore);
+  EXPECT_GT(dropped, 0.1);
+  EXPECT_LT(dropped, 0.55);
+
+  // Stalled 1.3 .. 1.6 s: timeouts, and no capture of that device time; a jump of 5 ms at 2.0 s.
+  int timeouts = 0, inStall = 0, jumped = 0, afterJump = 0;
+  for (const Read& r : m) {
+    if (r.status == ReadStatus::Failed && r.tS > 1.3 && r.tS < 1.7) ++timeouts;
+    if (r.status != ReadStatus::Ok) continue;
+    const std::int64_t rel = r.deviceUs - test::kFirstUs;
+    if (rel > 1'310'000 && rel < 1'590'000) ++inStall;
+    if (r.tS > 2.05) {
+      ++afterJump;
+      if (rel % 33'333 == 5000) ++jumped;
+    }
+  }
+  EXPECT_GE(timeouts, 1);
+  EXPECT_EQ(inStall, 0);
+  EXPECT_GE(afterJump, 10);
+  EXPECT_EQ(jumped, afterJump);
+  std::printf(
+      "[ figure ] double faults: subordinate lost at %.3f s (unplug at 1.000), back at %.3f s "
+      "(replug at 1.500); %.0f %% dropped (p 0.3); master %d timeouts in the stall\n",
+      lostS, backS, 100 * dropped, timeouts);
+}
+
+}  // namespace
+}  // namespace nasion::hal
