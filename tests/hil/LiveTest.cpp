@@ -54,8 +54,8 @@ const Live& live() {
     EXPECT_TRUE(m.ok() && s.ok());
     x.master = (*m)->info().device.serial;
     x.subordinate = (*s)->info().device.serial;
-    const char* depth[] = {"nfov_2x2binned", "nfov_unbinned", "wfov_2x2binned", "wfov_unbinned",
-                           "passive_ir"};
+    const char* depth[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned", "wfov-unbinned",
+                           "passive-ir"};
     x.config = x.dir + "/live.yaml";
     std::ofstream(x.config)
         << "board: loopback\nsource:\n  master_serial: \"" << x.master

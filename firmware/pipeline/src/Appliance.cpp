@@ -55,6 +55,7 @@ struct Parts {
   std::unique_ptr<landmarks::Detector> detector;
   std::unique_ptr<TrackStage> track;
   std::unique_ptr<comms::Publisher> publisher;
+  comms::HeadModelMsg headModel;  // the PHM's named points, published once at start
   std::unique_ptr<hal::gpio::Backend> ownedGpio;
   hal::gpio::Backend* gpio = nullptr;
   std::unique_ptr<hal::gpio::InputLine> trigger;
@@ -106,12 +107,26 @@ core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
   return core::Ok{};
 }
 
+// HeadModel (transient-local: a navigator that joins later still gets it): the subject and the
+// PHM's named points, in S_head.
+void fillHeadModel(const phm::HeadModel& m, comms::HeadModelMsg& out) {
+  comms::setText(out.subjectId, m.subjectId.c_str());
+  out.pointCount = 0;
+  for (const phm::NamedPoint& q : m.points) {
+    if (out.pointCount == comms::HeadModelMsg::kMaxPoints) break;
+    comms::NamedPointMsg& o = out.points[out.pointCount++];
+    comms::setText(o.name, q.name.c_str());
+    o.pMm = q.pMm;
+  }
+}
+
 core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
   auto rig = core::loadRig(orDefault(cfg.rigPath, dir + "/rig.json"));
   if (!rig.ok()) return rig.error();
   auto phm = phm::loadPhm(orDefault(cfg.phmPath, dir + "/subject.phm"));
   if (!phm.ok()) return phm.error();
+  fillHeadModel(*phm, p.headModel);
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          cfg.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
@@ -132,6 +147,7 @@ core::Status openPublisher(const ApplianceConfig& cfg, Parts& p) {
   auto pub = comms::Publisher::create(dc);
   if (!pub.ok()) return pub.error();
   p.publisher = std::move(pub.value());
+  (void)p.publisher->publish(p.headModel);  // as HeadPose: a failed write is not fatal
   return core::Ok{};
 }
 

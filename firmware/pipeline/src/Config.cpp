@@ -137,8 +137,8 @@ constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
 constexpr const char* kDetectors[] = {"hog", "blazeface"};  // ApplianceConfig::blazeFace
 // core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
 constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};
-constexpr const char* kDepthModes[] = {"nfov_2x2binned", "nfov_unbinned", "wfov_2x2binned",
-                                       "wfov_unbinned", "passive_ir"};
+constexpr const char* kDepthModes[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned",
+                                       "wfov-unbinned", "passive-ir"};
 
 // track::Method's names in its enum's order (toString is not constexpr).
 static_assert([] {

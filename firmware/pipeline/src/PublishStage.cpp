@@ -1,5 +1,6 @@
 #include "nasion/firmware/PublishStage.hpp"
 
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 
 #include "nasion/firmware/CaptureStage.hpp"
 #include "nasion/firmware/TriggerStage.hpp"
+#include "nasion/firmware/UsbMonitorStage.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 
 namespace nasion::firmware {
@@ -56,6 +58,8 @@ void PublishStage::publish(PoseOut& p) noexcept {
              p.pose.ref_T_head, p.pose.valid, p.state};
   (void)m_gpio.tryPush(g);
   if (m_onPose) m_onPose(p.pose, p.state);
+  m_latencyMs[m_latencies++ % m_latencyMs.size()] = lat;
+  if (!p.transition && now - m_window.startNs >= 1'000'000'000) sendStatus(p);  // 1 Hz
   if (p.transition) {
     sendStatus(p);
     std::fprintf(stderr, "%s[state] %s%s%s\n", m_config.liveView ? "\n" : "",
@@ -69,6 +73,15 @@ void PublishStage::publish(PoseOut& p) noexcept {
   showLive(p, lat, n, now);
 }
 
+namespace {
+double processCpuS() noexcept {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+}
+}  // namespace
+
 void PublishStage::sendStatus(const PoseOut& p) noexcept {
   comms::DeviceStatusMsg& s = m_statusMsg;
   s.deviceTimeUs = p.pose.deviceTimeUs;
@@ -76,18 +89,65 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
   comms::setText(s.reason, p.reason);
   s.posesPublished = m_stats.poses();
   s.triggersPublished = m_status.triggers ? m_status.triggers->counters().published : 0;
+  // A window of at least a second closes: fps, CPU and latency are measured over it. A status
+  // sent on a transition inside a window repeats the last measurements.
+  const std::int64_t now = monotonicNs();
+  const bool first = m_window.startNs == 0;
+  const bool closes = now - m_window.startNs >= 1'000'000'000;
+  const double dtS = static_cast<double>(now - m_window.startNs) * 1e-9;
+  std::uint64_t captures[2] = {0, 0};
+  for (int d = 0; d < 2; ++d)
+    if (m_status.sources[d] != nullptr) captures[d] = m_status.sources[d]->counters().captures;
+  if (closes) {
+    const double cpu = processCpuS();
+    if (!first) {
+      for (int d = 0; d < 2; ++d)
+        m_fps[d] = static_cast<float>(static_cast<double>(captures[d] - m_window.captures[d]) / dtS);
+      s.cpuPercent = static_cast<float>(100.0 * (cpu - m_window.cpuS) / dtS);
+      // Tracker latency (capture -> published) of the window's poses, at most the ring's.
+      std::array<float, 64> lat{};
+      const std::size_t k =
+          std::min(m_latencies - m_window.latencies, m_latencyMs.size());
+      for (std::size_t i = 0; i < k; ++i)
+        lat[i] = m_latencyMs[(m_latencies - 1 - i) % m_latencyMs.size()];
+      if (k > 0) {
+        const auto at = [&](double q) {
+          const auto idx = static_cast<std::ptrdiff_t>(q * static_cast<double>(k - 1) + 0.5);
+          std::nth_element(lat.begin(), lat.begin() + idx, lat.begin() + static_cast<std::ptrdiff_t>(k));
+          return lat[static_cast<std::size_t>(idx)];
+        };
+        s.latencyP50Ms = at(0.50);
+        s.latencyP99Ms = at(0.99);
+      }
+    }
+    m_window = {now, {captures[0], captures[1]}, cpu, m_latencies};
+  }
+  bool delivering[2] = {false, false};
   for (int d = 0; d < 2; ++d) {
     const hal::CaptureSource* src = m_status.sources[d];
     if (src == nullptr) continue;
     comms::setText(s.cameras[d].serial, src->info().device.serial.c_str());
     s.cameras[d].role = d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
-    s.cameras[d].connected = true;
-    s.cameras[d].fps = static_cast<float>(src->info().config.fps);
+    // Connected: it delivered in the last window (or, before the first, at all); live, or it
+    // is on USB. The link speed comes from USB (none for a replay).
+    delivering[d] = m_fps[d] > 0.0f ||
+                    (first ? captures[d] > 0 : !closes && captures[d] > m_window.captures[d]);
+    bool connected = delivering[d];
+    s.cameras[d].usbSpeedMbps = 0;
+    if (m_status.usb != nullptr) {
+      const UsbLink l = m_status.usb->link(d);
+      connected = connected || l.connected;
+      s.cameras[d].usbSpeedMbps = static_cast<std::uint16_t>(l.connected ? (l.superSpeed ? 5000 : 480) : 0);
+    }
+    s.cameras[d].connected = connected;
+    s.cameras[d].fps = m_fps[d];
     const hal::SourceCounters c = src->counters();
     s.cameras[d].drops =
         (m_status.captures[d] ? m_status.captures[d]->drops() : 0) + c.dropped + c.timestampGaps;
   }
-  s.sync = comms::SyncState::Ok;
+  // From delivery: both devices' frames arriving means the pair runs on the master's pulses.
+  // (The sync jacks are read at open by hal/camera/k4a but not carried here yet.)
+  s.sync = delivering[0] && delivering[1] ? comms::SyncState::Ok : comms::SyncState::Unknown;
   (void)m_publisher.publish(s);
 }
 

@@ -1,9 +1,10 @@
-// The publish thread: each pose of the track thread out as a HeadPose on DDS, a DeviceStatus on
-// every state change, a row of the pose CSV and the live status line; each pose is also handed to
+// The publish thread: each pose of the track thread out as a HeadPose on DDS, a DeviceStatus at
+// 1 Hz and on every state change, a row of the pose CSV and the live status line; each pose is also handed to
 // the gpio thread (the interlock and the pose at each TMS pulse) and recorded in the run's
 // statistics. Nothing here allocates per pose.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
@@ -18,6 +19,7 @@ namespace nasion::firmware {
 
 class CaptureStage;
 class TriggerStage;
+class UsbMonitorStage;
 
 struct PublishStageConfig {
   bool liveView = false;          // a status line on stderr twice a second
@@ -29,6 +31,7 @@ struct StatusSources {
   const hal::CaptureSource* sources[2] = {nullptr, nullptr};
   const CaptureStage* captures[2] = {nullptr, nullptr};
   const TriggerStage* triggers = nullptr;
+  const UsbMonitorStage* usb = nullptr;  // live: the devices on USB; none for a replay
 };
 
 class PublishStage {
@@ -71,6 +74,16 @@ class PublishStage {
   Heartbeat m_heartbeat;
   comms::DeviceStatusMsg m_statusMsg;
   std::int64_t m_lastShownNs = 0, m_lastWatchdogNs = 0;
+  // DeviceStatus's measured fields, over the window since the last 1 Hz status.
+  struct StatusWindow {
+    std::int64_t startNs = 0;  // 0: no window yet
+    std::uint64_t captures[2] = {0, 0};
+    double cpuS = 0;
+    std::size_t latencies = 0;  // m_latencies when the window started
+  } m_window;
+  float m_fps[2] = {0, 0};
+  std::array<float, 64> m_latencyMs{};  // the latest poses' latencies, a ring (2 s at 30 Hz)
+  std::size_t m_latencies = 0;          // poses ever put in the ring
 };
 
 // systemd's notification protocol (sd_notify without libsystemd): a datagram to $NOTIFY_SOCKET.
