@@ -57,15 +57,16 @@ const Live& live() {
     const char* depth[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned", "wfov-unbinned",
                            "passive-ir"};
     x.config = x.dir + "/live.yaml";
-    std::ofstream(x.config)
-        << "board: loopback\nsource:\n  master_serial: \"" << x.master
-        << "\"\n  subordinate_serial: \"" << x.subordinate
-        << "\"\n  color_resolution: 720p\n  depth_mode: "
-        << depth[static_cast<int>((*m)->info().config.depthMode)]
-        << "\n  fps: 30\n  subordinate_delay_us: "
-        << (*s)->info().config.subordinateDelayOffMasterUs << "\n  duration_s: 3.0\n"
-        << "calibration:\n  rig: " << x.dir << "/rig.json\nphm: " << x.dir << "/subject.phm\n"
-        << "gpio:\n  backend: sim\noutput:\n  live_view: false\n";
+    std::ofstream(x.config) << "board: loopback\nsource:\n  master_serial: \"" << x.master
+                            << "\"\n  subordinate_serial: \"" << x.subordinate
+                            << "\"\n  color_resolution: 720p\n  depth_mode: "
+                            << depth[static_cast<int>((*m)->info().config.depthMode)]
+                            << "\n  fps: 30\n  subordinate_delay_us: "
+                            << (*s)->info().config.subordinateDelayOffMasterUs
+                            << "\n  duration_s: 3.0\n"
+                            << "calibration:\n  rig: " << x.dir << "/rig.json\nphm: " << x.dir
+                            << "/subject.phm\n"
+                            << "gpio:\n  backend: sim\noutput:\n  live_view: false\n";
     return x;
   }();
   return l;

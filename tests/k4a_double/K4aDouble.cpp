@@ -107,10 +107,10 @@ struct Double {
   std::mutex mutex;
   std::vector<std::unique_ptr<Device>> devices;
   std::vector<Fault> faults;
-  std::int64_t sessionStartNs = 0;   // the first start_cameras
-  std::int64_t masterStartNs = 0;    // the first master start: time 0 of every capture
-  bool pulses = false;               // a master (or standalone device) is running
-  std::int64_t firstUs = 0;          // the master recording's first capture: its time 0
+  std::int64_t sessionStartNs = 0;  // the first start_cameras
+  std::int64_t masterStartNs = 0;   // the first master start: time 0 of every capture
+  bool pulses = false;              // a master (or standalone device) is running
+  std::int64_t firstUs = 0;         // the master recording's first capture: its time 0
   bool haveFirst = false;
   std::string error;
 };
@@ -136,7 +136,7 @@ bool parseFaults(const char* spec, std::vector<Fault>& out, std::string& error) 
       return (endp == v.c_str() || *endp != '\0') ? NAN : d;
     };
     if ((f[0] == "unplug" || f[0] == "stall" || f[0] == "jump") && f.size() == 4) {
-      x.kind = f[0] == "unplug" ? FaultKind::Unplug
+      x.kind = f[0] == "unplug"  ? FaultKind::Unplug
                : f[0] == "stall" ? FaultKind::Stall
                                  : FaultKind::Jump;
       x.device = f[1];
@@ -254,10 +254,13 @@ bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c)
     complain(d.serial + ": " + m);
     return false;
   };
-  if (c.color_format != K4A_IMAGE_FORMAT_COLOR_MJPG && c.color_format != K4A_IMAGE_FORMAT_COLOR_YUY2 &&
-      c.color_format != K4A_IMAGE_FORMAT_COLOR_NV12 && c.color_format != K4A_IMAGE_FORMAT_COLOR_BGRA32)
+  if (c.color_format != K4A_IMAGE_FORMAT_COLOR_MJPG &&
+      c.color_format != K4A_IMAGE_FORMAT_COLOR_YUY2 &&
+      c.color_format != K4A_IMAGE_FORMAT_COLOR_NV12 &&
+      c.color_format != K4A_IMAGE_FORMAT_COLOR_BGRA32)
     return fail("The configured color_format is not a valid k4a_color_format_t value.");
-  if (c.color_resolution < K4A_COLOR_RESOLUTION_OFF || c.color_resolution > K4A_COLOR_RESOLUTION_3072P)
+  if (c.color_resolution < K4A_COLOR_RESOLUTION_OFF ||
+      c.color_resolution > K4A_COLOR_RESOLUTION_3072P)
     return fail("The configured color_resolution is not a valid k4a_color_resolution_t value.");
   if (c.depth_mode < K4A_DEPTH_MODE_OFF || c.depth_mode > K4A_DEPTH_MODE_PASSIVE_IR)
     return fail("The configured depth_mode is not a valid k4a_depth_mode_t value.");
@@ -268,43 +271,55 @@ bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c)
       c.wired_sync_mode > K4A_WIRED_SYNC_MODE_SUBORDINATE)
     return fail("The configured wired_sync_mode is not a valid k4a_wired_sync_mode_t value.");
   if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_SUBORDINATE && !d.syncIn)
-    return fail("Failure to detect presence of sync in cable with wired sync mode "
-                "K4A_WIRED_SYNC_MODE_SUBORDINATE.");
+    return fail(
+        "Failure to detect presence of sync in cable with wired sync mode "
+        "K4A_WIRED_SYNC_MODE_SUBORDINATE.");
   if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_MASTER) {
     if (!d.syncOut)
-      return fail("Failure to detect presence of sync out cable with wired sync mode "
-                  "K4A_WIRED_SYNC_MODE_MASTER.");
+      return fail(
+          "Failure to detect presence of sync out cable with wired sync mode "
+          "K4A_WIRED_SYNC_MODE_MASTER.");
     if (c.color_resolution == K4A_COLOR_RESOLUTION_OFF)
-      return fail("Device wired_sync_mode is set to K4A_WIRED_SYNC_MODE_MASTER, so color camera "
-                  "must be used on master device.");
+      return fail(
+          "Device wired_sync_mode is set to K4A_WIRED_SYNC_MODE_MASTER, so color camera "
+          "must be used on master device.");
   }
   const std::int64_t period = framePeriodUs(c.camera_fps);
   if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_SUBORDINATE &&
       c.subordinate_delay_off_master_usec > period)
-    return fail("The configured subordinate device delay from the master device cannot exceed one "
-                "frame interval.");
-  if (c.wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE && c.subordinate_delay_off_master_usec != 0)
-    return fail("When wired_sync_mode is K4A_WIRED_SYNC_MODE_STANDALONE or "
-                "K4A_WIRED_SYNC_MODE_MASTER, the subordinate_delay_off_master_usec must be 0.");
+    return fail(
+        "The configured subordinate device delay from the master device cannot exceed one "
+        "frame interval.");
+  if (c.wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE &&
+      c.subordinate_delay_off_master_usec != 0)
+    return fail(
+        "When wired_sync_mode is K4A_WIRED_SYNC_MODE_STANDALONE or "
+        "K4A_WIRED_SYNC_MODE_MASTER, the subordinate_delay_off_master_usec must be 0.");
   const bool depth = c.depth_mode != K4A_DEPTH_MODE_OFF;
   const bool color = c.color_resolution != K4A_COLOR_RESOLUTION_OFF;
   if (depth && color) {
     if (c.depth_delay_off_color_usec < -period || c.depth_delay_off_color_usec > period)
-      return fail("The configured depth_delay_off_color_usec must be within +/- one frame interval.");
+      return fail(
+          "The configured depth_delay_off_color_usec must be within +/- one frame interval.");
   } else if (!depth && !color) {
-    return fail("Neither depth camera nor color camera are enabled in the configuration, at least "
-                "one needs to be enabled.");
+    return fail(
+        "Neither depth camera nor color camera are enabled in the configuration, at least "
+        "one needs to be enabled.");
   } else {
     if (c.depth_delay_off_color_usec != 0)
-      return fail("If depth_delay_off_color_usec is not 0, both depth camera and color camera must "
-                  "be enabled.");
+      return fail(
+          "If depth_delay_off_color_usec is not 0, both depth camera and color camera must "
+          "be enabled.");
     if (c.synchronized_images_only)
-      return fail("To enable synchronized_images_only, both depth camera and color camera must "
-                  "also be enabled.");
+      return fail(
+          "To enable synchronized_images_only, both depth camera and color camera must "
+          "also be enabled.");
   }
-  if (depth && c.depth_mode == K4A_DEPTH_MODE_WFOV_UNBINNED && c.camera_fps == K4A_FRAMES_PER_SECOND_30)
-    return fail("The configured depth_mode K4A_DEPTH_MODE_WFOV_UNBINNED does not support the "
-                "configured camera_fps K4A_FRAMES_PER_SECOND_30.");
+  if (depth && c.depth_mode == K4A_DEPTH_MODE_WFOV_UNBINNED &&
+      c.camera_fps == K4A_FRAMES_PER_SECOND_30)
+    return fail(
+        "The configured depth_mode K4A_DEPTH_MODE_WFOV_UNBINNED does not support the "
+        "configured camera_fps K4A_FRAMES_PER_SECOND_30.");
   if (color) {
     const bool mjpg = c.color_format == K4A_IMAGE_FORMAT_COLOR_MJPG;
     const bool bgra = c.color_format == K4A_IMAGE_FORMAT_COLOR_BGRA32;
@@ -312,8 +327,9 @@ bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c)
     const bool r3072 = c.color_resolution == K4A_COLOR_RESOLUTION_3072P;
     const bool ok = (mjpg || bgra || r720) && !(r3072 && c.camera_fps == K4A_FRAMES_PER_SECOND_30);
     if (!ok)
-      return fail("The combination of color_resolution, color_format and camera_fps is not "
-                  "supported.");
+      return fail(
+          "The combination of color_resolution, color_format and camera_fps is not "
+          "supported.");
   }
   return true;
 }
@@ -323,25 +339,29 @@ bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c)
 bool matchesRecording(const Device& d, const k4a_device_configuration_t& c) {
   const nasion::hal::DeviceConfig& r = d.recorded;
   const auto fail = [&](const std::string& m) {
-    complain(d.serial + ": " + d.path + " was recorded with " + m + ": the double serves only that");
+    complain(d.serial + ": " + d.path + " was recorded with " + m +
+             ": the double serves only that");
     return false;
   };
-  const k4a_color_resolution_t res = r.colorEnabled
-                                         ? static_cast<k4a_color_resolution_t>(
-                                               static_cast<int>(r.colorResolution) + 1)
-                                         : K4A_COLOR_RESOLUTION_OFF;
+  const k4a_color_resolution_t res =
+      r.colorEnabled ? static_cast<k4a_color_resolution_t>(static_cast<int>(r.colorResolution) + 1)
+                     : K4A_COLOR_RESOLUTION_OFF;
   if (c.color_resolution != res)
-    return fail(std::string("color ") + (r.colorEnabled ? nasion::core::toString(r.colorResolution) : "OFF"));
+    return fail(std::string("color ") +
+                (r.colorEnabled ? nasion::core::toString(r.colorResolution) : "OFF"));
   const k4a_image_format_t fmts[] = {K4A_IMAGE_FORMAT_COLOR_MJPG, K4A_IMAGE_FORMAT_COLOR_NV12,
                                      K4A_IMAGE_FORMAT_COLOR_YUY2, K4A_IMAGE_FORMAT_COLOR_BGRA32};
   if (r.colorEnabled && c.color_format != fmts[static_cast<int>(r.colorFormat)])
     return fail(std::string("color format ") + nasion::hal::toString(r.colorFormat));
   const bool recDepth = r.depthEnabled || r.irEnabled;
-  const k4a_depth_mode_t mode = recDepth ? static_cast<k4a_depth_mode_t>(static_cast<int>(r.depthMode) + 1)
-                                         : K4A_DEPTH_MODE_OFF;
+  const k4a_depth_mode_t mode =
+      recDepth ? static_cast<k4a_depth_mode_t>(static_cast<int>(r.depthMode) + 1)
+               : K4A_DEPTH_MODE_OFF;
   if (c.depth_mode != mode)
     return fail(std::string("depth ") + (recDepth ? nasion::core::toString(r.depthMode) : "OFF"));
-  const int fps = c.camera_fps == K4A_FRAMES_PER_SECOND_5 ? 5 : c.camera_fps == K4A_FRAMES_PER_SECOND_15 ? 15 : 30;
+  const int fps = c.camera_fps == K4A_FRAMES_PER_SECOND_5    ? 5
+                  : c.camera_fps == K4A_FRAMES_PER_SECOND_15 ? 15
+                                                             : 30;
   if (fps != r.fps) return fail(std::to_string(r.fps) + " fps");
   return true;
 }
@@ -436,7 +456,8 @@ K4A_EXPORT void k4a_device_close(k4a_device_t h) {
   logLine("close " + d.serial);
 }
 
-K4A_EXPORT k4a_buffer_result_t k4a_device_get_serialnum(k4a_device_t h, char* serial, size_t* size) {
+K4A_EXPORT k4a_buffer_result_t k4a_device_get_serialnum(k4a_device_t h, char* serial,
+                                                        size_t* size) {
   if (h == nullptr || size == nullptr) return K4A_BUFFER_RESULT_FAILED;
   const std::string& v = device(h)->serial;
   if (serial == nullptr || *size < v.size() + 1) {
@@ -483,7 +504,8 @@ K4A_EXPORT k4a_result_t k4a_device_get_sync_jack(k4a_device_t h, bool* in, bool*
   return K4A_RESULT_SUCCEEDED;
 }
 
-K4A_EXPORT k4a_result_t k4a_device_start_cameras(k4a_device_t h, const k4a_device_configuration_t* c) {
+K4A_EXPORT k4a_result_t k4a_device_start_cameras(k4a_device_t h,
+                                                 const k4a_device_configuration_t* c) {
   if (h == nullptr || c == nullptr) return K4A_RESULT_FAILED;
   Double& s = state();
   std::lock_guard lock(s.mutex);
@@ -535,7 +557,8 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
   Double& s = state();
   Device& d = *device(h);
   const std::int64_t deadline =
-      timeout_in_ms < 0 ? INT64_MAX : nowNs() + static_cast<std::int64_t>(timeout_in_ms) * 1'000'000;
+      timeout_in_ms < 0 ? INT64_MAX
+                        : nowNs() + static_cast<std::int64_t>(timeout_in_ms) * 1'000'000;
   std::unique_lock lock(s.mutex);
   for (;;) {
     if (!d.started) return K4A_WAIT_RESULT_FAILED;

@@ -38,8 +38,9 @@ TEST(K4aDoubleFaults, UnplugStallJumpAndDropAsTheBackendSeesThem) {
   ASSERT_TRUE(test::writeTinySession(dir, 90));
   setenv("K4A_DOUBLE_DEVICES", dir.c_str(), 1);
   setenv("NASION_K4A_LIBRARY", NASION_K4A_DOUBLE, 1);
-  const std::string faults = "unplug:subordinate:1.0:0.5,stall:master:1.3:0.3,jump:" +
-                             std::string(test::kMasterSerial) + ":2.0:5000,drop:subordinate:0.3";
+  const std::string faults =
+      "unplug:subordinate:1.0:0.5,stall:master:1.3:0.3,jump:" + std::string(test::kMasterSerial) +
+      ":2.0:5000,drop:subordinate:0.3";
   setenv("K4A_DOUBLE_FAULTS", faults.c_str(), 1);
   auto sub = K4aSource::open(options(false));
   ASSERT_TRUE(sub.ok()) << sub.error().message;

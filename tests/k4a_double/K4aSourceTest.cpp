@@ -10,8 +10,8 @@
 #include <string>
 
 #include "TinySession.hpp"
-#include "nasion/hal/camera/k4a/K4aSource.hpp"
 #include "nasion/hal/camera/OpenSource.hpp"
+#include "nasion/hal/camera/k4a/K4aSource.hpp"
 
 namespace nasion::hal {
 namespace {
@@ -124,8 +124,7 @@ TEST(K4aSource, TheSyncPairDeliversTheRecordingsTimestampsAtRealTimePace) {
     EXPECT_EQ(m.capture.depth.width, 320);
     EXPECT_GT(m.capture.hostTimestampNs, 0);
   }
-  const double s_ =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // 30 captures at 30 fps: 29 periods after the first, which is due at the master's start.
   EXPECT_GT(s_, 0.9);
   EXPECT_LT(s_, 1.3);

@@ -57,8 +57,8 @@ inline bool writeTinySession(const std::string& dir, int frames) {
       for (std::size_t k = 0; k < depth.size(); ++k) depth[k] = static_cast<std::uint16_t>(500 + i);
       hal::Capture c;
       c.color = {color.data(), color.size(), 1280, 720, 0, t};
-      c.depth = {reinterpret_cast<const std::uint8_t*>(depth.data()), depth.size() * 2, 320, 288,
-                 640, t};
+      c.depth = {
+          reinterpret_cast<const std::uint8_t*>(depth.data()), depth.size() * 2, 320, 288, 640, t};
       c.deviceTimestampUs = t;
       if (!(*w)->writeCapture(c).ok()) return false;
     }

@@ -102,18 +102,19 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
     const double cpu = processCpuS();
     if (!first) {
       for (int d = 0; d < 2; ++d)
-        m_fps[d] = static_cast<float>(static_cast<double>(captures[d] - m_window.captures[d]) / dtS);
+        m_fps[d] =
+            static_cast<float>(static_cast<double>(captures[d] - m_window.captures[d]) / dtS);
       s.cpuPercent = static_cast<float>(100.0 * (cpu - m_window.cpuS) / dtS);
       // Tracker latency (capture -> published) of the window's poses, at most the ring's.
       std::array<float, 64> lat{};
-      const std::size_t k =
-          std::min(m_latencies - m_window.latencies, m_latencyMs.size());
+      const std::size_t k = std::min(m_latencies - m_window.latencies, m_latencyMs.size());
       for (std::size_t i = 0; i < k; ++i)
         lat[i] = m_latencyMs[(m_latencies - 1 - i) % m_latencyMs.size()];
       if (k > 0) {
         const auto at = [&](double q) {
           const auto idx = static_cast<std::ptrdiff_t>(q * static_cast<double>(k - 1) + 0.5);
-          std::nth_element(lat.begin(), lat.begin() + idx, lat.begin() + static_cast<std::ptrdiff_t>(k));
+          std::nth_element(lat.begin(), lat.begin() + idx,
+                           lat.begin() + static_cast<std::ptrdiff_t>(k));
           return lat[static_cast<std::size_t>(idx)];
         };
         s.latencyP50Ms = at(0.50);
@@ -137,7 +138,8 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
     if (m_status.usb != nullptr) {
       const UsbLink l = m_status.usb->link(d);
       connected = connected || l.connected;
-      s.cameras[d].usbSpeedMbps = static_cast<std::uint16_t>(l.connected ? (l.superSpeed ? 5000 : 480) : 0);
+      s.cameras[d].usbSpeedMbps =
+          static_cast<std::uint16_t>(l.connected ? (l.superSpeed ? 5000 : 480) : 0);
     }
     s.cameras[d].connected = connected;
     s.cameras[d].fps = m_fps[d];

@@ -21,11 +21,12 @@ core::Expected<Api> load(const std::string& path) {
   Api a;
   a.path = path;
   // dlsym returns void*; POSIX guarantees the conversion to a function pointer works.
-#define NASION_K4A_RESOLVE(name)                                                       \
-  a.name = reinterpret_cast<decltype(a.name)>(dlsym(lib, "k4a_" #name));               \
-  if (a.name == nullptr) {                                                             \
-    dlclose(lib);                                                                      \
-    return core::makeError("libk4a: " + path + " lacks k4a_" #name                     \
+#define NASION_K4A_RESOLVE(name)                                                           \
+  a.name = reinterpret_cast<decltype(a.name)>(dlsym(lib, "k4a_" #name));                   \
+  if (a.name == nullptr) {                                                                 \
+    dlclose(lib);                                                                          \
+    return core::makeError("libk4a: " + path +                                             \
+                           " lacks k4a_" #name                                             \
                            " (not the Azure Kinect SDK 1.4 API); set NASION_K4A_LIBRARY"); \
   }
   NASION_K4A_FUNCTIONS(NASION_K4A_RESOLVE)

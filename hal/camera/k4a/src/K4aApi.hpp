@@ -12,26 +12,26 @@
 
 namespace nasion::hal::k4a {
 
-#define NASION_K4A_FUNCTIONS(X)   \
-  X(device_get_installed_count)   \
-  X(device_open)                  \
-  X(device_close)                 \
-  X(device_get_serialnum)         \
-  X(device_get_version)           \
-  X(device_get_raw_calibration)   \
-  X(device_get_sync_jack)         \
-  X(device_start_cameras)         \
-  X(device_stop_cameras)          \
-  X(device_get_capture)           \
-  X(capture_release)              \
-  X(capture_get_color_image)      \
-  X(capture_get_depth_image)      \
-  X(capture_get_ir_image)         \
-  X(image_get_buffer)             \
-  X(image_get_size)               \
-  X(image_get_width_pixels)       \
-  X(image_get_height_pixels)      \
-  X(image_get_stride_bytes)       \
+#define NASION_K4A_FUNCTIONS(X)      \
+  X(device_get_installed_count)      \
+  X(device_open)                     \
+  X(device_close)                    \
+  X(device_get_serialnum)            \
+  X(device_get_version)              \
+  X(device_get_raw_calibration)      \
+  X(device_get_sync_jack)            \
+  X(device_start_cameras)            \
+  X(device_stop_cameras)             \
+  X(device_get_capture)              \
+  X(capture_release)                 \
+  X(capture_get_color_image)         \
+  X(capture_get_depth_image)         \
+  X(capture_get_ir_image)            \
+  X(image_get_buffer)                \
+  X(image_get_size)                  \
+  X(image_get_width_pixels)          \
+  X(image_get_height_pixels)         \
+  X(image_get_stride_bytes)          \
   X(image_get_device_timestamp_usec) \
   X(image_get_system_timestamp_nsec) \
   X(image_release)

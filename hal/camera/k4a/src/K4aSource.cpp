@@ -161,10 +161,9 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
   cfg.synchronized_images_only = c.colorEnabled && c.depthEnabled;
   cfg.depth_delay_off_color_usec = static_cast<int32_t>(c.depthDelayOffColorUs);
   cfg.wired_sync_mode = toK4a(c.syncMode);
-  cfg.subordinate_delay_off_master_usec =
-      c.syncMode == WiredSyncMode::Subordinate
-          ? static_cast<uint32_t>(c.subordinateDelayOffMasterUs)
-          : 0;
+  cfg.subordinate_delay_off_master_usec = c.syncMode == WiredSyncMode::Subordinate
+                                              ? static_cast<uint32_t>(c.subordinateDelayOffMasterUs)
+                                              : 0;
   if (api.device_start_cameras(d, &cfg) != K4A_RESULT_SUCCEEDED) {
     return makeError("k4a: " + name + ": the SDK refused to start the cameras as " +
                      toString(c.syncMode) + " in " + toString(c.colorFormat) + " " +

@@ -12,7 +12,8 @@ namespace {
 core::Expected<std::unique_ptr<CaptureSource>> openLive(const SourceSpec& spec) {
 #if NASION_HAVE_K4A
   if (core::Status lib = K4aSource::libraryStatus(); !lib.ok()) {
-    return core::makeError("camera " + (spec.serial.empty() ? std::string("(first)") : spec.serial) +
+    return core::makeError("camera " +
+                           (spec.serial.empty() ? std::string("(first)") : spec.serial) +
                            ": live devices need libk4a: " + lib.error().message);
   }
   K4aSourceOptions o;

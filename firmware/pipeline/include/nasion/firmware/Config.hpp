@@ -36,8 +36,8 @@ struct SourceConfig {
   // Live: the modes both devices are started in (a replay has its recording's).
   core::ColorResolution colorResolution = core::ColorResolution::R1080p;
   core::DepthMode depthMode = core::DepthMode::NfovUnbinned;
-  int fps = 30;                      // 5, 15 or 30
-  int subordinateDelayUs = 160;      // the subordinate's exposure after the master's, us
+  int fps = 30;                  // 5, 15 or 30
+  int subordinateDelayUs = 160;  // the subordinate's exposure after the master's, us
 };
 
 struct GpioConfig {

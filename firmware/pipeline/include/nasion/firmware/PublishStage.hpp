@@ -1,7 +1,7 @@
 // The publish thread: each pose of the track thread out as a HeadPose on DDS, a DeviceStatus at
-// 1 Hz and on every state change, a row of the pose CSV and the live status line; each pose is also handed to
-// the gpio thread (the interlock and the pose at each TMS pulse) and recorded in the run's
-// statistics. Nothing here allocates per pose.
+// 1 Hz and on every state change, a row of the pose CSV and the live status line; each pose is also
+// handed to the gpio thread (the interlock and the pose at each TMS pulse) and recorded in the
+// run's statistics. Nothing here allocates per pose.
 #pragma once
 
 #include <array>
