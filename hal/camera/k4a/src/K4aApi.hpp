@@ -37,6 +37,7 @@ namespace nasion::hal::k4a {
   X(image_release)
 
 struct Api {
+// NOLINTNEXTLINE(bugprone-macro-parentheses): `name` is a declarator here, not an expression
 #define NASION_K4A_MEMBER(name) decltype(&::k4a_##name) name = nullptr;
   NASION_K4A_FUNCTIONS(NASION_K4A_MEMBER)
 #undef NASION_K4A_MEMBER
