@@ -4,10 +4,16 @@
 // and its poses match the session's truth. Without libk4a the same configuration exits 2.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
+#include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <thread>
 
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
 #include "nasion/sim/session/Session.hpp"
@@ -23,6 +29,21 @@ const std::string kDds = std::string(NASION_SOURCE_DIR) + "/board/loopback/cyclo
 std::string readText(const std::string& path) {
   std::ifstream f(path);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+pid_t spawn(const std::string& cmd) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+int waitExit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 int run(const std::string& cmd) {
@@ -78,6 +99,11 @@ TEST(HilLive, TwoDevicesThroughLibk4aTrackAtTheirPaceAndMatchTheTruth) {
   const std::string log = l.dir + "/double.log";
   std::remove(log.c_str());
   const std::string out = l.dir + "/live-run.txt";
+  const std::string echoOut = l.dir + "/live-echo.jsonl";
+  const pid_t echo = spawn(g_nasion + " echo device_status head_model --json --count 4 " +
+                           "--timeout-s 30 --domain 69 --config " + kDds + " > " + echoOut +
+                           " 2>/dev/null");
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
   const int code = run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
                        " K4A_DOUBLE_LOG=" + log + " " + g_nasion + " run --config " + l.config +
                        " --quiet --domain 69 --dds-config " + kDds + " --poses-out " + poses +
@@ -104,6 +130,34 @@ TEST(HilLive, TwoDevicesThroughLibk4aTrackAtTheirPaceAndMatchTheTruth) {
   EXPECT_LT(r.overall.translationRmsdMm, 1.5);
   EXPECT_LT(r.overall.rotationRmsdDeg, 0.8);
   EXPECT_LT(r.overall.failureRatePct, 2.0);
+
+  // What the box said about itself: the head model at start, then DeviceStatus at 1 Hz with
+  // what was measured (the double delivers 30 fps per device).
+  EXPECT_EQ(waitExit(echo), 0) << readText(echoOut);
+  std::istringstream lines(readText(echoOut));
+  std::string line;
+  int models = 0, measured = 0;
+  while (std::getline(lines, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded()) continue;
+    if (j.value("topic", "") == "head_model") {
+      ++models;
+      EXPECT_FALSE(j["points"].empty()) << line;
+    }
+    if (j.value("topic", "") != "device_status" || j["cpu_percent"].get<double>() <= 0) continue;
+    ++measured;  // a 1 Hz status (the first ones, before a second has passed, measure nothing)
+    for (const auto& c : j["cameras"]) {
+      EXPECT_TRUE(c["connected"].get<bool>()) << line;
+      EXPECT_GT(c["fps"].get<double>(), 24.0) << line;
+      EXPECT_LT(c["fps"].get<double>(), 36.0) << line;
+    }
+    EXPECT_EQ(j["cameras"][0]["serial"], l.master) << line;
+    EXPECT_EQ(j["sync"], "OK") << line;
+    EXPECT_GT(j["latency_p50_ms"].get<double>(), 0.0) << line;
+    EXPECT_GE(j["latency_p99_ms"].get<double>(), j["latency_p50_ms"].get<double>()) << line;
+  }
+  EXPECT_EQ(models, 1);
+  EXPECT_GE(measured, 1) << readText(echoOut);
 }
 
 TEST(HilLive, WithoutLibk4aALiveConfigurationSaysSoAndExits2) {
