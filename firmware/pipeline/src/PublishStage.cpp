@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -112,7 +113,7 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
         lat[i] = m_latencyMs[(m_latencies - 1 - i) % m_latencyMs.size()];
       if (k > 0) {
         const auto at = [&](double q) {
-          const auto idx = static_cast<std::ptrdiff_t>(q * static_cast<double>(k - 1) + 0.5);
+          const auto idx = static_cast<std::ptrdiff_t>(std::lround(q * static_cast<double>(k - 1)));
           std::nth_element(lat.begin(), lat.begin() + idx,
                            lat.begin() + static_cast<std::ptrdiff_t>(k));
           return lat[static_cast<std::size_t>(idx)];
