@@ -117,8 +117,8 @@ TEST(K4aSource, TheSyncPairDeliversTheRecordingsTimestampsAtRealTimePace) {
   for (int i = 0; i < kFrames; ++i) {
     ASSERT_EQ((*master)->next(m), ReadStatus::Ok) << i << ": " << (*master)->lastError();
     ASSERT_EQ((*sub)->next(s), ReadStatus::Ok) << i << ": " << (*sub)->lastError();
-    EXPECT_EQ(m.capture.deviceTimestampUs, kFirstUs + i * 33'333);
-    EXPECT_EQ(s.capture.deviceTimestampUs, kFirstUs + i * 33'333 + 200);
+    EXPECT_EQ(m.capture.deviceTimestampUs, kFirstUs + std::int64_t{i} * 33'333);
+    EXPECT_EQ(s.capture.deviceTimestampUs, kFirstUs + std::int64_t{i} * 33'333 + 200);
     EXPECT_EQ(m.capture.color.data[2], i);  // the recording's frame, in order
     EXPECT_EQ(m.capture.depth.u16()[0], 500 + i);
     EXPECT_EQ(m.capture.depth.width, 320);
