@@ -108,7 +108,10 @@ struct Double {
   std::vector<std::unique_ptr<Device>> devices;
   std::vector<Fault> faults;
   std::int64_t sessionStartNs = 0;  // the first start_cameras
-  std::int64_t masterStartNs = 0;   // the first master start: time 0 of every capture
+  // Time 0 of every capture: the first k4a_device_get_capture once a master runs. (A device
+  // streams from its start; an application that boots for seconds after starting the cameras
+  // would find a short recording over. The double keeps the whole recording for it.)
+  std::int64_t masterStartNs = 0;
   bool pulses = false;              // a master (or standalone device) is running
   std::int64_t firstUs = 0;         // the master recording's first capture: its time 0
   bool haveFirst = false;
@@ -524,10 +527,8 @@ K4A_EXPORT k4a_result_t k4a_device_start_cameras(k4a_device_t h,
   d.started = true;
   const std::int64_t now = nowNs();
   if (s.sessionStartNs == 0) s.sessionStartNs = now;
-  // A master's (or a standalone device's) start is time 0 of the captures; a subordinate waits
-  // for the master's sync pulses.
+  // A subordinate delivers nothing until a master runs: it has no sync pulses.
   if (c->wired_sync_mode != K4A_WIRED_SYNC_MODE_SUBORDINATE) {
-    if (s.masterStartNs == 0) s.masterStartNs = now;
     s.pulses = true;
   }
   logLine("start " + d.serial + " " + syncName(c->wired_sync_mode));
@@ -569,6 +570,7 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
     }
     std::int64_t due = INT64_MAX;
     if (s.pulses) {
+      if (s.masterStartNs == 0) s.masterStartNs = nowNs();
       if (!s.haveFirst) readAhead(s, *s.devices[0]);  // the master's first capture is time 0
       readAhead(s, d);
       if (d.havePending)
