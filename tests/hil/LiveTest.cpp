@@ -100,9 +100,9 @@ TEST(HilLive, TwoDevicesThroughLibk4aTrackAtTheirPaceAndMatchTheTruth) {
   std::remove(log.c_str());
   const std::string out = l.dir + "/live-run.txt";
   const std::string echoOut = l.dir + "/live-echo.jsonl";
-  const pid_t echo = spawn(g_nasion + " echo device_status head_model --json --count 4 " +
-                           "--timeout-s 30 --domain 69 --config " + kDds + " > " + echoOut +
-                           " 2>/dev/null");
+  const pid_t echo =
+      spawn(g_nasion + " echo device_status head_model --json --count 4 " +
+            "--timeout-s 30 --domain 69 --config " + kDds + " > " + echoOut + " 2>/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   const int code = run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
                        " K4A_DOUBLE_LOG=" + log + " " + g_nasion + " run --config " + l.config +

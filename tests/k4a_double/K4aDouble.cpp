@@ -112,8 +112,8 @@ struct Double {
   // streams from its start; an application that boots for seconds after starting the cameras
   // would find a short recording over. The double keeps the whole recording for it.)
   std::int64_t masterStartNs = 0;
-  bool pulses = false;              // a master (or standalone device) is running
-  std::int64_t firstUs = 0;         // the master recording's first capture: its time 0
+  bool pulses = false;       // a master (or standalone device) is running
+  std::int64_t firstUs = 0;  // the master recording's first capture: its time 0
   bool haveFirst = false;
   std::string error;
 };

@@ -50,7 +50,8 @@ inline bool writeTinySession(const std::string& dir, int frames) {
     std::vector<std::uint8_t> color(600);
     std::vector<std::uint16_t> depth(320 * 288);
     for (int i = 0; i < frames; ++i) {
-      const std::int64_t t = kFirstUs + std::int64_t{i} * 33'333 + (d == 0 ? 0 : kRecordedSubDelayUs);
+      const std::int64_t t =
+          kFirstUs + std::int64_t{i} * 33'333 + (d == 0 ? 0 : kRecordedSubDelayUs);
       color[0] = 0xFF;
       color[1] = 0xD8;
       color[2] = static_cast<std::uint8_t>(i);
