@@ -58,6 +58,7 @@ struct Parts {
   std::unique_ptr<landmarks::Detector> detector;
   std::unique_ptr<TrackStage> track;
   std::unique_ptr<comms::Publisher> publisher;
+  comms::HeadModelMsg headModel;  // the PHM's named points, published once at start
   std::unique_ptr<hal::gpio::Backend> ownedGpio;
   hal::gpio::Backend* gpio = nullptr;
   std::unique_ptr<hal::gpio::InputLine> trigger;
@@ -78,14 +79,29 @@ struct Parts {
   std::int64_t framePeriodUs() const { return hal::framePeriodUs(sources[0]->info().config.fps); }
 };
 
+// The modes a live device is started in: the configuration's, in its role on the sync cable.
+hal::DeviceConfig liveConfig(const SourceConfig& in, int role) {
+  hal::DeviceConfig c;
+  c.colorResolution = in.colorResolution;
+  c.depthMode = in.depthMode;
+  c.fps = in.fps;
+  c.syncMode = role == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
+  c.subordinateDelayOffMasterUs = role == 0 ? 0 : in.subordinateDelayUs;
+  return c;
+}
+
 core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
   const std::string paths[2] = {dir + "/master.mkv", dir + "/subordinate.mkv"};
-  for (int d = 0; d < 2; ++d) {
+  // Live: the subordinate first, then the master, whose start begins the sync pulses (the SDK's
+  // rule for wired sync: a subordinate started late misses the master's first frames).
+  const int order[2] = {dir.empty() ? 1 : 0, dir.empty() ? 0 : 1};
+  for (const int d : order) {
     hal::SourceSpec spec;
     spec.kind = dir.empty() ? hal::SourceKind::Live : hal::SourceKind::Recorded;
     spec.path = paths[d];
     spec.serial = d == 0 ? cfg.input.masterSerial : cfg.input.subordinateSerial;
+    if (dir.empty()) spec.config = liveConfig(cfg.input, d);
     spec.poolDepth = kPoolDepth;
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);
@@ -99,12 +115,26 @@ core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks
   return core::Ok{};
 }
 
+// HeadModel (transient-local: a navigator that joins later still gets it): the subject and the
+// PHM's named points, in S_head.
+void fillHeadModel(const phm::HeadModel& m, comms::HeadModelMsg& out) {
+  comms::setText(out.subjectId, m.subjectId.c_str());
+  out.pointCount = 0;
+  for (const phm::NamedPoint& q : m.points) {
+    if (out.pointCount == comms::HeadModelMsg::kMaxPoints) break;
+    comms::NamedPointMsg& o = out.points[out.pointCount++];
+    comms::setText(o.name, q.name.c_str());
+    o.pMm = q.pMm;
+  }
+}
+
 core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
   auto rig = core::loadRig(orDefault(cfg.rigPath, dir + "/rig.json"));
   if (!rig.ok()) return rig.error();
   auto phm = phm::loadPhm(orDefault(cfg.phmPath, dir + "/subject.phm"));
   if (!phm.ok()) return phm.error();
+  fillHeadModel(*phm, p.headModel);
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          cfg.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
@@ -125,6 +155,7 @@ core::Status openPublisher(const ApplianceConfig& cfg, Parts& p) {
   auto pub = comms::Publisher::create(dc);
   if (!pub.ok()) return pub.error();
   p.publisher = std::move(pub.value());
+  (void)p.publisher->publish(p.headModel);  // as HeadPose: a failed write is not fatal
   return core::Ok{};
 }
 
