@@ -258,16 +258,18 @@ core::Status openLive(const ApplianceConfig& cfg, Parts& p) {
 
 core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, StateMachine& sm,
                   Parts& p) {
+  // A stop asked for during BOOT (SIGTERM while the models load) ends it after the current step.
+  const auto stopped = [&] { return hooks.stop != nullptr && hooks.stop->load(); };
   if (core::Status s = validate(cfg); !s.ok()) return s;
   p.board = board::findBoard(cfg.board);
-  if (core::Status s = openSources(cfg, hooks, p); !s.ok()) return s;
+  if (core::Status s = openSources(cfg, hooks, p); !s.ok() || stopped()) return s;
   sm.setTiming(static_cast<double>(p.framePeriodUs()) * 1e-6, cfg.stallS);
   sm.devicesFound();
-  if (core::Status s = openTracker(cfg, p); !s.ok()) return s;
-  if (core::Status s = openPublisher(cfg, p); !s.ok()) return s;
-  if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok()) return s;
-  if (core::Status s = openOutputs(cfg, p); !s.ok()) return s;
-  if (core::Status s = openLive(cfg, p); !s.ok()) return s;
+  if (core::Status s = openTracker(cfg, p); !s.ok() || stopped()) return s;
+  if (core::Status s = openPublisher(cfg, p); !s.ok() || stopped()) return s;
+  if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok() || stopped()) return s;
+  if (core::Status s = openOutputs(cfg, p); !s.ok() || stopped()) return s;
+  if (core::Status s = openLive(cfg, p); !s.ok() || stopped()) return s;
   sm.devicesReady();
   return core::Ok{};
 }
@@ -423,6 +425,14 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   StateMachine sm(cfg.state);
   Parts parts;
   if (core::Status s = boot(cfg, hooks, sm, parts); !s.ok()) return s.error();
+  if (stop.load()) {  // stopped during BOOT: nothing ran, nothing to report but that
+    ApplianceReport report;
+    report.finalState = sm.state();
+    report.faultReason = "stopped during boot";
+    report.interlockLowAtExit = true;  // never driven
+    report.wallS = 1e-9;
+    return report;
+  }
   // From here a crash or a stop signal drives the interlock low from the signal handler.
   failsafe::arm(parts.interlock.get(), parts.heartbeat.get());
   struct Disarm {
