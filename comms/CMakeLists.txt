@@ -1,3 +1,4 @@
-# comms/: DDS (Cyclone DDS C API), topics, QoS and ROS 2 mirrors. The only code that includes DDS
-# headers. May use tracking/core types only.
+# comms/: DDS (Cyclone DDS C API), topics, QoS and ROS 2 mirrors; OpenIGTLink (igtl/). The only
+# code that includes DDS or OpenIGTLink headers. May use tracking/core types only.
 add_subdirectory(dds)
+add_subdirectory(igtl)
