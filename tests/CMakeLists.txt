@@ -30,6 +30,18 @@ if(NOT NASION_FUZZ)
     LIBS nlohmann_json::nlohmann_json
     ARGS $<TARGET_FILE:nasion> $<TARGET_FILE:test_publisher>
          ${PROJECT_SOURCE_DIR}/board/loopback/cyclonedds.xml)
+  # The integrator's minimal C subscriber (comms/README.md, "Integrating"): its own types from the
+  # IDL through idlc, 30 HeadPoses from the test publisher, each line checked.
+  find_package(CycloneDDS 0.10 REQUIRED)
+  idlc_generate(TARGET nasion_idl_c FILES ${PROJECT_SOURCE_DIR}/comms/idl/Nasion.idl
+                DEFAULT_EXTENSIBILITY final)
+  add_executable(minimal_subscriber integration/MinimalSubscriber.c)
+  target_link_libraries(minimal_subscriber PRIVATE nasion_idl_c CycloneDDS::ddsc)
+  add_test(NAME integration.minimal_subscriber
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/minimal-subscriber.sh
+                   $<TARGET_FILE:minimal_subscriber> $<TARGET_FILE:test_publisher>
+                   ${PROJECT_SOURCE_DIR}/board/loopback/cyclonedds.xml)
+  set_tests_properties(integration.minimal_subscriber PROPERTIES LABELS integration TIMEOUT 60)
 endif()
 
 # hil: recorded (synthetic) sessions through the real pipeline.

@@ -22,7 +22,8 @@ inline constexpr BoardSpec kJetsonOrinNano{
                  {ThreadId::Publish, 4, 20},
                  {ThreadId::Gpio, 5, 50},
                  {ThreadId::SyncOut, 5, 45},
-                 {ThreadId::Usb, 0, 0}}},
+                 {ThreadId::Usb, 0, 0},
+                 {ThreadId::Igtl, 0, 0}}},
     .ddsProfile = "jetson-orin-nano/cyclonedds.xml",
     .notes =
         "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "

@@ -24,7 +24,8 @@ inline constexpr BoardSpec kLoopback{
                  {ThreadId::Publish, -1, 20},
                  {ThreadId::Gpio, -1, 50},
                  {ThreadId::SyncOut, -1, 45},
-                 {ThreadId::Usb, -1, 0}}},
+                 {ThreadId::Usb, -1, 0},
+                 {ThreadId::Igtl, -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",
 };

@@ -137,6 +137,12 @@ Run addBench(CLI::App& cmd) {
       },
       [](const BenchArgs& a) { return benchDds(a.iterations, a.config); });
   bench(
+      "igtl",
+      "OpenIGTLink TRANSFORM latency p50/p99 from publication to two loopback clients, and "
+      "the igtl thread's CPU at 30 Hz",
+      [](CLI::App& b, BenchArgs& a) { iterationsOption(b, a, 300); },
+      [](const BenchArgs& a) { return benchIgtl(a.iterations); });
+  bench(
       "synth",
       "synthetic session generation: capture pairs/s at 720p, 1080p, 2160p (render, sensor "
       "model, MJPEG encode, Matroska write; one core)",

@@ -21,6 +21,7 @@ int benchCore(long iterations);
 int benchJpeg(long repetitions);
 int benchPlayback(long captures, const std::string& dir);
 int benchDds(long samples, const std::string& configPath);
+int benchIgtl(long poses);
 int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
                   bool discardRecordings = false);

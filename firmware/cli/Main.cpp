@@ -36,7 +36,7 @@ constexpr Command kCommands[] = {
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",
      nasion::cli::addEval},
     {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::addEcho},
-    {"bench", "benchmarks: core, jpeg, playback, dds, synth, accuracy, pipeline, speed",
+    {"bench", "benchmarks: core, jpeg, playback, dds, igtl, synth, accuracy, pipeline, speed",
      nasion::cli::addBench},
 };
 

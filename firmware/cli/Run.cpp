@@ -24,8 +24,9 @@ struct RunArgs {
   bool fast = false, quiet = false;
   CLI::Option* duration = nullptr;
   CLI::Option* domain = nullptr;
+  CLI::Option* igtlPort = nullptr;
   double durationS = 0;
-  std::uint32_t ddsDomain = 0;
+  std::uint32_t ddsDomain = 0, igtlPortNumber = 0;
 };
 
 int runAppliance(const RunArgs& a) {
@@ -47,6 +48,10 @@ int runAppliance(const RunArgs& a) {
   if (!a.pulseLog.empty()) cfg.gpio.pulseLog = a.pulseLog;
   if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
   if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
+  if (a.igtlPort->count() > 0) {
+    cfg.igtl.enabled = true;
+    cfg.igtl.port = a.igtlPortNumber;
+  }
 
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
@@ -72,7 +77,8 @@ Run addRun(CLI::App& cmd) {
       "trigger driven by the recording's TMS_TRIGGER track, at the recorded timing\n"
       "(hardware-in-the-loop) or, with --fast, as fast as possible. Poses go on DDS\n"
       "(nasion/head_pose and its ROS 2 mirror), TMS pulses as nasion/trigger_event, the device\n"
-      "status on every state change. Ends with a summary: poses, % valid, latency, drops,\n"
+      "status on every state change; with --igtl-port, OpenIGTLink for 3D Slicer and PLUS\n"
+      "(comms/igtl/README.md). Ends with a summary: poses, % valid, latency, drops,\n"
       "pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
       "Exit: 0 success, 1 bad input (the message names the file and key), 2 bad usage,\n"
       "      3 a stage stalled (FAULT; systemd restarts the service).");
@@ -106,6 +112,12 @@ Run addRun(CLI::App& cmd) {
                     ->check(within(0, 1e9));
   cmd.add_option("--pulse-log", a->pulseLog, "CSV of every TMS pulse (gpio.pulse_log)")
       ->type_name("CSV");
+  a->igtlPort = cmd.add_option("--igtl-port", a->igtlPortNumber,
+                               "serve OpenIGTLink on this TCP port (igtl.enabled, igtl.port; "
+                               "18944 is the protocol's)")
+                    ->type_name("N")
+                    ->default_str("")
+                    ->check(within(1, 65535));
   return [a] { return runAppliance(*a); };
 }
 

@@ -55,6 +55,8 @@ struct Parts {
   std::unique_ptr<landmarks::Detector> detector;
   std::unique_ptr<TrackStage> track;
   std::unique_ptr<comms::Publisher> publisher;
+  phm::HeadModel headModel;                 // the tracker's, kept for the OpenIGTLink model
+  std::unique_ptr<comms::IgtlServer> igtl;  // igtl.enabled only
   std::unique_ptr<hal::gpio::Backend> ownedGpio;
   hal::gpio::Backend* gpio = nullptr;
   std::unique_ptr<hal::gpio::InputLine> trigger;
@@ -105,6 +107,38 @@ core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   p.track = std::make_unique<TrackStage>(
       cfg.tracker, rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode), *phm,
       *p.detector);
+  p.headModel = std::move(*phm);
+  return core::Ok{};
+}
+
+// The OpenIGTLink server: its targets are named points of the PHM; the PHM's named points and
+// surface are the model every client gets on connect.
+core::Status openIgtl(const ApplianceConfig& cfg, Parts& p) {
+  if (!cfg.igtl.enabled) return core::Ok{};
+  comms::IgtlConfig ic;
+  ic.port = static_cast<std::uint16_t>(cfg.igtl.port);
+  std::string_view rest = cfg.igtl.targets;
+  while (!rest.empty()) {
+    const std::size_t comma = std::min(rest.find(','), rest.size());
+    std::string_view name = rest.substr(0, comma);
+    rest.remove_prefix(std::min(comma + 1, rest.size()));
+    while (!name.empty() && name.front() == ' ') name.remove_prefix(1);
+    while (!name.empty() && name.back() == ' ') name.remove_suffix(1);
+    if (name.empty()) continue;
+    const phm::NamedPoint* np = p.headModel.find(name);
+    if (np == nullptr)
+      return core::makeError(cfg.source + ": key 'igtl.targets': '" + std::string(name) +
+                             "' is not a named point of the head model");
+    ic.targets.push_back({std::string(name), np->pMm});
+  }
+  auto server = comms::IgtlServer::create(ic);
+  if (!server.ok()) return core::makeError(cfg.source + ": " + server.error().message);
+  comms::IgtlModel m;
+  for (const phm::NamedPoint& np : p.headModel.points) m.points.push_back({np.name, np.pMm});
+  for (const Eigen::Vector3f& v : p.headModel.vertices) m.vertices.push_back({v.x(), v.y(), v.z()});
+  m.triangles = p.headModel.triangles;
+  if (core::Status s = (*server)->setModel(m, wallNs()); !s.ok()) return s;
+  p.igtl = std::move(server.value());
   return core::Ok{};
 }
 
@@ -187,6 +221,7 @@ core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, State
   sm.devicesFound();
   if (core::Status s = openTracker(cfg, p); !s.ok()) return s;
   if (core::Status s = openPublisher(cfg, p); !s.ok()) return s;
+  if (core::Status s = openIgtl(cfg, p); !s.ok()) return s;
   if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok()) return s;
   if (core::Status s = openOutputs(cfg, p); !s.ok()) return s;
   if (core::Status s = openLive(cfg, p); !s.ok()) return s;
@@ -208,6 +243,7 @@ TopologyParts topologyParts(const ApplianceConfig& cfg, Parts& p, StateMachine& 
   t.syncLine = p.sync.get();
   t.syncTrain.periodNs = 1'000'000'000 / p.sources[0]->info().config.fps;
   t.usb = p.usb.get();
+  t.igtl = p.igtl.get();
   t.serials[0] = cfg.input.masterSerial;
   t.serials[1] = cfg.input.subordinateSerial;
   return t;
@@ -300,6 +336,11 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   r.interlockHighS = gc.interlockHighS;
   r.interlockLowAtExit = top.gpio.interlockLow();
   r.finalState = sm.state();
+  if (p.igtl) {
+    r.igtlPort = p.igtl->port();
+    r.igtl = p.igtl->counters();
+    r.igtlQueueDrops = top.igtl.queueDrops();
+  }
   auto truth = eval::loadSamples(cfg.input.replayDir + "/truth.csv");
   if (truth.ok()) {
     const eval::Report e = top.stats.compare(*truth);
@@ -360,6 +401,16 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       r.interlockLowAtExit ? "low" : "HIGH", comms::toString(r.finalState),
       r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
+  if (r.igtlPort != 0) {
+    n = std::snprintf(buf, sizeof buf,
+                      "nasion run: OpenIGTLink on port %u: %llu clients (%llu refused), %llu "
+                      "TRANSFORM, %llu STATUS; dropped %llu slow, %llu bad, %llu poses queued "
+                      "too late\n",
+                      r.igtlPort, u(r.igtl.accepted), u(r.igtl.rejected), u(r.igtl.transforms),
+                      u(r.igtl.statuses), u(r.igtl.slowDropped), u(r.igtl.protocolErrors),
+                      u(r.igtlQueueDrops));
+    s.append(buf, static_cast<std::size_t>(std::max(0, n)));
+  }
   if (r.haveTruth) {
     n = std::snprintf(buf, sizeof buf,
                       "nasion run: against truth.csv: translation RMSD %.3f mm, rotation RMSD "

@@ -225,6 +225,14 @@ const Key kKeys[] = {
     integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
     text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
                          "the Cyclone DDS XML profile"),
+    flag<&A::igtl, &IgtlSettings::enabled>(
+        "igtl.enabled", "the OpenIGTLink server for 3D Slicer and PLUS (`comms/igtl/README.md`)"),
+    integer<&A::igtl, &IgtlSettings::port>("igtl.port", 1, 65535,
+                                           "its TCP port (18944 is OpenIGTLink's)"),
+    text<&A::igtl, &IgtlSettings::targets>(
+        "igtl.targets", "names", "—",
+        "PHM named points, comma-separated (at most 8, 9 characters each), each sent as a "
+        "TRANSFORM `<Name>ToReference`"),
     choice<&A::gpio, &G::backend>(
         "gpio.backend", kBackends,
         "`sim`: simulated lines (a replay's trigger track drives the trigger); `libgpiod`: the "

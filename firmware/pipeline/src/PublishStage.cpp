@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "nasion/firmware/CaptureStage.hpp"
+#include "nasion/firmware/IgtlStage.hpp"
 #include "nasion/firmware/TriggerStage.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
 
@@ -55,6 +56,7 @@ void PublishStage::publish(PoseOut& p) noexcept {
              m_clock.hostNs(p.pose.deviceTimeUs, p.pose.deviceTimeUs, p.pose.hostMonotonicNs),
              p.pose.ref_T_head, p.pose.valid, p.state};
   (void)m_gpio.tryPush(g);
+  if (m_config.igtl != nullptr) m_config.igtl->offer(p.pose, p.state, p.transition, p.reason);
   if (m_onPose) m_onPose(p.pose, p.state);
   if (p.transition) {
     sendStatus(p);

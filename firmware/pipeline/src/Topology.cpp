@@ -2,6 +2,13 @@
 
 namespace nasion::firmware {
 
+namespace {
+PublishStageConfig withIgtl(PublishStageConfig c, IgtlStage* igtl) {
+  c.igtl = igtl->enabled() ? igtl : nullptr;
+  return c;
+}
+}  // namespace
+
 Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t startNs)
     : clock(c.capture.fast, startNs),
       capture{{*p.sources[0], captureQueues[0], clock, c.capture, p.replayedTriggers},
@@ -9,9 +16,10 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
       pairing(captureQueues[0], captureQueues[1], capture[0].heartbeat(), capture[1].heartbeat(),
               c.pairing),
       pose(pairing, *p.track, *p.states, poses, stats, c.pose),
+      igtl(p.igtl),
       publish(poses, gpioPoses, *p.publisher, stats, clock,
-              {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, p.triggers}, c.publish,
-              c.onPose),
+              {{p.sources[0], p.sources[1]}, {&capture[0], &capture[1]}, p.triggers},
+              withIgtl(c.publish, &igtl), c.onPose),
       gpio(gpioPoses, *p.triggers, p.lines, c.gpio),
       usb(p.serials[0], p.serials[1]),
       watchdog(c.stallNs),
@@ -23,6 +31,7 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
   watchdog.watch(pose.heartbeat(), "track stage stalled");
   watchdog.watch(publish.heartbeat(), "publish stage stalled");
   watchdog.watch(gpio.heartbeat(), kGpioStalled);
+  if (igtl.enabled()) watchdog.watch(igtl.heartbeat(), "igtl stage stalled");
 }
 
 Topology::~Topology() {
@@ -47,6 +56,7 @@ void Topology::start() {
   });
   thread(ThreadId::Gpio, [this] { gpio.run(m_publishDone); });
   if (m_parts.usb != nullptr) thread(ThreadId::Usb, [this] { usb.run(*m_parts.usb, m_stop); });
+  if (igtl.enabled()) thread(ThreadId::Igtl, [this] { igtl.run(m_publishDone); });
   if (m_sync) m_sync->start();  // ThreadId::SyncOut, started by SyncOutput itself
   watchdog.start(monotonicNs());
 }

@@ -19,6 +19,8 @@ enum class ThreadId : std::uint8_t {
   Gpio,
   SyncOut,
   Usb,
+  Igtl,  // the OpenIGTLink server (comms/igtl); SCHED_OTHER on every board: it never preempts
+         // the tracker or the gpio thread
   Count
 };
 inline constexpr std::size_t kThreadCount = static_cast<std::size_t>(ThreadId::Count);

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "nasion/comms/Messages.hpp"
+#include "nasion/comms/igtl/IgtlServer.hpp"
 #include "nasion/firmware/Config.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/tracking/core/Expected.hpp"
@@ -44,6 +45,10 @@ struct ApplianceReport {
   bool haveTruth = false;
   double rmsdMm = 0, rmsdDeg = 0, failurePct = 0;
   int exitCode = 0;  // 0, or 3 when a stage stalled
+  // OpenIGTLink (igtl.enabled): its port, the server's counters, poses its queue dropped.
+  std::uint16_t igtlPort = 0;
+  comms::IgtlCounters igtl;
+  std::uint64_t igtlQueueDrops = 0;
   std::uint64_t steadyDrops() const noexcept {
     return captureDrops[0] + captureDrops[1] + skippedTracking + publishDrops;
   }

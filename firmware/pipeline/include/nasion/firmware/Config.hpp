@@ -44,6 +44,14 @@ struct GpioConfig {
   std::string pulseLog;  // CSV of every pulse's pose, flushed per pulse; empty: none
 };
 
+// The OpenIGTLink server (comms/igtl): off unless enabled (a board's nasion.yaml or
+// `nasion run --igtl-port`), so that replays and tests do not compete for port 18944.
+struct IgtlSettings {
+  bool enabled = false;
+  std::uint32_t port = 18944;
+  std::string targets;  // PHM named points, comma-separated: TRANSFORM <Name>ToReference each
+};
+
 // The appliance's tracker: the library's defaults, but its prediction lasts exactly as long as
 // COASTING (one key, `state.max_coast_s`, sets both; validate() checks they agree).
 inline track::TrackerConfig applianceTrackerDefaults() {
@@ -63,6 +71,7 @@ struct ApplianceConfig {
   StateConfig state;
   std::uint32_t ddsDomain = 0;
   std::string ddsProfile;  // Cyclone XML file; empty: the board's
+  IgtlSettings igtl;
   GpioConfig gpio;
   std::string posesCsv;  // every published pose; empty: none
   bool liveView = true;  // the one-line terminal view

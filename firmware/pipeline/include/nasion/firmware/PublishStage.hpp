@@ -17,11 +17,13 @@
 namespace nasion::firmware {
 
 class CaptureStage;
+class IgtlStage;
 class TriggerStage;
 
 struct PublishStageConfig {
   bool liveView = false;          // a status line on stderr twice a second
   std::FILE* posesCsv = nullptr;  // the pose CSV (owned by the caller), or none
+  IgtlStage* igtl = nullptr;      // each pose also offered to the OpenIGTLink server, or none
 };
 
 // What a DeviceStatus reports of the devices and the trigger stage.

@@ -8,6 +8,7 @@
 //   publish         PublishStage ◄─────────────────────────┘   (DDS, pose CSV, live view)
 //                        │ GpioQueue
 //   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED)
+//   igtl            IgtlStage ◄ IgtlQueue ◄ PublishStage (OpenIGTLink, where enabled)
 //   sync.out        SyncOutput (live, where the board has a sync line)
 //   usb             UsbMonitorStage (live: Kinect hotplug)
 //   main thread     Watchdog over every heartbeat above
@@ -19,6 +20,7 @@
 
 #include "nasion/firmware/CaptureStage.hpp"
 #include "nasion/firmware/GpioStage.hpp"
+#include "nasion/firmware/IgtlStage.hpp"
 #include "nasion/firmware/PairingStage.hpp"
 #include "nasion/firmware/PoseStage.hpp"
 #include "nasion/firmware/PublishStage.hpp"
@@ -43,6 +45,7 @@ struct TopologyParts {
   hal::gpio::OutputLine* syncLine = nullptr;  // nullptr: no sync output
   hal::gpio::SyncPulseTrain syncTrain;
   hal::usb::KinectMonitor* usb = nullptr;  // nullptr: no USB devices to follow (a replay)
+  comms::IgtlServer* igtl = nullptr;       // nullptr: no OpenIGTLink server
   std::string serials[2];                  // the roles' serials (empty: the first units seen)
 };
 
@@ -81,6 +84,7 @@ class Topology {
   CaptureStage capture[2];
   PairingStage pairing;
   PoseStage pose;
+  IgtlStage igtl;  // before publish, which offers it each pose
   PublishStage publish;
   GpioStage gpio;
   UsbMonitorStage usb;
