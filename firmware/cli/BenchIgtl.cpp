@@ -152,7 +152,7 @@ int benchIgtl(long poses) {
     std::int64_t cpu0 = 0, wall0 = 0;
     bool measuring = false;
     while (!(publishDone.load())) {
-      stage.step(5);
+      stage.step(50);  // as IgtlStage::run()
       if (measureCpu.load() != measuring) {
         measuring = !measuring;
         if (measuring) {

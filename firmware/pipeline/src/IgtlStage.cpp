@@ -47,7 +47,7 @@ void IgtlStage::run(const std::atomic<bool>& producerDone) noexcept {
   if (m_server == nullptr) return;
   while (!(producerDone.load() && m_queue.size() == 0)) {
     m_heartbeat.beat();
-    step(5);  // woken at once by offer(); 5 ms keeps the heartbeat going when idle
+    step(50);  // woken at once by offer(); 50 ms keeps the heartbeat going when idle
   }
   m_server->shutdown(wallNs());
   m_heartbeat.finish();
