@@ -6,7 +6,8 @@
 #   sim/       the synthetic world: may include tracking/ and hal/, never comms/, firmware/, board/
 #   board/     data and tables only: includes nothing of ours outside board/
 #   firmware/  wires layers together; tests/ may include anything
-# plus: only firmware/ starts threads (unit tests excepted), only comms/ includes DDS headers,
+# plus: only firmware/ starts threads (unit tests excepted), only comms/ includes DDS and
+# OpenIGTLink headers,
 # dlib's headers appear in one translation unit,
 # no relative include climbs out of its folder, and CMake link lines follow the same rules.
 # Usage: check-layers.sh [ROOT]. Prints one line per violation; exits 1 if there is any.
@@ -56,6 +57,9 @@ for layer in tracking hal sim comms board firmware; do
       fi
       if [[ $inc == dds/* || $inc == dds.h ]] && [ "$layer" != comms ]; then
         report "$f:$n" "only comms/ includes DDS headers (<$inc>)"
+      fi
+      if [[ $inc == igtl* ]] && [ "$layer" != comms ]; then
+        report "$f:$n" "only comms/ includes OpenIGTLink headers (<$inc>)"
       fi
     done <"$f"
     if [ "$layer" != firmware ] && [[ $f != */test/* ]]; then

@@ -167,6 +167,7 @@ int benchIgtl(long poses) {
     stage.step(0);
   });
   std::vector<std::thread> readers;
+  readers.reserve(clients.size());
   for (Client& c : clients)
     readers.emplace_back([&c, &stopClients] { readClient(c, stopClients); });
   for (int i = 0; i < 200 && (*server)->clients() < 2; ++i)

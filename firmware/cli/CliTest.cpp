@@ -1,6 +1,7 @@
 // Runs the real `nasion` binary (path in argv[1]) and checks its exit codes and output.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -40,6 +41,66 @@ TEST(Cli, HelpAndUnknownCommands) {
   EXPECT_NE(r.out.find("unknown command 'frobnicate'"), std::string::npos);
   EXPECT_EQ(run("inspect --help").exitCode, 0);
   EXPECT_EQ(run("bench --help").exitCode, 0);
+}
+
+TEST(Cli, Version) {
+  const CmdResult v = run("--version");
+  EXPECT_EQ(v.exitCode, 0);
+  ASSERT_GT(v.out.size(), 8u);
+  EXPECT_EQ(v.out.rfind("nasion ", 0), 0u) << v.out;  // "nasion <project version>"
+  EXPECT_TRUE(v.out[7] >= '0' && v.out[7] <= '9') << v.out;
+}
+
+// The subcommands a --help lists (the names under "Subcommands:").
+std::vector<std::string> helpSubcommands(const std::string& help) {
+  std::vector<std::string> names;
+  std::istringstream in(help.substr(std::min(help.size(), help.find("Subcommands:"))));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line) && line.rfind("  ", 0) == 0) {
+    std::istringstream w(line);
+    std::string name;
+    w >> name;
+    names.push_back(name);
+  }
+  return names;
+}
+
+// README.md's command table (the block under "## The `nasion` command") names exactly the
+// commands and benchmarks `nasion --help` and `nasion bench --help` list: none missing (as
+// EverySubcommandHasHelpAndTheReadmeListsIt checks too) and none stale.
+TEST(Cli, HelpAgreesWithTheReadmeCommandTable) {
+  std::ifstream readme(std::string(NASION_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(readme.good());
+  std::vector<std::string> commands, benches;
+  bool inSection = false, inBlock = false;
+  for (std::string line; std::getline(readme, line);) {
+    if (line.rfind("## ", 0) == 0) inSection = line == "## The `nasion` command";
+    if (!inSection) continue;
+    if (line.rfind("```", 0) == 0) inBlock = !inBlock;
+    if (!inBlock || line.rfind("nasion ", 0) != 0) continue;
+    std::istringstream w(line.substr(7));
+    std::string cmd, sub;
+    w >> cmd >> sub;
+    if (cmd.rfind("--", 0) == 0) continue;  // nasion --version
+    if (cmd == "bench") {
+      benches.push_back(sub);
+      if (std::find(commands.begin(), commands.end(), cmd) != commands.end()) continue;
+    }
+    commands.push_back(cmd);
+  }
+  const CmdResult top = run("--help");
+  ASSERT_EQ(top.exitCode, 0);
+  std::vector<std::string> listed = helpSubcommands(top.out);
+  std::sort(listed.begin(), listed.end());
+  std::sort(commands.begin(), commands.end());
+  EXPECT_EQ(commands, listed) << "README.md's command table vs nasion --help";
+  const CmdResult bench = run("bench --help");
+  ASSERT_EQ(bench.exitCode, 0);
+  std::vector<std::string> benchListed = helpSubcommands(bench.out);
+  std::sort(benchListed.begin(), benchListed.end());
+  std::sort(benches.begin(), benches.end());
+  EXPECT_EQ(benches, benchListed) << "README.md's bench lines vs nasion bench --help";
 }
 
 TEST(Cli, InspectCalibrationJson) {
@@ -178,6 +239,7 @@ TEST(Cli, EverySubcommandHasHelpAndTheReadmeListsIt) {
     const CmdResult help = run(c + " --help");
     EXPECT_EQ(help.exitCode, 0) << c << "\n" << help.out;
     EXPECT_NE(help.out.find("Usage: nasion " + c), std::string::npos) << help.out;
+    EXPECT_EQ(help.out.find("%%"), std::string::npos) << c << " --help shows a literal %%";
     EXPECT_NE(text.find("\nnasion " + c + " "), std::string::npos)
         << "README.md lists no `nasion " << c << "` line";
   }

@@ -70,6 +70,7 @@ int nasionMain(int argc, char** argv) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.option_defaults()->always_capture_default();
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("nasion ") + NASION_VERSION);
   std::vector<std::pair<CLI::App*, Run>> runs;
   for (const Command& c : kCommands) {
     CLI::App* sub = app.add_subcommand(c.name, c.summary);

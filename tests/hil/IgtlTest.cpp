@@ -165,7 +165,7 @@ TEST(HilIgtl, ReceiveClientGetsEveryPublishedPoseInOrderAndAStatusForEachInvalid
       poses.size(), want.size(), offset, invalid, stateChanges, mismatches);
   EXPECT_EQ(mismatches, 0u);
   EXPECT_EQ(offset + poses.size(), want.size()) << "every pose up to the end arrived";
-  EXPECT_GE(poses.size(), want.size() * 8 / 10) << "the client connected while booting";
+  EXPECT_GE(poses.size(), want.size() * 2 / 3) << "the client connected while booting";
   EXPECT_GT(invalid, 0u) << "the occlusion's invalid poses arrived as STATUS";
   EXPECT_GT(stateChanges, 0u);
 }

@@ -149,7 +149,7 @@ core::Status IgtlServer::setModel(const IgtlModel& model, std::int64_t wallNs) {
 
 void IgtlServer::send(const IgtlPose& pose) noexcept {
   if (!pose.valid || pose.stateChanged) {
-    std::array<std::uint8_t, kIgtlStatusMaxBytes> msg;
+    std::array<std::uint8_t, kIgtlStatusMaxBytes> msg{};
     char text[kIgtlStatusTextMax + 1];
     std::snprintf(text, sizeof text, "%s%s%s (state %s)", pose.status, pose.reason[0] ? ": " : "",
                   pose.reason, pose.state);
@@ -160,7 +160,7 @@ void IgtlServer::send(const IgtlPose& pose) noexcept {
     ++m_counters.statuses;
   }
   if (pose.valid) {
-    std::array<std::uint8_t, kIgtlTransformBytes> msg;
+    std::array<std::uint8_t, kIgtlTransformBytes> msg{};
     encodeTransform(kHeadDevice, pose.ref_T_head, pose.wallNs, msg);
     queue(msg);
     ++m_counters.transforms;
@@ -309,7 +309,7 @@ void IgtlServer::wake() noexcept {
 }
 
 void IgtlServer::shutdown(std::int64_t wallNs) noexcept {
-  std::array<std::uint8_t, kIgtlStatusMaxBytes> msg;
+  std::array<std::uint8_t, kIgtlStatusMaxBytes> msg{};
   const std::size_t n = encodeStatus(kHeadDevice, IgtlStatusCode::ShutDown, 0, "SHUT_DOWN",
                                      "nasion is stopping", wallNs, msg);
   queue({msg.data(), n});

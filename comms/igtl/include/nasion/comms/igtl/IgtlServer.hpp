@@ -33,11 +33,11 @@ struct IgtlTarget {
 };
 
 struct IgtlConfig {
-  std::uint16_t port = kIgtlDefaultPort;      // 0: any free port (tests; see port())
-  std::string bindAddress = "0.0.0.0";        // IPv4 address to listen on
-  std::size_t clientBufferBytes = 64 * 1024;  // per client, beyond the kernel's socket buffer
-  int socketSendBytes = 0;                    // SO_SNDBUF per client; 0: the kernel's default
-  std::vector<IgtlTarget> targets;            // at most kIgtlMaxTargets
+  std::uint16_t port = kIgtlDefaultPort;  // 0: any free port (tests; see port())
+  std::string bindAddress = "0.0.0.0";    // IPv4 address to listen on
+  std::size_t clientBufferBytes = 65536;  // per client, beyond the kernel's socket buffer
+  int socketSendBytes = 0;                // SO_SNDBUF per client; 0: the kernel's default
+  std::vector<IgtlTarget> targets;        // at most kIgtlMaxTargets
 };
 
 // The head model as sent on connect (S_head, mm).
