@@ -27,7 +27,9 @@ inline constexpr BoardSpec kLoopback{
                  {ThreadId::Gpio, -1, 50},
                  {ThreadId::SyncOut, -1, 45},
                  {ThreadId::Usb, -1, 0},
-                 {ThreadId::PulseIo, -1, 0}}},
+                 {ThreadId::PulseIo, -1, 0},
+
+                 {ThreadId::Igtl, -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",
 };

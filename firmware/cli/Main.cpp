@@ -36,7 +36,7 @@ constexpr Command kCommands[] = {
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",
      nasion::cli::addEval},
     {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::addEcho},
-    {"bench", "benchmarks: core, jpeg, playback, dds, synth, accuracy, pipeline, speed",
+    {"bench", "benchmarks: core, jpeg, playback, dds, igtl, synth, accuracy, pipeline, speed",
      nasion::cli::addBench},
 };
 
@@ -70,6 +70,7 @@ int nasionMain(int argc, char** argv) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.option_defaults()->always_capture_default();
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("nasion ") + NASION_VERSION);
   std::vector<std::pair<CLI::App*, Run>> runs;
   for (const Command& c : kCommands) {
     CLI::App* sub = app.add_subcommand(c.name, c.summary);

@@ -22,8 +22,9 @@ struct RunArgs {
   bool fast = false, quiet = false;
   CLI::Option* duration = nullptr;
   CLI::Option* domain = nullptr;
+  CLI::Option* igtlPort = nullptr;
   double durationS = 0;
-  std::uint32_t ddsDomain = 0;
+  std::uint32_t ddsDomain = 0, igtlPortNumber = 0;
 };
 
 int runAppliance(const RunArgs& a) {
@@ -45,6 +46,10 @@ int runAppliance(const RunArgs& a) {
   if (!a.pulseLog.empty()) cfg.gpio.pulseLog = a.pulseLog;
   if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
   if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
+  if (a.igtlPort->count() > 0) {
+    cfg.igtl.enabled = true;
+    cfg.igtl.port = a.igtlPortNumber;
+  }
 
   // A live rig on a box where libk4a does not load cannot run at all: say so before BOOT.
   if (!cfg.input.masterSerial.empty() || !cfg.input.subordinateSerial.empty()) {
@@ -79,7 +84,8 @@ Run addRun(CLI::App& cmd) {
       "trigger driven by the recording's TMS_TRIGGER track, at the recorded timing\n"
       "(hardware-in-the-loop) or, with --fast, as fast as possible. Poses go on DDS\n"
       "(nasion/head_pose and its ROS 2 mirror), TMS pulses as nasion/trigger_event, the device\n"
-      "status on every state change. Ends with a summary: poses, % valid, latency, drops,\n"
+      "status on every state change; with --igtl-port, OpenIGTLink for 3D Slicer and PLUS\n"
+      "(comms/igtl/README.md). Ends with a summary: poses, % valid, latency, drops,\n"
       "pulses, the interlock, and accuracy against truth.csv when the session has one.\n"
       "A live configuration (source.master_serial/subordinate_serial) loads libk4a at run time:\n"
       "the SDK's libk4a.so.1.4, or NASION_K4A_LIBRARY=PATH.\n"
@@ -116,6 +122,12 @@ Run addRun(CLI::App& cmd) {
                     ->check(within(0, 1e9));
   cmd.add_option("--pulse-log", a->pulseLog, "CSV of every TMS pulse (gpio.pulse_log)")
       ->type_name("CSV");
+  a->igtlPort = cmd.add_option("--igtl-port", a->igtlPortNumber,
+                               "serve OpenIGTLink on this TCP port (igtl.enabled, igtl.port; "
+                               "18944 is the protocol's)")
+                    ->type_name("N")
+                    ->default_str("")
+                    ->check(within(1, 65535));
   return [a] { return runAppliance(*a); };
 }
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "nasion/firmware/CaptureStage.hpp"
+#include "nasion/firmware/IgtlStage.hpp"
 #include "nasion/firmware/PulseIoStage.hpp"
 #include "nasion/firmware/UsbMonitorStage.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -61,6 +62,7 @@ void PublishStage::publish(PoseOut& p) noexcept {
              p.pose.valid,
              p.state};
   (void)m_gpio.tryPush(g);
+  if (m_config.igtl != nullptr) m_config.igtl->offer(p.pose, p.state, p.transition, p.reason);
   if (m_onPose) m_onPose(p.pose, p.state);
   m_latencyMs[m_latencies++ % m_latencyMs.size()] = lat;
   if (!p.transition && now - m_window.startNs >= 1'000'000'000) sendStatus(p);  // 1 Hz

@@ -10,6 +10,7 @@
 //   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED,
 //                        │ PulseQueue     heartbeat line)
 //   pulse.io        PulseIoStage (the pulse log on disk, TriggerEvent on DDS)
+//   igtl            IgtlStage ◄ IgtlQueue ◄ PublishStage (OpenIGTLink, where enabled)
 //   sync.out        SyncOutput (live, where the board has a sync line)
 //   usb             UsbMonitorStage (live: Kinect hotplug)
 //   main thread     Watchdog over every heartbeat above
@@ -21,6 +22,7 @@
 
 #include "nasion/firmware/CaptureStage.hpp"
 #include "nasion/firmware/GpioStage.hpp"
+#include "nasion/firmware/IgtlStage.hpp"
 #include "nasion/firmware/PairingStage.hpp"
 #include "nasion/firmware/PoseStage.hpp"
 #include "nasion/firmware/PublishStage.hpp"
@@ -47,6 +49,7 @@ struct TopologyParts {
   hal::gpio::OutputLine* syncLine = nullptr;  // nullptr: no sync output
   hal::gpio::SyncPulseTrain syncTrain;
   hal::usb::KinectMonitor* usb = nullptr;  // nullptr: no USB devices to follow (a replay)
+  comms::IgtlServer* igtl = nullptr;       // nullptr: no OpenIGTLink server
   std::string serials[2];                  // the roles' serials (empty: the first units seen)
 };
 
@@ -85,6 +88,7 @@ class Topology {
   CaptureStage capture[2];
   PairingStage pairing;
   PoseStage pose;
+  IgtlStage igtl;  // before publish, which offers it each pose
   PublishStage publish;
   PulseIoStage pulseIo;
   GpioStage gpio;
