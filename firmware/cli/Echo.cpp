@@ -110,6 +110,7 @@ void printJson(const Sample& s, std::int64_t receiveNs) {
       break;
     }
     case Topic::RosHeadPose:
+    case Topic::RosPulsePose:
     case Topic::RosTf: {
       const RosPoseSample& r = s.ros;
       std::printf("\"stamp\":{\"sec\":%d,\"nanosec\":%u},\"frame_id\":\"%s\",", r.sec, r.nanosec,

@@ -100,9 +100,9 @@ std::int64_t monotonicNs() {
 }
 
 TEST(Dds, EveryTopicReachesEcho) {
-  // 8 of the 10 poses are valid and mirror to ROS as 8 poses + 8 TF; 10 native poses, 5 triggers,
-  // 1 status, 1 model: 33 samples.
-  Proc e = spawn(echo("61", {"all", "--count", "33", "--timeout-s", "20"}));
+  // 8 of the 10 poses are valid and mirror to ROS as 8 poses + 8 TF; 10 native poses, 5 triggers
+  // (each with a valid pose, so 5 ROS pulse poses), 1 status, 1 model: 38 samples.
+  Proc e = spawn(echo("61", {"all", "--count", "38", "--timeout-s", "20"}));
   Proc p = spawn({g_publisher, "topics", g_config, "61"});
   const int echoRc = waitExit(e, 25);
   EXPECT_EQ(waitExit(p, 10), 0);
@@ -115,6 +115,11 @@ TEST(Dds, EveryTopicReachesEcho) {
   ASSERT_EQ(by["head_model"].size(), 1u);
   ASSERT_EQ(by["ros_head_pose"].size(), 8u);  // invalid poses are not mirrored to ROS
   ASSERT_EQ(by["ros_tf"].size(), 8u);
+  ASSERT_EQ(by["ros_pulse_pose"].size(), 5u);  // rt/nasion/pulse_pose, geometry_msgs/PoseStamped
+  const auto& pp = by["ros_pulse_pose"][4];
+  EXPECT_EQ(pp["frame_id"], "nasion_ref");
+  EXPECT_NEAR(pp["position_m"][2].get<double>(), 0.7, 1e-9);
+  EXPECT_GT(pp["stamp"]["sec"].get<std::int64_t>(), 1'600'000'000) << "the pulse on the wall clock";
   const auto& p0 = by["head_pose"][0];
   EXPECT_EQ(p0["seq"], 1);
   EXPECT_EQ(p0["status"], "TRACKING");

@@ -19,7 +19,7 @@ using core::Status;
 
 namespace {
 
-constexpr std::size_t kTopicCount = 6;
+constexpr std::size_t kTopicCount = 7;
 std::size_t idx(Topic t) {
   return static_cast<std::size_t>(t);
 }
@@ -48,6 +48,8 @@ const dds_topic_descriptor_t* descriptor(Topic t) {
       return &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc;
     case Topic::RosTf:
       return &tf2_msgs_msg_dds__TFMessage__desc;
+    case Topic::RosPulsePose:
+      return &geometry_msgs_msg_dds__PoseStamped__desc;
   }
   return nullptr;
 }
@@ -80,6 +82,12 @@ dds_qos_t* topicQos(Topic t, int fps) {
     case Topic::RosHeadPose:  // reliable writer: matches ROS readers of either reliability
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
+    case Topic::RosPulsePose:  // every pulse, as the TriggerEvent: reliable, keep all
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(q, 8192, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       break;
     case Topic::RosTf:  // tf2's listener QoS: reliable, volatile, keep last 100
@@ -159,6 +167,8 @@ const char* topicName(Topic t) noexcept {
       return "rt/nasion/head_pose";
     case Topic::RosTf:
       return "rt/tf";
+    case Topic::RosPulsePose:
+      return "rt/nasion/pulse_pose";
   }
   return "?";
 }
@@ -177,6 +187,8 @@ const char* topicKey(Topic t) noexcept {
       return "ros_head_pose";
     case Topic::RosTf:
       return "ros_tf";
+    case Topic::RosPulsePose:
+      return "ros_pulse_pose";
   }
   return "?";
 }
@@ -197,6 +209,7 @@ struct Publisher::Impl {
   geometry_msgs_msg_dds__PoseWithCovarianceStamped_ rosPose{};
   tf2_msgs_msg_dds__TFMessage_ tf{};
   geometry_msgs_msg_dds__TransformStamped_ tfEntry{};
+  geometry_msgs_msg_dds__PoseStamped_ rosPulse{};
 
   Status write(Topic t, const void* sample) noexcept {
     const dds_return_t rc = dds_write(writers[idx(t)], sample);
@@ -216,7 +229,9 @@ core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& co
   impl->config = config;
   if (Status s = impl->dds.open(config); !s.ok()) return s.error();
   for (Topic t : kAllTopics) {
-    if (!config.rosMirror && (t == Topic::RosHeadPose || t == Topic::RosTf)) continue;
+    if (!config.rosMirror &&
+        (t == Topic::RosHeadPose || t == Topic::RosTf || t == Topic::RosPulsePose))
+      continue;
     auto topic = impl->dds.topic(t, config.fps);
     if (!topic.ok()) return topic.error();
     dds_qos_t* q = topicQos(t, config.fps);
@@ -228,6 +243,7 @@ core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& co
   }
   // The ROS samples' strings point at the configured frame names; the TF sequence at one entry.
   impl->rosPose.header.frame_id = impl->config.rosFrameId.data();
+  impl->rosPulse.header.frame_id = impl->config.rosFrameId.data();
   impl->tfEntry.header.frame_id = impl->config.rosFrameId.data();
   impl->tfEntry.child_frame_id = impl->config.rosChildFrameId.data();
   impl->tf.transforms._buffer = &impl->tfEntry;
@@ -306,7 +322,20 @@ Status Publisher::publish(TriggerEventMsg& m) noexcept {
   s.pose_age_ms = m.poseAgeMs;
   s.status = static_cast<nasion_msg_TrackingStatus>(m.status);
   copyPose(m.ref_T_head, s.q_wxyz, s.t_mm);
-  return p.write(Topic::TriggerEvent, &s);
+  Status st = p.write(Topic::TriggerEvent, &s);
+  if (!p.config.rosMirror || !m.poseValid) return st;  // ROS tools get valid poses only
+  // ROS mirror: the head at the pulse, metres, stamped with the pulse's time on the wall clock.
+  auto& r = p.rosPulse;
+  const std::int64_t wall =
+      m.kernelMonotonicNs + (nowNs(CLOCK_REALTIME) - nowNs(CLOCK_MONOTONIC));
+  r.header.stamp.sec = static_cast<std::int32_t>(wall / 1'000'000'000);
+  r.header.stamp.nanosec = static_cast<std::uint32_t>(wall % 1'000'000'000);
+  const core::Vec3 t = m.ref_T_head.translation() / 1000.0;
+  const core::Quat& q = m.ref_T_head.rotation();
+  r.pose.position = {t.x(), t.y(), t.z()};
+  r.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  Status rs = p.write(Topic::RosPulsePose, &r);
+  return st.ok() ? rs : st;
 }
 
 Status Publisher::publish(DeviceStatusMsg& m) noexcept {
@@ -537,6 +566,18 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
           o.ros.orientationXyzw[2] = p.pose.pose.orientation.z;
           o.ros.orientationXyzw[3] = p.pose.pose.orientation.w;
           std::memcpy(o.ros.covariance, p.pose.covariance, sizeof o.ros.covariance);
+          break;
+        }
+        case Topic::RosPulsePose: {
+          const auto& p = *static_cast<geometry_msgs_msg_dds__PoseStamped_*>(buffers[j]);
+          rosHeader(p.header, o.ros);
+          o.ros.position[0] = p.pose.position.x;
+          o.ros.position[1] = p.pose.position.y;
+          o.ros.position[2] = p.pose.position.z;
+          o.ros.orientationXyzw[0] = p.pose.orientation.x;
+          o.ros.orientationXyzw[1] = p.pose.orientation.y;
+          o.ros.orientationXyzw[2] = p.pose.orientation.z;
+          o.ros.orientationXyzw[3] = p.pose.orientation.w;
           break;
         }
         case Topic::RosTf: {

@@ -19,7 +19,7 @@ struct DdsConfig {
   // Empty: Cyclone's defaults (and CYCLONEDDS_URI).
   std::string cycloneConfig;
   int fps = 30;           // HeadPose deadline = 2 frame periods
-  bool rosMirror = true;  // also publish rt/nasion/head_pose and rt/tf
+  bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf and rt/nasion/pulse_pose
   std::string rosFrameId = "nasion_ref";
   std::string rosChildFrameId = "nasion_head";
 };
@@ -30,10 +30,12 @@ enum class Topic : std::uint8_t {
   DeviceStatus,
   HeadModel,
   RosHeadPose,
-  RosTf
+  RosTf,
+  RosPulsePose  // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
 };
-inline constexpr Topic kAllTopics[] = {Topic::HeadPose,  Topic::TriggerEvent, Topic::DeviceStatus,
-                                       Topic::HeadModel, Topic::RosHeadPose,  Topic::RosTf};
+inline constexpr Topic kAllTopics[] = {Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus,
+                                       Topic::HeadModel,   Topic::RosHeadPose,  Topic::RosTf,
+                                       Topic::RosPulsePose};
 const char* topicName(Topic t) noexcept;  // the DDS topic name, e.g. "nasion/head_pose", "rt/tf"
 const char* topicKey(Topic t) noexcept;   // the short name `nasion echo` takes: "head_pose", ...
 
