@@ -285,7 +285,12 @@ bool AccuracyRun::method(int id, const std::string& session, track::Method m, bo
   // As the study compared with its NDI reference: after the spatial alignment, which absorbs a
   // constant offset between the model's head frame and the true one (what a PHM built from a
   // face scan has, and what registration to the MRI removes in use).
-  const eval::Report ra = eval::compareAligned(*est, truth, 100.0);
+  const auto aligned = eval::compareAligned(*est, truth, 100.0);
+  if (!aligned.ok()) {
+    std::fprintf(stderr, "nasion bench accuracy: %s\n", aligned.error().message.c_str());
+    return false;
+  }
+  const eval::Report& ra = *aligned;
   const bool phm = usesPhm(m);
   const std::string key =
       std::string(track::toString(m)) + (phm ? (perturbed ? "/perturbed" : "/exact") : "/-");
@@ -337,7 +342,9 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
     // The oracle: what the perturbed PHM's shape error alone costs a depth fit.
     const std::vector<eval::Sample> oracle = oraclePoses(exact, pertModel, opened->rig, truth);
     const eval::Report r = eval::compare(oracle, truth);
-    const eval::Report ra = eval::compareAligned(oracle, truth, 100.0);
+    const auto aligned = eval::compareAligned(oracle, truth, 100.0);
+    if (!aligned.ok()) return fail(aligned.error());
+    const eval::Report& ra = *aligned;
     const std::string key = "oracle-depth/perturbed";
     std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
                  key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,

@@ -3,7 +3,9 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -106,7 +108,112 @@ TEST(Cli, InspectRecording) {
   const std::string cut = std::string(NASION_TEST_DATA_DIR) + "/mkv/cut-in-header.mkv";
   const CmdResult bad = run("inspect " + cut);
   EXPECT_EQ(bad.exitCode, 1);
-  EXPECT_NE(bad.out.find(cut + ": offset"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find(cut + ": truncated at offset 1500"), std::string::npos) << bad.out;
+}
+
+// ---- bad input: every subcommand ends with a message naming the file and exit 1, never a
+// signal (run under the ASan build too: the asan preset runs this unit test). ----------------
+
+namespace fs = std::filesystem;
+const std::string kData = NASION_TEST_DATA_DIR;
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+void spit(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// A session directory from the fixtures (two tiny recordings, the example rig, a small PHM).
+std::string session(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("nasion-cli-" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::copy_file(kData + "/mkv/color-imu-trigger.mkv", dir / "master.mkv");
+  fs::copy_file(kData + "/mkv/color-subordinate.mkv", dir / "subordinate.mkv");
+  fs::copy_file(kData + "/rig/rig-example.json", dir / "rig.json");
+  fs::copy_file(kData + "/phm/small-head.phm", dir / "subject.phm");
+  return dir.string();
+}
+
+void expectRefused(const std::string& args, const std::string& want) {
+  const CmdResult r = run(args);
+  EXPECT_EQ(r.exitCode, 1) << args << "\n" << r.out;  // -1: killed by a signal
+  EXPECT_NE(r.out.find(want), std::string::npos) << args << "\n" << r.out;
+}
+
+TEST(CliBadInput, ACalibrationOfAnotherSensorSizeNamesTheRecordingAndField) {
+  // Once std::bad_variant_access out of `nasion run`: the depth camera's SensorHeight is not
+  // the Kinect's 1024, so no depth mode has intrinsics.
+  const std::string dir = session("bad-cal");
+  std::string mkv = slurp(dir + "/master.mkv");
+  const std::size_t at = mkv.find("\"SensorHeight\": 1024");
+  ASSERT_NE(at, std::string::npos);
+  mkv.replace(at, 20, "\"SensorHeight\": 1000");  // the same length: offsets unchanged
+  spit(dir + "/master.mkv", mkv);
+  const std::string want = dir +
+                           "/master.mkv: calibration: depth camera: SensorWidth x SensorHeight is "
+                           "1024x1000, expected 1024x1024";
+  expectRefused("run --replay " + dir + " --fast --quiet", want);
+  expectRefused("track " + dir + " --out " + dir + "/poses.csv", want);
+}
+
+TEST(CliBadInput, AHeadModelThatIsADirectoryOrHasNoSurface) {
+  const std::string dir = session("bad-phm");
+  fs::remove(dir + "/subject.phm");
+  fs::create_directory(dir + "/subject.phm");  // once std::bad_alloc
+  expectRefused("track " + dir + " --out " + dir + "/poses.csv", dir + "/subject.phm: is a directory");
+  expectRefused("run --replay " + dir + " --fast --quiet", dir + "/subject.phm: is a directory");
+  fs::remove(dir + "/subject.phm");
+  fs::copy_file(kData + "/phm/seed.phm", dir + "/subject.phm");  // well formed, no surface
+  expectRefused("run --replay " + dir + " --fast --quiet",
+                dir + "/subject.phm: unusable head model: ");
+}
+
+TEST(CliBadInput, ARigOfOtherDevicesOrSwappedRoles) {
+  const std::string dir = session("swapped");
+  fs::remove(dir + "/master.mkv");
+  fs::remove(dir + "/subordinate.mkv");
+  fs::copy_file(kData + "/mkv/color-subordinate.mkv", dir + "/master.mkv");
+  fs::copy_file(kData + "/mkv/color-imu-trigger.mkv", dir + "/subordinate.mkv");
+  expectRefused("run --replay " + dir + " --fast --quiet",
+                dir + "/rig.json: master.serial and subordinate.serial are swapped");
+  std::string rig = slurp(kData + "/rig/rig-example.json");
+  rig.replace(rig.find("355.0"), 5, "35.00");  // a baseline of 35 mm
+  spit(dir + "/rig.json", rig);
+  expectRefused("track " + dir + " --out " + dir + "/poses.csv",
+                dir + "/rig.json: ref_T_sub.t_mm: baseline 35.022");
+}
+
+TEST(CliBadInput, EvalRefusesWhatItCannotAlign) {
+  const std::string dir = ::testing::TempDir();
+  std::string rows = "t_us,seq,valid,status,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz\n";
+  for (int k = 0; k < 20; ++k)
+    rows += std::to_string(k * 33'333) + "," + std::to_string(k) + ",1,TRACKING,1,2," +
+            std::to_string(700 + k) + ",1,0,0,0\n";
+  spit(dir + "/nasion-ref.csv", rows);
+  // One row a year later: the alignment's grid once asked for 16 GB.
+  spit(dir + "/nasion-est.csv", rows + "31536000000000,20,1,TRACKING,1,2,700,1,0,0,0\n");
+  expectRefused("eval " + dir + "/nasion-est.csv " + dir + "/nasion-ref.csv --align",
+                "alignment: the poses span 31536000");
+  // Six rows: once the 1e30 placeholder printed as the result.
+  std::string few = "t_us,seq,valid,status,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz\n";
+  for (int k = 0; k < 6; ++k) few += std::to_string(k * 33'333) + ",0,1,TRACKING,1,2,3,1,0,0,0\n";
+  spit(dir + "/nasion-few.csv", few);
+  expectRefused("eval " + dir + "/nasion-few.csv " + dir + "/nasion-ref.csv --align",
+                "6 estimated and 20 reference poses, at least 10");
+}
+
+TEST(CliBadInput, ADuplicateConfigKeyAndATruncatedRecording) {
+  expectRefused("run --config " + kData + "/config/regression-duplicate-key.yaml",
+                "key 'tracker.iterations': appears twice, on line 3 and line 4");
+  const std::string cut = ::testing::TempDir() + "/nasion-cut.mkv";
+  const std::string mkv = slurp(kData + "/mkv/color-imu-trigger.mkv");
+  spit(cut, mkv.substr(0, mkv.size() * 6 / 10));
+  expectRefused("inspect " + cut,
+                cut + ": truncated at offset " + std::to_string(mkv.size() * 6 / 10));
+  expectRefused("inspect " + ::testing::TempDir(), ::testing::TempDir());
 }
 
 TEST(Cli, LandmarksJson) {

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "Commands.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
@@ -68,8 +69,15 @@ int runEval(const EvalArgs& a) {
     return 1;
   }
   eval::Report r = eval::compare(*est, *ref);
-  if (align || r.overall.frames * 2 < est->size())
-    r = eval::compareAligned(*est, *ref, maxOffsetMs);
+  if (align || r.overall.frames * 2 < est->size()) {
+    auto aligned = eval::compareAligned(*est, *ref, maxOffsetMs);
+    if (!aligned.ok()) {
+      std::fprintf(stderr, "nasion eval: %s against %s: %s\n", poses.c_str(), reference.c_str(),
+                   aligned.error().message.c_str());
+      return 1;
+    }
+    r = std::move(*aligned);
+  }
   if (!plot.empty()) writeSvg(r, plot);
   const auto& o = r.overall;
   if (json) {

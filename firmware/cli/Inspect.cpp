@@ -288,11 +288,16 @@ int inspectRecording(const std::string& path, bool asJson) {
   const CaptureStats st = walkCaptures(s);
   const hal::SourceCounters k = s.counters();
   json doc = recordingJson(path, s.recording(), st, k);
-  const int rc = calibrationJson(path, s.recording(), doc["calibration"]) ? 0 : 1;
+  int rc = calibrationJson(path, s.recording(), doc["calibration"]) ? 0 : 1;
+  doc["truncated"] = s.truncated() ? json(s.lastError()) : json(nullptr);
   if (asJson)
     std::printf("%s\n", doc.dump(2).c_str());
   else
     printRecording(doc, s.recording(), st, k);
+  if (s.truncated()) {  // described up to the cut, and reported: the file is damaged
+    std::fprintf(stderr, "nasion inspect: %s\n", s.lastError().c_str());
+    rc = 1;
+  }
   return rc;
 }
 

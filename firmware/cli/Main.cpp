@@ -3,6 +3,7 @@
 // success, 1 bad input (the message names the file), 2 bad usage (the message names the flag).
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -104,11 +105,19 @@ int nasionMain(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Exceptions are for start-up and tools (STYLE.md): one that escapes a command is bad input.
+  // Exceptions are for start-up and tools (STYLE.md): one that escapes a command is bad input,
+  // and ends with a message and exit 1, never a signal. The commands report their bad input
+  // themselves (naming the file and field); this is the net under them.
   try {
     return nasionMain(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "nasion: out of memory (an input asked for more than this machine has)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "nasion: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "nasion: failed with an unknown exception\n");
     return 1;
   }
 }

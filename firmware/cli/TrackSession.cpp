@@ -24,7 +24,9 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
-  firmware::TrackStage stage(o.config, firmware::rigViews(session), *session.phm, *det.value());
+  auto views = firmware::rigViews(session);
+  if (!views.ok()) return views.error();
+  firmware::TrackStage stage(o.config, *views, *session.phm, *det.value());
 
   hal::PairingConfig pc;
   pc.fps = mc.fps;

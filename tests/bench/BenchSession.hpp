@@ -24,7 +24,9 @@ struct BenchSession {
     auto s = firmware::Session::open(dir, so);
     if (!s.ok()) return s.error();
     BenchSession b;
-    b.views = firmware::rigViews(*s);
+    auto views = firmware::rigViews(*s);
+    if (!views.ok()) return views.error();
+    b.views = *views;
     b.phm = std::move(*s->phm);
     for (const eval::Sample& t : *s->truth) b.truthAt[t.tUs] = t.pose;
     for (int d = 0; d < 2; ++d) b.source[d] = std::move(s->recording[d]);

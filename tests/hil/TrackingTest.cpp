@@ -61,8 +61,10 @@ Playback play(const std::string& dir, std::size_t countFrom) {
   for (const eval::Sample& t : *session->truth) run.truthAt[t.tUs] = t.pose;
   hal::RecordedSource* m = session->recording[0].get();
   hal::RecordedSource* s = session->recording[1].get();
-  firmware::TrackStage stage(track::TrackerConfig{}, firmware::rigViews(*session), *session->phm,
-                             detector());
+  auto views = firmware::rigViews(*session);
+  EXPECT_TRUE(views.ok()) << (views.ok() ? "" : views.error().message);
+  if (!views.ok()) return run;
+  firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, detector());
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;  // 160
   hal::CapturePairer pairer(pc);

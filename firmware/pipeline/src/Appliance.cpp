@@ -93,8 +93,17 @@ core::Status openSources(const ApplianceConfig& cfg, Parts& p) {
 
 core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
-  auto rig = core::loadRig(orDefault(cfg.rigPath, dir + "/rig.json"));
+  const std::string rigPath = orDefault(cfg.rigPath, dir + "/rig.json");
+  auto rig = core::loadRig(rigPath);
   if (!rig.ok()) return rig.error();
+  const std::string where[2] = {dir.empty() ? "the master device" : dir + "/master.mkv",
+                                dir.empty() ? "the subordinate device" : dir + "/subordinate.mkv"};
+  std::string serials[2];
+  for (int d = 0; d < 2; ++d) {
+    serials[d] = p.sources[d]->info().device.serial;
+    if (serials[d].empty()) serials[d] = p.calibration[d].serial;
+  }
+  if (core::Status s = core::checkRigSerials(*rig, rigPath, serials, where); !s.ok()) return s;
   auto phm = phm::loadPhm(orDefault(cfg.phmPath, dir + "/subject.phm"));
   if (!phm.ok()) return phm.error();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
@@ -102,9 +111,9 @@ core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   if (!det.ok()) return det.error();
   p.detector = std::move(det.value());
   const hal::DeviceConfig& mc = p.sources[0]->info().config;
-  p.track = std::make_unique<TrackStage>(
-      cfg.tracker, rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode), *phm,
-      *p.detector);
+  auto views = rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode, where);
+  if (!views.ok()) return views.error();
+  p.track = std::make_unique<TrackStage>(cfg.tracker, *views, *phm, *p.detector);
   return core::Ok{};
 }
 

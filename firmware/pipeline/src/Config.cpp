@@ -14,7 +14,9 @@
 #include <span>
 #include <sstream>
 #include <type_traits>
+#include <utility>
 #include <variant>
+#include <vector>
 
 #include "nasion/board/Board.hpp"
 
@@ -309,18 +311,33 @@ class Reader {
     return core::makeError(o.str());
   }
 
+  // Every key seen, by its full name, with its line (1-based): yaml-cpp keeps a duplicate key in
+  // the mapping and the last value would win silently. By full name, so that `gpio.backend:` and
+  // `gpio: {backend: ...}` are the same key too.
+  using Seen = std::vector<std::pair<std::string, int>>;
+
   // A mapping at `path` ("" for the top level): each entry is a key of the table or a section.
-  core::Status section(const YAML::Node& n, const std::string& path, ApplianceConfig& c) const {
+  core::Status section(const YAML::Node& n, const std::string& path, ApplianceConfig& c,
+                       Seen& seen) const {
     if (n.IsNull()) return core::Ok{};
     if (!n.IsMap()) return error(n, path.empty() ? "(top level)" : path, "expected a mapping");
     for (auto it = n.begin(); it != n.end(); ++it) {
       if (!it->first.IsScalar()) return error(it->first, path, "keys must be plain words");
       const std::string full = path.empty() ? it->first.Scalar() : path + '.' + it->first.Scalar();
+      const int line = it->first.Mark().line + 1;
+      for (const auto& [key, first] : seen) {
+        if (key == full) {
+          return error(it->first, full,
+                       "appears twice, on line " + std::to_string(first) + " and line " +
+                           std::to_string(line));
+        }
+      }
+      seen.emplace_back(full, line);
       core::Status s = core::Ok{};
       if (const Key* k = findKey(full)) {
         s = std::visit([&](const auto& kind) { return value(kind, it->second, full, c); }, k->kind);
       } else if (isSection(full)) {
-        s = section(it->second, full, c);
+        s = section(it->second, full, c, seen);
       } else {
         return error(it->first, full, "unknown key");
       }
@@ -459,7 +476,8 @@ core::Expected<ApplianceConfig> parseConfig(std::string_view yaml, const std::st
   const Reader r(name);
   try {
     const YAML::Node root = YAML::Load(std::string(yaml));
-    core::Status s = r.section(root, "", c);
+    Reader::Seen seen;
+    core::Status s = r.section(root, "", c, seen);
     if (!s.ok()) return s.error();
   } catch (const YAML::Exception& e) {
     std::ostringstream o;

@@ -51,7 +51,12 @@ PairingOutcome PairingStage::next(hal::CapturePair& out, std::int64_t nowNs) noe
   if ((subordinateGone || tooLong) && m_pairer.popAlone(out)) {
     return PairingOutcome::Work;
   }
-  if (ended(0) && ended(1) && m_pairer.held(0) == 0) return PairingOutcome::Ended;
+  // The master's stream ended and nothing of it is held: no work can come any more (a
+  // subordinate capture is never tracked alone). Not waiting for the subordinate's end: with a
+  // longer subordinate recording, as fast as possible, its capture stage waits for room in a queue
+  // no one empties, and its stream would never end (the hang of a master shorter than the
+  // subordinate). What it still holds or sends is released when the topology stops.
+  if (ended(0) && m_pairer.held(0) == 0) return PairingOutcome::Ended;
   return PairingOutcome::Idle;
 }
 

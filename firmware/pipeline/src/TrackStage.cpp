@@ -4,22 +4,29 @@
 
 namespace nasion::firmware {
 
-track::RigViews rigViews(const core::DeviceCalibration cal[2], const core::RigCalibration& rig,
-                         core::ColorResolution color, core::DepthMode depth) {
+core::Expected<track::RigViews> rigViews(const core::DeviceCalibration cal[2],
+                                         const core::RigCalibration& rig,
+                                         core::ColorResolution color, core::DepthMode depth,
+                                         const std::string sources[2]) {
   track::RigViews v;
   const core::Se3 colorTref[2] = {core::Se3(), rig.ref_T_sub.inverse()};
   for (int d = 0; d < 2; ++d) {
-    v.color[d].K = core::colorModeIntrinsics(cal[d].color, color).value();
+    auto Kc = core::colorModeIntrinsics(cal[d].color, color);
+    if (!Kc.ok()) return core::makeError(sources[d] + ": calibration: " + Kc.error().message);
+    auto Kd = core::depthModeIntrinsics(cal[d].depth, depth);
+    if (!Kd.ok()) return core::makeError(sources[d] + ": calibration: " + Kd.error().message);
+    v.color[d].K = *Kc;
     v.color[d].cam_T_ref = colorTref[d];
-    v.depth[d].K = core::depthModeIntrinsics(cal[d].depth, depth).value();
+    v.depth[d].K = *Kd;
     v.depth[d].cam_T_ref = cal[d].color_T_depth().inverse() * colorTref[d];
   }
   return v;
 }
 
-track::RigViews rigViews(const Session& s) {
+core::Expected<track::RigViews> rigViews(const Session& s) {
+  const std::string sources[2] = {s.paths.master, s.paths.subordinate};
   return rigViews(s.calibration, s.rig, s.masterConfig().colorResolution,
-                  s.masterConfig().depthMode);
+                  s.masterConfig().depthMode, sources);
 }
 
 TrackStage::TrackStage(const track::TrackerConfig& config, const track::RigViews& views,

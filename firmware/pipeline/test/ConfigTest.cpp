@@ -67,6 +67,21 @@ TEST(Config, AMisspeltKeyIsAnErrorWithItsLine) {
   EXPECT_NE(e.find("key 'tracker.iteratons': unknown key"), std::string::npos) << e;
 }
 
+// yaml-cpp keeps a repeated key and the last value won, silently: in a file that sets the
+// interlock's limits, the first of two settings would be ignored.
+TEST(Config, ADuplicateKeyIsAnErrorWithBothLines) {
+  const std::string e = errorOf("board: loopback\ntracker:\n  iterations: 4\n  iterations: 9\n");
+  EXPECT_NE(e.find("test.yaml:4:"), std::string::npos) << e;
+  EXPECT_NE(e.find("key 'tracker.iterations': appears twice, on line 3 and line 4"),
+            std::string::npos)
+      << e;
+  const std::string sections = errorOf("tracker: {iterations: 4}\nboard: loopback\ntracker: {}\n");
+  EXPECT_NE(sections.find("key 'tracker': appears twice, on line 1 and line 3"), std::string::npos)
+      << sections;
+  const std::string top = errorOf("board: loopback\nboard: loopback\n");
+  EXPECT_NE(top.find("key 'board': appears twice, on line 1 and line 2"), std::string::npos) << top;
+}
+
 TEST(Config, WrongTypesAndRangesNameTheKey) {
   EXPECT_NE(
       errorOf("tracker: {iterations: many}\n").find("'tracker.iterations': expected a number"),

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "nasion/firmware/CaptureStage.hpp"
+
 namespace nasion::firmware {
 namespace {
 
@@ -78,6 +84,64 @@ TEST(PairingStage, FastNeverTakesMoreThanThePairerHolds) {
     EXPECT_FALSE(p.alone());
   }
   EXPECT_EQ(r.pairing.counters().unmatchedMaster, 0u);
+}
+
+// A device that gives `count` captures at 30 Hz from a pool of 12 buffers, as the appliance's
+// (a test double of a recording: the master's cut short).
+class CountingSource final : public hal::CaptureSource {
+ public:
+  CountingSource(int count, std::int64_t delayUs) : m_count(count), m_delayUs(delayUs) {}
+  const hal::SourceInfo& info() const noexcept override { return m_info; }
+  hal::ReadStatus next(hal::PooledCapture& out) noexcept override {
+    if (m_next == m_count) return hal::ReadStatus::EndOfStream;
+    out.frame = m_pool.acquire();
+    if (!out.frame) return hal::ReadStatus::PoolExhausted;
+    out.capture.deviceTimestampUs = 1'000'000 + m_next * kPeriod + m_delayUs;
+    ++m_next;
+    return hal::ReadStatus::Ok;
+  }
+  std::size_t drainEvents(std::span<hal::DataEvent>) noexcept override { return 0; }
+  hal::SourceCounters counters() const noexcept override { return {}; }
+  std::string lastError() const override { return {}; }
+
+ private:
+  int m_count, m_next = 0;
+  std::int64_t m_delayUs;
+  hal::FramePool m_pool{{16, 16, 16}, 12};
+  hal::SourceInfo m_info;
+};
+
+// A master recording shorter than the subordinate once hung `nasion run --fast`: the pairer held
+// subordinate captures no master would pair, so the subordinate's queue filled, its capture stage
+// waited for room for ever and its stream never ended; the track stage idled with heartbeats.
+// When the master's stream has ended and nothing of it is held, the stream has ended.
+TEST(PairingStage, FastEndsWhenTheMasterEndsBeforeTheSubordinate) {
+  CountingSource master(3, 0), subordinate(60, kDelay);
+  CaptureQueue q[2];
+  RunClock clock(true, monotonicNs());
+  const CaptureStageConfig fast{true, true, 0};
+  CaptureStage stages[2] = {{master, q[0], clock, fast}, {subordinate, q[1], clock, fast}};
+  // The appliance's split of its 12 buffers: 8 queued, 2 in flight, 2 held by the pairer.
+  PairingStage pairing(q[0], q[1], stages[0].heartbeat(), stages[1].heartbeat(),
+                       {30, kDelay, true, 2});
+  std::atomic<bool> stop{false};
+  std::thread threads[2] = {std::thread([&] { stages[0].run(stop); }),
+                            std::thread([&] { stages[1].run(stop); })};
+  int work = 0;
+  PairingOutcome o = PairingOutcome::Idle;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (o != PairingOutcome::Ended && std::chrono::steady_clock::now() < deadline) {
+    hal::CapturePair p;
+    o = pairing.next(p, monotonicNs());
+    if (o == PairingOutcome::Work) ++work;
+    if (o == PairingOutcome::Idle) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  stop.store(true);
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(o, PairingOutcome::Ended) << "the stream did not end within 5 s (" << work
+                                      << " pieces of work)";
+  EXPECT_EQ(work, 3);
+  EXPECT_EQ(pairing.counters().pairs, 3u);
 }
 
 }  // namespace

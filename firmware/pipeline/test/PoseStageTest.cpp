@@ -27,13 +27,14 @@ struct Rig {
         core::parseK4aCalibration(read(d + "/calibration/k4a-device-a.json"), "a").value(),
         core::parseK4aCalibration(read(d + "/calibration/k4a-device-b.json"), "b").value()};
     auto rig = core::loadRig(d + "/rig/rig-example.json");
-    auto phm = phm::loadPhm(d + "/phm/seed.phm");
+    auto phm = phm::loadPhm(d + "/phm/small-head.phm");
     EXPECT_TRUE(rig.ok() && phm.ok());
     detector = std::move(landmarks::Detector::create(landmarks::kDefaultModel, "").value());
-    track = std::make_unique<TrackStage>(
-        track::TrackerConfig{},
-        rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned), *phm,
-        *detector);
+    const std::string sources[2] = {"a", "b"};
+    auto views = rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned,
+                          sources);
+    EXPECT_TRUE(views.ok());
+    track = std::make_unique<TrackStage>(track::TrackerConfig{}, views.value(), *phm, *detector);
     pose = std::make_unique<PoseStage>(pairing, *track, states, out, stats,
                                        PoseStageConfig{track::Method::Fused, 0});
     states.devicesFound();
@@ -105,6 +106,38 @@ TEST(PoseStage, StatusNamesWhatADegradedPoseLacks) {
   EXPECT_EQ(statusFor(PipelineState::Degraded, 0), comms::TrackingStatus::DegradedStereoOnly);
   EXPECT_EQ(statusFor(PipelineState::Coasting, 0), comms::TrackingStatus::Coasting);
   EXPECT_EQ(methodFor(track::Method::DepthPhm), comms::TrackingMethod::Depth);
+}
+
+// A calibration whose sensor size is not the Kinect's has no intrinsics for the recorded modes:
+// rigViews once called .value() on that error and `nasion run` died of std::bad_variant_access.
+TEST(TrackStage, ACalibrationWithoutTheModesIntrinsicsIsAnErrorNamingTheFileAndField) {
+  const std::string d = NASION_TEST_DATA_DIR;
+  core::DeviceCalibration cal[2] = {
+      core::parseK4aCalibration(read(d + "/calibration/k4a-device-a.json"), "a").value(),
+      core::parseK4aCalibration(read(d + "/calibration/k4a-device-b.json"), "b").value()};
+  const auto rig = core::loadRig(d + "/rig/rig-example.json");
+  ASSERT_TRUE(rig.ok());
+  const std::string sources[2] = {"s/master.mkv", "s/subordinate.mkv"};
+  ASSERT_TRUE(rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned,
+                       sources)
+                  .ok());
+  cal[1].depth.normalized.width = 640;
+  cal[1].depth.normalized.height = 576;
+  const auto depth =
+      rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned, sources);
+  ASSERT_FALSE(depth.ok());
+  EXPECT_EQ(depth.error().message,
+            "s/subordinate.mkv: calibration: depth camera: SensorWidth x SensorHeight is 640x576, "
+            "expected 1024x1024");
+  cal[0].color.normalized.width = 1000;
+  cal[0].color.normalized.height = 1000;
+  const auto color =
+      rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned, sources);
+  ASSERT_FALSE(color.ok());
+  EXPECT_NE(color.error().message.find("s/master.mkv: calibration: color camera: SensorWidth x "
+                                       "SensorHeight is 1000x1000"),
+            std::string::npos)
+      << color.error().message;
 }
 
 }  // namespace

@@ -53,6 +53,15 @@ core::Expected<Session> Session::open(const std::string& dir, const SessionOptio
   }
   if (o.recordings) {
     if (auto st = openRecordings(s, o.poolDepth); !st.ok()) return st.error();
+    // The rig must be these recordings' devices, in their roles.
+    std::string serials[2];
+    for (int d = 0; d < 2; ++d) {
+      serials[d] = s.recording[d]->info().device.serial;
+      if (serials[d].empty()) serials[d] = s.calibration[d].serial;
+    }
+    const std::string where[2] = {s.paths.master, s.paths.subordinate};
+    if (auto st = core::checkRigSerials(s.rig, s.paths.rig, serials, where); !st.ok())
+      return st.error();
   }
   if (wanted(o.truth, s.paths.truth)) {
     auto truth = eval::loadSamples(s.paths.truth);

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 namespace nasion::firmware {
@@ -25,7 +26,7 @@ std::string makeSession(const std::string& name, const std::string& without = ""
       {"master.mkv", kData + "/mkv/color-imu-trigger.mkv"},
       {"subordinate.mkv", kData + "/mkv/color-subordinate.mkv"},
       {"rig.json", kData + "/rig/rig-example.json"},
-      {"subject.phm", kData + "/phm/seed.phm"},
+      {"subject.phm", kData + "/phm/small-head.phm"},
       {"truth.csv", kData + "/posecsv/truth-sample.csv"}};
   for (const auto& [to, from] : files) {
     if (without != to) fs::copy_file(from, dir / to);
@@ -72,7 +73,7 @@ TEST(Session, OptionalFilesAndOverrides) {
   EXPECT_NE(missing.error().message.find(noPhm + "/subject.phm"), std::string::npos)
       << missing.error().message;
   SessionOptions other;
-  other.phmPath = kData + "/phm/seed.phm";
+  other.phmPath = kData + "/phm/small-head.phm";
   auto s2 = Session::open(noPhm, other);
   ASSERT_TRUE(s2.ok()) << s2.error().message;
   EXPECT_EQ(s2->paths.phm, other.phmPath);
@@ -111,6 +112,50 @@ TEST(Session, ErrorsNameTheFile) {
   ASSERT_FALSE(cut.ok());
   EXPECT_NE(cut.error().message.find(dir + "/subordinate.mkv"), std::string::npos)
       << cut.error().message;
+}
+
+// rig.json was never checked against the recordings: another rig's file, or the two recordings
+// in each other's place, tracked with the wrong extrinsics.
+TEST(Session, ARigOfOtherDevicesOrSwappedRolesIsRefused) {
+  const std::string swapped = makeSession("swapped", "master.mkv");
+  fs::remove(swapped + "/subordinate.mkv");
+  fs::copy_file(kData + "/mkv/color-subordinate.mkv", swapped + "/master.mkv");
+  fs::copy_file(kData + "/mkv/color-imu-trigger.mkv", swapped + "/subordinate.mkv");
+  auto s = Session::open(swapped);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find(swapped +
+                                   "/rig.json: master.serial and subordinate.serial are swapped"),
+            std::string::npos)
+      << s.error().message;
+
+  const std::string other = makeSession("other-rig", "rig.json");
+  std::ifstream in(kData + "/rig/rig-example.json");
+  std::string rig((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  rig.replace(rig.find("000456712712"), 12, "000999999999");
+  std::ofstream(other + "/rig.json") << rig;
+  auto o = Session::open(other);
+  ASSERT_FALSE(o.ok());
+  EXPECT_NE(o.error().message.find(other + "/rig.json: subordinate.serial is 000999999999, but " +
+                                   other + "/subordinate.mkv is device 000456712712"),
+            std::string::npos)
+      << o.error().message;
+}
+
+// A PHM without a usable surface is refused where every tracker gets its model (nasion track,
+// the appliance, the benchmarks): the fused tracker once tracked one, valid and 1.7 deg off.
+TEST(Session, AHeadModelWithoutAUsableSurfaceIsRefused) {
+  const std::string dir = makeSession("unusable-phm", "subject.phm");
+  fs::copy_file(kData + "/phm/seed.phm", dir + "/subject.phm");
+  auto s = Session::open(dir);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find(dir + "/subject.phm: unusable head model"), std::string::npos)
+      << s.error().message;
+  fs::remove(dir + "/subject.phm");
+  fs::create_directory(dir + "/subject.phm");  // once std::bad_alloc
+  auto d = Session::open(dir);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find(dir + "/subject.phm: is a directory"), std::string::npos)
+      << d.error().message;
 }
 
 }  // namespace

@@ -13,7 +13,6 @@ using namespace json_fields;  // NOLINT(google-build-using-namespace)
 namespace {
 
 constexpr const char* kFormat = "nasion.rig";
-constexpr double kMaxQuatNormError = 1e-6;
 
 json poseJson(const Se3& T) {
   const Quat& q = T.rotation();
@@ -60,10 +59,37 @@ Expected<RigCalibration> parseRig(std::string_view text, std::string_view source
     rig.ref_T_sub = parsePose(member(doc, "", "ref_T_sub"), "ref_T_sub");
     rig.master = parseDevice(member(doc, "", "master"), "master");
     rig.subordinate = parseDevice(member(doc, "", "subordinate"), "subordinate");
+    const double baselineMm = rig.ref_T_sub.translation().norm();
+    if (!(baselineMm >= kMinBaselineMm && baselineMm <= kMaxBaselineMm)) {
+      fail("ref_T_sub.t_mm", "baseline " + std::to_string(baselineMm) + " mm is outside " +
+                                 std::to_string(static_cast<int>(kMinBaselineMm)) + ".." +
+                                 std::to_string(static_cast<int>(kMaxBaselineMm)) + " mm");
+    }
+    if (!rig.master.serial.empty() && rig.master.serial == rig.subordinate.serial)
+      fail("subordinate.serial", "the same as master.serial (" + rig.master.serial + ")");
     return rig;
   } catch (const FieldError& e) {
     return makeError(where + e.what());
   }
+}
+
+Status checkRigSerials(const RigCalibration& rig, std::string_view rigSource,
+                       const std::string serials[2], const std::string where[2]) {
+  const std::string* inRig[2] = {&rig.master.serial, &rig.subordinate.serial};
+  const char* field[2] = {"master.serial", "subordinate.serial"};
+  const std::string src(rigSource);
+  if (!serials[0].empty() && !serials[1].empty() && *inRig[0] == serials[1] &&
+      *inRig[1] == serials[0]) {
+    return makeError(src + ": master.serial and subordinate.serial are swapped: " + where[0] +
+                     " is device " + serials[0] + ", rig.json's subordinate (and " + where[1] +
+                     " is " + serials[1] + ", rig.json's master)");
+  }
+  for (int d = 0; d < 2; ++d) {
+    if (serials[d].empty() || *inRig[d] == serials[d]) continue;
+    return makeError(src + ": " + field[d] + " is " + *inRig[d] + ", but " + where[d] +
+                     " is device " + serials[d] + " (a rig.json of another rig?)");
+  }
+  return Ok{};
 }
 
 std::string serializeRig(const RigCalibration& rig) {

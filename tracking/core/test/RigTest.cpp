@@ -74,6 +74,18 @@ TEST(Rig, ErrorsNameTheField) {
        },
        "ref_T_sub.q_wxyz: not a unit quaternion"},
       {[](json& j) { j["master"]["serial"] = 5; }, "master.serial: expected a string"},
+      {[](json& j) { j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 1e-3}; },  // |q| - 1 = 5e-7: within
+       ""},
+      {[](json& j) { j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 2e-3}; },  // 2e-6: not
+       "ref_T_sub.q_wxyz: not a unit quaternion"},
+      {[](json& j) { j["ref_T_sub"]["t_mm"] = {0, 0, 0}; },
+       "ref_T_sub.t_mm: baseline 0.000000 mm is outside 100..1000 mm"},
+      {[](json& j) { j["ref_T_sub"]["t_mm"] = {99, 0, 5}; },
+       "ref_T_sub.t_mm: baseline 99.126182 mm is outside 100..1000 mm"},
+      {[](json& j) { j["ref_T_sub"]["t_mm"] = {355000, 0, 0}; },  // metres taken for mm
+       "ref_T_sub.t_mm: baseline 355000.000000 mm is outside 100..1000 mm"},
+      {[](json& j) { j["subordinate"]["serial"] = j["master"]["serial"]; },
+       "subordinate.serial: the same as master.serial (000123412312)"},
       {[](json& j) { j["subordinate"].erase("color_T_depth"); },
        "subordinate.color_T_depth: missing"},
       {[](json& j) { j["subordinate"]["color_T_depth"]["q_wxyz"][2] = nullptr; },
@@ -83,6 +95,10 @@ TEST(Rig, ErrorsNameTheField) {
     json j = good;
     mutate(j);
     const auto r = parseRig(j.dump(), "rig.json");
+    if (expected.empty()) {
+      EXPECT_TRUE(r.ok()) << r.error().message;
+      continue;
+    }
     ASSERT_FALSE(r.ok()) << expected;
     EXPECT_NE(r.error().message.find("rig.json: " + expected), std::string::npos)
         << "got '" << r.error().message << "', wanted '" << expected << "'";
@@ -90,6 +106,29 @@ TEST(Rig, ErrorsNameTheField) {
   const auto bad = parseRig("{\"format\": ", "rig.json");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("not valid JSON at byte"), std::string::npos);
+}
+
+TEST(Rig, SerialsMustBeTheRecordingsInTheirRoles) {
+  const RigCalibration rig = exampleRig();
+  const std::string where[2] = {"s/master.mkv", "s/subordinate.mkv"};
+  const std::string same[2] = {"000123412312", "000456712712"};
+  EXPECT_TRUE(checkRigSerials(rig, "s/rig.json", same, where).ok());
+  const std::string unknown[2] = {"", ""};  // a recording without a serial: nothing to check
+  EXPECT_TRUE(checkRigSerials(rig, "s/rig.json", unknown, where).ok());
+  const std::string swapped[2] = {"000456712712", "000123412312"};
+  const Status s = checkRigSerials(rig, "s/rig.json", swapped, where);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("s/rig.json: master.serial and subordinate.serial are swapped: "
+                                   "s/master.mkv is device 000456712712"),
+            std::string::npos)
+      << s.error().message;
+  const std::string other[2] = {"000123412312", "000999999999"};
+  const Status o = checkRigSerials(rig, "s/rig.json", other, where);
+  ASSERT_FALSE(o.ok());
+  EXPECT_NE(o.error().message.find("s/rig.json: subordinate.serial is 000456712712, but "
+                                   "s/subordinate.mkv is device 000999999999"),
+            std::string::npos)
+      << o.error().message;
 }
 
 }  // namespace

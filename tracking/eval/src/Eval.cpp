@@ -196,8 +196,12 @@ Report compare(const std::vector<Sample>& est, const std::vector<Sample>& ref,
   return score(est, ref, 0, toleranceUs, core::Se3(), core::Se3());
 }
 
-Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>& ref,
-                      double maxOffsetMs) {
+namespace {
+constexpr std::int64_t kMaxAbsTimeUs = 1'000'000'000'000'000'000;
+}  // namespace
+
+core::Expected<Report> compareAligned(const std::vector<Sample>& est,
+                                      const std::vector<Sample>& ref, double maxOffsetMs) {
   // 1. Time: cross-correlate the angular speeds (frame-independent) on a 10 ms grid.
   const auto speed = [](const std::vector<Sample>& s, std::int64_t t0, int n, std::int64_t step) {
     std::vector<double> v(static_cast<std::size_t>(n), 0.0);
@@ -210,10 +214,27 @@ Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>&
     return v;
   };
   Report best;
-  best.overall.translationRmsdMm = 1e30;
-  if (est.size() < 10 || ref.size() < 10) return best;
+  if (est.size() < kMinAlignPairs || ref.size() < kMinAlignPairs) {
+    return core::makeError("alignment: " + std::to_string(est.size()) + " estimated and " +
+                           std::to_string(ref.size()) + " reference poses, at least " +
+                           std::to_string(kMinAlignPairs) + " of each needed");
+  }
   constexpr std::int64_t kStep = 10'000;
+  // Sorted: the ends bound every time. Beyond 1e18 us (31,000 years) the offsets below could
+  // overflow int64.
+  for (const std::int64_t t : {est.front().tUs, est.back().tUs, ref.front().tUs, ref.back().tUs}) {
+    if (t > kMaxAbsTimeUs || t < -kMaxAbsTimeUs)
+      return core::makeError("alignment: t_us " + std::to_string(t) + " is out of range");
+  }
   const std::int64_t t0 = est.front().tUs;
+  // In double: the two ends may be any int64 (the CSV's t_us), their difference not.
+  const double spanS = (static_cast<double>(est.back().tUs) - static_cast<double>(t0)) * 1e-6;
+  if (!(spanS <= kMaxAlignSpanS)) {
+    return core::makeError("alignment: the poses span " + std::to_string(spanS) +
+                           " s of device time, more than the " +
+                           std::to_string(static_cast<int>(kMaxAlignSpanS)) +
+                           " s the alignment handles (a wrong t_us column or clock?)");
+  }
   const int n = static_cast<int>((est.back().tUs - t0) / kStep);
   const auto se = speed(est, t0, n, kStep);
   const int maxLag = static_cast<int>(maxOffsetMs * 1000 / kStep);
@@ -245,7 +266,7 @@ Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>&
         R.push_back(rp);
       }
     }
-    return E.size() >= 10;
+    return E.size() >= kMinAlignPairs;
   };
   std::vector<core::Se3> E, R;
   core::Se3 A, B;
@@ -260,7 +281,11 @@ Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>&
       bestOff = off;
     }
   }
-  if (!pairsAt(bestOff, E, R)) return best;
+  if (!pairsAt(bestOff, E, R)) {
+    return core::makeError("alignment: fewer than " + std::to_string(kMinAlignPairs) +
+                           " valid poses have a reference pose within 100 ms at any time offset "
+                           "searched (the two do not overlap in time?)");
+  }
   solveAB(E, R, A, B, 400);
   best = score(est, ref, bestOff, 100'000, A, B);
   best.alignment = {true, static_cast<double>(bestOff) / 1000.0, A, B};

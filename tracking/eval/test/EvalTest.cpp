@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace nasion::eval {
 namespace {
@@ -65,7 +66,9 @@ TEST(Eval, AlignsAReferenceOnAnotherClockAndFrame) {
     ref.push_back({static_cast<std::int64_t>(std::llround(tRef * 1e6)), true,
                    ref_T_est * truthAt(tSession) * head_T_marker, ""});
   }
-  const Report r = compareAligned(est, ref);
+  const auto aligned = compareAligned(est, ref);
+  ASSERT_TRUE(aligned.ok()) << aligned.error().message;
+  const Report& r = *aligned;
   ASSERT_TRUE(r.alignment.applied);
   // est time 500000 + t  <->  ref time 1234500 + t: offset 734.5 ms.
   EXPECT_NEAR(r.alignment.timeOffsetMs, 734.5, 1.0);
@@ -84,7 +87,9 @@ TEST(Eval, AlignmentRemovesAConstantHeadFrameOffset) {
   const auto est = series(30, 30, 500'000, core::Se3(), head_T_model, 0, 0.2);
   const Report direct = compare(est, ref);
   EXPECT_GT(direct.overall.rotationRmsdDeg, 1.4);
-  const Report r = compareAligned(est, ref, 100.0);
+  const auto aligned = compareAligned(est, ref, 100.0);
+  ASSERT_TRUE(aligned.ok()) << aligned.error().message;
+  const Report& r = *aligned;
   ASSERT_TRUE(r.alignment.applied);
   EXPECT_NEAR(r.alignment.timeOffsetMs, 0.0, 1.0);
   EXPECT_LT(r.overall.rotationRmsdDeg, 0.05);
@@ -107,6 +112,41 @@ TEST(Eval, LoadsTheSegmentColumn) {
   EXPECT_EQ((*s)[0].segment, "sway");
   EXPECT_FALSE((*s)[0].valid);
   EXPECT_FALSE(loadSamples(::testing::TempDir() + "/missing.csv").ok());
+}
+
+// The alignment's grid is sized from the estimate's time span: two rows a year apart once asked
+// for 16 GB. Refused, naming the span, before anything is allocated.
+TEST(Eval, AlignmentRefusesATimeSpanItCannotGrid) {
+  auto est = series(30, 2, 0, core::Se3(), core::Se3(), 0, 0.0);
+  const auto ref = est;
+  est.back().tUs = std::int64_t{365} * 24 * 3600 * 1'000'000;  // one row a year later
+  const auto r = compareAligned(est, ref);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("span 31536000"), std::string::npos) << r.error().message;
+  est.back().tUs = std::numeric_limits<std::int64_t>::max();  // the difference overflows int64
+  est.front().tUs = std::numeric_limits<std::int64_t>::min();
+  const auto o = compareAligned(est, ref);
+  ASSERT_FALSE(o.ok());
+  EXPECT_NE(o.error().message.find("out of range"), std::string::npos) << o.error().message;
+}
+
+// Fewer than ten matching rows once gave the 1e30 placeholder as the result.
+TEST(Eval, AlignmentWithoutEnoughMatchingRowsIsAnErrorNotAFigure) {
+  const auto est = series(30, 2, 0, core::Se3(), core::Se3(), 0, 0.0);
+  const auto few = series(30, 0.2, 0, core::Se3(), core::Se3(), 0, 0.0);  // 6 rows
+  const auto r = compareAligned(est, few);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("6 reference poses, at least 10"), std::string::npos)
+      << r.error().message;
+  // Enough rows, but none overlapping in time (the reference is 1000 s later, the search 3 s).
+  const auto late = series(30, 2, 1'000'000'000, core::Se3(), core::Se3(), 0, 0.0);
+  auto invalid = est;
+  for (Sample& s : invalid) s.valid = false;
+  const auto none = compareAligned(invalid, late);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("fewer than 10 valid poses have a reference pose"),
+            std::string::npos)
+      << none.error().message;
 }
 
 }  // namespace

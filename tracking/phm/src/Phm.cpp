@@ -295,10 +295,82 @@ core::Expected<HeadModel> parsePhm(std::span<const std::uint8_t> b, std::string_
   return m;
 }
 
+core::Status validatePhm(const HeadModel& m, std::string_view source) {
+  const auto fail = [&](const std::string& why) -> core::Status {
+    return makeError(std::string(source) + ": unusable head model: " + why);
+  };
+  const std::size_t n = m.vertices.size();
+  if (n < kMinVertices)
+    return fail(std::to_string(n) + " vertices, at least " + std::to_string(kMinVertices) +
+                " needed");
+  if (m.triangles.size() < kMinTriangles) {
+    return fail(std::to_string(m.triangles.size()) + " triangles, at least " +
+                std::to_string(kMinTriangles) + " needed");
+  }
+  if (m.normals.size() != n || m.faceMask.size() != n)
+    return fail("normals and face mask need one entry per vertex");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!m.vertices[i].allFinite() || m.vertices[i].cast<double>().norm() > kMaxExtentMm) {
+      return fail("vertex " + std::to_string(i) + " is not finite or farther than " +
+                  std::to_string(static_cast<int>(kMaxExtentMm)) + " mm from the origin");
+    }
+    const double len = m.normals[i].cast<double>().norm();
+    if (!std::isfinite(len) || std::abs(len - 1.0) > kMaxNormalLengthError) {
+      return fail("normal " + std::to_string(i) + " has length " + std::to_string(len) +
+                  " (expected 1)");
+    }
+  }
+  std::size_t degenerate = 0, faceVertices = 0;
+  double faceAreaMm2 = 0;
+  for (std::uint8_t f : m.faceMask) faceVertices += f != 0 ? 1 : 0;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    const auto& t = m.triangles[i];
+    if (t[0] >= n || t[1] >= n || t[2] >= n)
+      return fail("triangle " + std::to_string(i) + " references a vertex out of range");
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+      return fail("triangle " + std::to_string(i) + " repeats a vertex");
+    const Eigen::Vector3d a = m.vertices[t[0]].cast<double>();
+    const double area = 0.5 * (m.vertices[t[1]].cast<double>() - a)
+                                  .cross(m.vertices[t[2]].cast<double>() - a)
+                                  .norm();
+    if (area < kDegenerateAreaMm2) ++degenerate;
+    if (m.faceMask[t[0]] != 0 && m.faceMask[t[1]] != 0 && m.faceMask[t[2]] != 0)
+      faceAreaMm2 += area;
+  }
+  if (static_cast<double>(degenerate) > kMaxDegenerateFraction * static_cast<double>(m.triangles.size())) {
+    return fail(std::to_string(degenerate) + " of " + std::to_string(m.triangles.size()) +
+                " triangles have no area (degenerate)");
+  }
+  if (faceVertices == 0) return fail("the face mask is empty");
+  if (faceAreaMm2 < kMinFaceAreaMm2) {
+    return fail("the face region's triangles cover " + std::to_string(faceAreaMm2) +
+                " mm^2, at least " + std::to_string(static_cast<int>(kMinFaceAreaMm2)) +
+                " needed");
+  }
+  core::Vec3 centroid = core::Vec3::Zero();
+  for (const core::Vec3& p : m.landmarks) {
+    if (!p.allFinite() || p.norm() > kMaxExtentMm) return fail("a landmark is not finite or too far");
+    centroid += p;
+  }
+  centroid /= static_cast<double>(kLandmarkCount);
+  double spread2 = 0;
+  for (const core::Vec3& p : m.landmarks) spread2 += (p - centroid).squaredNorm();
+  const double spreadMm = std::sqrt(spread2 / static_cast<double>(kLandmarkCount));
+  if (spreadMm < kMinLandmarkSpreadMm) {
+    return fail("the 68 landmarks lie within " + std::to_string(spreadMm) +
+                " mm (RMS) of their centroid, at least " +
+                std::to_string(static_cast<int>(kMinLandmarkSpreadMm)) + " needed");
+  }
+  return core::Ok{};
+}
+
 core::Expected<HeadModel> loadPhm(const std::string& path) {
   auto bytes = detail::readFile(path);
   if (!bytes.ok()) return bytes.error();
-  return parsePhm(*bytes, path);
+  auto m = parsePhm(*bytes, path);
+  if (!m.ok()) return m;
+  if (core::Status s = validatePhm(*m, path); !s.ok()) return s.error();
+  return m;
 }
 
 core::Status savePhm(const HeadModel& model, const std::string& path) {

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "nasion/tracking/phm/Gltf.hpp"
+
 namespace nasion::phm {
 namespace {
 
@@ -119,6 +121,62 @@ TEST(Phm, SaveLoadAndLoadTime) {
               loaded->triangles.size(), ms);
   std::remove(path.c_str());
   EXPECT_FALSE(loadPhm(path).ok());
+}
+
+TEST(Phm, LoadRefusesADirectoryAndNamesIt) {
+  // A directory once made readFile trust tellg and ask for an absurd buffer (std::bad_alloc).
+  const std::string dir = ::testing::TempDir();
+  const auto r = loadPhm(dir);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(dir + ": is a directory"), std::string::npos)
+      << r.error().message;
+  const auto g = loadGlb(dir);
+  ASSERT_FALSE(g.ok());
+  EXPECT_NE(g.error().message.find("is a directory"), std::string::npos) << g.error().message;
+}
+
+// Models without a usable surface, each once loaded and tracked ("TRACKING, valid, 1.7 deg
+// off"): the file is well formed, so only the load-time validation can refuse them.
+TEST(Phm, LoadRefusesAModelWithoutAUsableSurfaceNamingTheReason) {
+  const std::string path = ::testing::TempDir() + "/nasion-unusable.phm";
+  const HeadModel good = sphere(120, 60);  // the poles' zero-area fans: 1/120 of the triangles
+  ASSERT_TRUE(validatePhm(good, "good.phm").ok()) << validatePhm(good, "good.phm").error().message;
+  const auto refused = [&](const HeadModel& m, const std::string& want) {
+    ASSERT_TRUE(savePhm(m, path).ok());
+    const auto r = loadPhm(path);
+    ASSERT_FALSE(r.ok()) << want;
+    EXPECT_NE(r.error().message.find(path + ": unusable head model: " + want), std::string::npos)
+        << r.error().message;
+  };
+  HeadModel m;  // nothing at all, as serializePhm writes it
+  m.subjectId = "empty";
+  m.landmarks.fill(core::Vec3::Zero());  // Eigen leaves them uninitialised
+  refused(m, "0 vertices");
+  m = good;
+  m.normals[12] = Eigen::Vector3f::Zero();
+  refused(m, "normal 12 has length 0");
+  m = good;
+  m.vertices[7] = Eigen::Vector3f(5e4f, 0, 0);
+  refused(m, "vertex 7 is not finite or farther than 1000 mm");
+  m = good;
+  for (auto& v : m.vertices) v = Eigen::Vector3f(1, 2, 3);  // every triangle collapsed
+  refused(m, "14400 of 14400 triangles have no area");
+  m = good;
+  m.triangles[5] = {4, 4, 9};
+  refused(m, "triangle 5 repeats a vertex");
+  m = good;
+  std::fill(m.faceMask.begin(), m.faceMask.end(), 0);
+  refused(m, "the face mask is empty");
+  m = good;
+  std::fill(m.faceMask.begin(), m.faceMask.end(), 0);
+  m.faceMask[1000] = m.faceMask[1001] = m.faceMask[1060] = 1;  // one triangle's worth
+  refused(m, "the face region's triangles cover");
+  m = good;
+  m.landmarks.fill(core::Vec3::Zero());
+  refused(m, "the 68 landmarks lie within 0.000000 mm");
+  ASSERT_TRUE(savePhm(good, path).ok());
+  EXPECT_TRUE(loadPhm(path).ok());
+  std::remove(path.c_str());
 }
 
 }  // namespace

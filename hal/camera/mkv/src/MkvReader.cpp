@@ -23,6 +23,15 @@ namespace {
 constexpr std::size_t kCacheBytes = std::size_t{64} * 1024;
 constexpr std::uint64_t kMaxMetadataElement = 64ull << 20;  // Tracks, Tags, ...: 64 MiB at most
 constexpr std::uint64_t kMaxFrameBytes = 256ull << 20;
+// TimecodeScale: k4arecorder writes 1000 (us); Matroska's default is 1'000'000 (ms). Up to one
+// second per tick; the block times below are computed with overflow checks all the same.
+constexpr std::uint64_t kMaxTimecodeScaleNs = 1'000'000'000;
+// Element counts: a recording has 4 or 5 tracks, a few dozen tags and one attachment. Without a
+// bound a 3 MB file of tiny tags made `nasion inspect` use 700 MB.
+constexpr std::size_t kMaxTracks = 64;
+constexpr std::size_t kMaxTags = 4096;
+constexpr std::size_t kMaxAttachments = 64;
+constexpr std::size_t kMaxSeekEntries = 256;
 
 std::string hexId(std::uint32_t id) {
   char buf[16];
@@ -160,6 +169,17 @@ struct ReaderParsing {
   core::Error fail(std::uint64_t offset, const std::string& what) {
     return makeError(r.m_info.path + ": offset " + std::to_string(offset) + ": " + what);
   }
+  // The file ends before an element it declares does: say so, and where it ends.
+  core::Error truncated(std::uint64_t offset, const std::string& what) {
+    return makeError(r.m_info.path + ": truncated at offset " + std::to_string(r.m_fileSize) +
+                     ": " + what + " at offset " + std::to_string(offset) +
+                     " runs past the end of the file");
+  }
+  // Refuses the (limit+1)th element of a kind.
+  Status count(std::size_t have, std::size_t limit, std::uint64_t offset, const char* what) {
+    if (have < limit) return Ok{};
+    return fail(offset, std::string("more than ") + std::to_string(limit) + " " + what);
+  }
 
   // Iterates the children of e; calls f(child) for each.
   template <class F>
@@ -257,7 +277,12 @@ struct ReaderParsing {
         return Ok{};
       });
       if (!cs.ok()) return cs;
-      if (metadataSlot(target) >= 0) seekTargets.push_back(r.m_segmentData + where);
+      if (metadataSlot(target) < 0) return Ok{};
+      if (Status c = count(seekTargets.size(), kMaxSeekEntries, seek.offset, "Seek entries");
+          !c.ok())
+        return c;
+      if (where > r.m_fileSize) return Ok{};  // a stale entry: skipped below as well
+      seekTargets.push_back(r.m_segmentData + where);
       return Ok{};
     });
   }
@@ -267,7 +292,10 @@ struct ReaderParsing {
       if (c.id == id::kTimecodeScale) {
         auto v = uint(c);
         if (!v.ok()) return v.error();
-        if (*v == 0) return fail(c.offset, "TimecodeScale is 0");
+        if (*v == 0 || *v > kMaxTimecodeScaleNs) {
+          return fail(c.offset, "TimecodeScale " + std::to_string(*v) + " ns is outside 1.." +
+                                    std::to_string(kMaxTimecodeScaleNs));
+        }
         r.m_timecodeScaleNs = *v;
       } else if (c.id == id::kDuration) {
         auto v = flt(c);
@@ -328,6 +356,8 @@ struct ReaderParsing {
   Status tracks(const MkvReader::Element& e) {
     return children(e, "Tracks", [&](const MkvReader::Element& te) -> Status {
       if (te.id != id::kTrackEntry) return Ok{};
+      if (Status c = count(r.m_info.tracks.size(), kMaxTracks, te.offset, "tracks"); !c.ok())
+        return c;
       TrackInfo t;
       Status s = children(te, "TrackEntry",
                           [&](const MkvReader::Element& c) { return trackEntryField(c, t); });
@@ -370,6 +400,9 @@ struct ReaderParsing {
     Status s = children(tg, "Tag", [&](const MkvReader::Element& c) -> Status {
       if (c.id == id::kTargets) return targets(c, target);
       if (c.id == id::kSimpleTag) {
+        if (Status n = count(r.m_info.tags.size() + simple.size(), kMaxTags, c.offset, "tags");
+            !n.ok())
+          return n;
         TagInfo one;
         if (Status ss = simpleTag(c, one); !ss.ok()) return ss;
         simple.push_back(std::move(one));
@@ -397,6 +430,10 @@ struct ReaderParsing {
   Status attachments(const MkvReader::Element& e) {
     return children(e, "Attachments", [&](const MkvReader::Element& af) -> Status {
       if (af.id != id::kAttachedFile) return Ok{};
+      if (Status n = count(r.m_info.attachments.size(), kMaxAttachments, af.offset,
+                           "attachments");
+          !n.ok())
+        return n;
       AttachmentInfo a;
       Status s = children(af, "AttachedFile", [&](const MkvReader::Element& c) -> Status {
         if (c.id == id::kFileName || c.id == id::kFileMime) {
@@ -449,9 +486,11 @@ struct ReaderParsing {
 Status MkvReader::parseHeader() {
   ReaderParsing p{*this};
   Element head;
-  if (readElement(0, m_fileSize, head) != HeaderStatus::Ok || head.id != id::kEbml) {
+  const HeaderStatus hs = readElement(0, ~std::uint64_t{0}, head);
+  if (hs != HeaderStatus::Ok || head.id != id::kEbml) {
     return p.fail(0, "not a Matroska file (no EBML header)");
   }
+  if (head.end() > m_fileSize) return p.truncated(0, "the EBML header");
   if (Status s = p.ebmlHeader(head); !s.ok()) return s;
   Element seg;
   std::uint64_t pos = head.end();
@@ -459,6 +498,8 @@ Status MkvReader::parseHeader() {
   for (;;) {
     // The Segment may claim more bytes than the file has (a cut file): read what there is.
     const auto st = readElement(pos, ~std::uint64_t{0}, seg);
+    if (st == HeaderStatus::Eof && pos + 12 > m_fileSize)
+      return p.truncated(pos, "the Segment after the EBML header");
     if (st != HeaderStatus::Ok) return p.fail(pos, "no Segment after the EBML header");
     if (seg.id == id::kSegment) break;
     if (seg.id != id::kVoid && seg.id != id::kCrc32) {
@@ -478,9 +519,18 @@ Status MkvReader::parseHeader() {
   pos = m_segmentData;
   while (pos < m_segmentEnd) {
     Element e;
-    const auto st = readElement(pos, m_segmentEnd, e);
-    if (st == HeaderStatus::Eof) break;
+    // Against the Segment's declared end: an element that passes the file's end is a cut file.
+    const std::uint64_t declaredEnd = m_info.segmentSizeKnown ? seg.end() : ~std::uint64_t{0};
+    const auto st = readElement(pos, declaredEnd, e);
+    if (st == HeaderStatus::Eof) {
+      if (pos < m_segmentEnd && pos + 12 > m_fileSize)
+        return p.truncated(pos, "a top-level element's header");
+      break;
+    }
     if (st == HeaderStatus::Bad) return p.fail(pos, "damaged top-level element");
+    if (e.id != id::kCluster && !e.unknownSize && e.end() > m_fileSize) {
+      return p.truncated(pos, "top-level element " + hexId(e.id) + " before the first Cluster");
+    }
     if (e.id == id::kCluster) {
       m_firstCluster = e.offset;
       break;
@@ -494,7 +544,11 @@ Status MkvReader::parseHeader() {
     }
     pos = e.end();
   }
-  if (m_firstCluster == 0) return p.fail(pos, "the recording contains no frames (no Cluster)");
+  if (m_firstCluster == 0) {
+    if (m_info.segmentSizeKnown && seg.end() > m_fileSize)
+      return p.truncated(m_segmentData, "the Segment (no Cluster before the end)");
+    return p.fail(pos, "the recording contains no frames (no Cluster)");
+  }
   for (std::uint64_t t : seekTargets) {
     Element e;
     if (t >= m_segmentEnd || readElement(t, m_segmentEnd, e) != HeaderStatus::Ok ||
@@ -512,7 +566,7 @@ Status MkvReader::parseHeader() {
 
 Status MkvReader::parseLevel1(const Element& e) {
   ReaderParsing p{*this};
-  if (e.size > kMaxMetadataElement && e.id != id::kAttachments) {
+  if (e.size > kMaxMetadataElement) {  // Attachments too: only the calibration is read
     return p.fail(e.offset, "element " + hexId(e.id) + " of " + std::to_string(e.size) + " bytes");
   }
   switch (e.id) {
@@ -754,6 +808,14 @@ BlockStatus MkvReader::corrupt(std::uint64_t offset, const char* what) noexcept 
   return BlockStatus::Corrupt;
 }
 
+void MkvReader::truncatedAt(std::uint64_t offset, const char* what) noexcept {
+  try {
+    m_error = m_info.path + ": truncated at offset " + std::to_string(m_fileSize) + ": " + what +
+              " at offset " + std::to_string(offset) + " runs past the end of the file";
+  } catch (...) {
+  }
+}
+
 BlockStatus MkvReader::parseBlock(const Element& block, std::uint64_t elementOffset,
                                   BlockRef& out) noexcept {
   std::uint8_t b[12];
@@ -791,9 +853,16 @@ BlockStatus MkvReader::parseBlock(const Element& block, std::uint64_t elementOff
   for (std::size_t i = 0; i < m_info.tracks.size(); ++i) {
     if (m_info.tracks[i].number == track) out.track = static_cast<int>(i);
   }
-  const auto t = static_cast<std::int64_t>(m_clusterTime) + rel;
-  out.deviceTimestampUs =
-      t * static_cast<std::int64_t>(m_timecodeScaleNs) / 1000 + m_info.startOffsetUs;
+  // cluster time + block time, in TimecodeScale ticks, to us: every step checked (a 64-bit
+  // ClusterTimecode times a scale overflows int64).
+  std::int64_t ns = 0, us = 0;
+  if (m_clusterTime > static_cast<std::uint64_t>(INT64_MAX) - 32768 ||
+      __builtin_mul_overflow(static_cast<std::int64_t>(m_clusterTime) + rel,
+                             static_cast<std::int64_t>(m_timecodeScaleNs), &ns) ||
+      __builtin_add_overflow(ns / 1000, m_info.startOffsetUs, &us)) {
+    return corrupt(block.offset, "block timestamp overflows 64 bits");
+  }
+  out.deviceTimestampUs = us;
   out.payloadOffset = block.dataOffset + header;
   out.payloadSize = static_cast<std::uint32_t>(payload);
   out.frameCount = frames;
@@ -816,9 +885,13 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
         break;
       }
       if (st == HeaderStatus::Bad && e.id != id::kCluster) {
-        // An element that overruns the file: the recording was cut here.
+        // An element that overruns the file: the recording was cut here (or damaged: garbage
+        // where an element should start). Either way nothing after it can be found.
         m_ended = true;
-        (void)corrupt(m_pos, "top-level element runs past the end of the file");  // the message
+        if (e.offset == m_pos && e.dataOffset <= m_fileSize && e.size > m_fileSize - e.dataOffset)
+          truncatedAt(m_pos, "a top-level element");  // the message
+        else
+          (void)corrupt(m_pos, "damaged top-level element: the rest of the file is skipped");
         return BlockStatus::Truncated;
       }
       if (e.id == id::kCluster || st == HeaderStatus::Bad) {
@@ -827,6 +900,7 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
         m_clusterUnknownSize = e.unknownSize;
         m_clusterTruncated = st == HeaderStatus::Bad || e.end() > m_fileSize;
         m_clusterEnd = std::min(st == HeaderStatus::Bad ? m_fileSize : e.end(), m_fileSize);
+        m_clusterStart = m_pos;
         m_pos = e.dataOffset;
         continue;
       }
@@ -837,7 +911,7 @@ BlockStatus MkvReader::nextBlock(BlockRef& out) noexcept {
       m_inCluster = false;
       if (m_clusterTruncated) {
         m_ended = true;
-        corrupt(m_pos, "the file ends inside a cluster");
+        truncatedAt(m_clusterStart, "the file ends inside a cluster: the cluster");
         return BlockStatus::Truncated;
       }
       continue;

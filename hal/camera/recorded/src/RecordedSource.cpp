@@ -136,6 +136,9 @@ bool RecordedSource::fetch(mkv::BlockRef& b) noexcept {
         ++m_counters.corruptBlocks;
         continue;
       case mkv::BlockStatus::Truncated:
+        m_truncated = true;
+        m_ended = true;
+        break;
       case mkv::BlockStatus::End:
       case mkv::BlockStatus::IoError:
         m_ended = true;

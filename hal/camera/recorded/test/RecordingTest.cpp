@@ -359,6 +359,127 @@ std::size_t find(const std::vector<std::uint8_t>& hay, std::string_view needle) 
   return static_cast<std::size_t>(it - hay.begin());
 }
 
+std::size_t find(const std::vector<std::uint8_t>& hay, const std::vector<std::uint8_t>& needle) {
+  const auto it = std::search(hay.begin(), hay.end(), needle.begin(), needle.end());
+  return static_cast<std::size_t>(it - hay.begin());
+}
+
+// The fixture with its TimecodeScale (1000, in 2 bytes) rewritten as an 8-byte value: 6 bytes
+// more, taken from the WritingApp string beside it in Info, so that no offset moves.
+std::vector<std::uint8_t> withTimecodeScale(std::uint64_t scale) {
+  auto b = readAll(std::string(NASION_TEST_DATA_DIR) + "/mkv/color-imu-trigger.mkv");
+  const std::size_t at = find(b, std::vector<std::uint8_t>{0x2A, 0xD7, 0xB1, 0x82, 0x03, 0xE8});
+  const std::size_t app = find(b, std::vector<std::uint8_t>{0x57, 0x41, 0xA1});  // WritingApp, 33 B
+  EXPECT_LT(at, app);
+  EXPECT_LT(app, b.size());
+  std::vector<std::uint8_t> out(b.begin(), b.begin() + static_cast<long>(at));
+  for (std::uint8_t v : {0x2A, 0xD7, 0xB1, 0x88}) out.push_back(v);
+  for (int i = 7; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(scale >> (8 * i)));
+  out.insert(out.end(), b.begin() + static_cast<long>(at) + 6, b.begin() + static_cast<long>(app));
+  for (std::uint8_t v : {0x57, 0x41, 0x9B}) out.push_back(v);  // 27 bytes of it
+  out.insert(out.end(), b.begin() + static_cast<long>(app) + 3,
+             b.begin() + static_cast<long>(app) + 3 + 27);
+  out.insert(out.end(), b.begin() + static_cast<long>(app) + 3 + 33, b.end());
+  EXPECT_EQ(out.size(), b.size());
+  return out;
+}
+
+// TimecodeScale was unbounded and multiplied as int64: 2^62 ns per tick overflowed on the first
+// block (undefined behaviour; garbage device times).
+TEST(Damaged, TimecodeScaleIsBounded) {
+  const std::string p = tempPath("scale.mkv");
+  writeAll(p, withTimecodeScale(1000));  // the splice itself changes nothing
+  ASSERT_TRUE(mkv::MkvReader::open(p).ok());
+  writeAll(p, withTimecodeScale(std::uint64_t{1} << 62));
+  auto r = mkv::MkvReader::open(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("offset 1084: TimecodeScale 4611686018427387904 ns is outside "
+                                   "1..1000000000"),
+            std::string::npos)
+      << r.error().message;
+  writeAll(p, withTimecodeScale(1'000'000'000));  // the largest allowed: times still in range
+  auto big = RecordedSource::open(p);
+  ASSERT_TRUE(big.ok()) << big.error().message;
+  PooledCapture pc;
+  ASSERT_EQ((*big)->next(pc), ReadStatus::Ok);
+  EXPECT_GT(pc.capture.deviceTimestampUs, 0);
+}
+
+// Element counts were unbounded (a 3 MB file of tiny elements made `nasion inspect` use 700 MB).
+TEST(Damaged, ElementCountsAreBounded) {
+  const std::string p = tempPath("many-tracks.mkv");
+  mkv::RecordingSpec spec = test::specFor(config720(), {});
+  for (int i = 0; i < 70; ++i) spec.customTracks.push_back({"T" + std::to_string(i), "S_X", {}});
+  auto w = mkv::MkvWriter::create(p, spec);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  ASSERT_TRUE((*w)->close().ok());
+  auto r = mkv::MkvReader::open(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("more than 64 tracks"), std::string::npos)
+      << r.error().message;
+}
+
+// Attachments were exempt from the 64 MiB cap of metadata elements: the fixture with 65 MiB of
+// Void inside its Attachments (a sparse file) is refused before anything is read of it.
+TEST(Damaged, AttachmentsAreUnderTheSizeCap) {
+  const auto b = readAll(std::string(NASION_TEST_DATA_DIR) + "/mkv/color-imu-trigger.mkv");
+  const std::size_t at = find(b, std::vector<std::uint8_t>{0x19, 0x41, 0xA4, 0x69});
+  ASSERT_LT(at, b.size());
+  ASSERT_EQ(b[at + 4], 0x52);  // a 2-byte size: 0x52D7 = 4823
+  const std::uint64_t oldSize = 4823, pad = 65ull << 20, voidHeader = 1 + 8;
+  const std::uint64_t newSize = oldSize + voidHeader + pad;
+  std::vector<std::uint8_t> head(b.begin(), b.begin() + static_cast<long>(at) + 4);
+  head.push_back(0x01);  // an 8-byte size
+  for (int i = 6; i >= 0; --i) head.push_back(static_cast<std::uint8_t>(newSize >> (8 * i)));
+  head.insert(head.end(), b.begin() + static_cast<long>(at) + 6,
+              b.begin() + static_cast<long>(at) + 6 + static_cast<long>(oldSize));
+  head.push_back(0xEC);  // Void, 8-byte size, then the hole
+  head.push_back(0x01);
+  for (int i = 6; i >= 0; --i) head.push_back(static_cast<std::uint8_t>(pad >> (8 * i)));
+  // The Segment's size (8 bytes at offset 44) grows by as much.
+  std::uint64_t seg = 0;
+  for (int i = 1; i < 8; ++i) seg = (seg << 8) | head[44 + static_cast<std::size_t>(i)];
+  seg += newSize - oldSize + 6;
+  for (int i = 1; i < 8; ++i)
+    head[44 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(seg >> (8 * (7 - i)));
+  const std::string p = tempPath("big-attachments.mkv");
+  {
+    std::ofstream f(p, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(head.data()), static_cast<std::streamsize>(head.size()));
+    f.seekp(static_cast<std::streamoff>(head.size() + pad));
+    f.write(reinterpret_cast<const char*>(b.data()) + at + 6 + oldSize,
+            static_cast<std::streamsize>(b.size() - at - 6 - oldSize));
+  }
+  auto r = mkv::MkvReader::open(p);
+  std::remove(p.c_str());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("offset " + std::to_string(at) + ": element 0x1941A469 of " +
+                                   std::to_string(newSize) + " bytes"),
+            std::string::npos)
+      << r.error().message;
+}
+
+// A file that ends early says so, and where.
+TEST(Damaged, ACutFileIsReportedAsTruncatedAtItsEnd) {
+  const auto b = readAll(std::string(NASION_TEST_DATA_DIR) + "/mkv/color-imu-trigger.mkv");
+  const std::string p = tempPath("cut-anywhere.mkv");
+  for (std::size_t cut : {std::size_t{30}, std::size_t{60}, std::size_t{1200}, std::size_t{3000},
+                          std::size_t{6500}, std::size_t{7100}}) {
+    writeAll(p, std::vector<std::uint8_t>(b.begin(), b.begin() + static_cast<long>(cut)));
+    const std::string want = p + ": truncated at offset " + std::to_string(cut) + ": ";
+    auto src = RecordedSource::open(p, {.requireCalibration = false});
+    if (!src.ok()) {
+      EXPECT_NE(src.error().message.find(want), std::string::npos) << src.error().message;
+      continue;
+    }
+    PooledCapture pc;
+    while ((*src)->next(pc) == ReadStatus::Ok) {
+    }
+    EXPECT_TRUE((*src)->truncated()) << "cut at " << cut;
+    EXPECT_NE((*src)->lastError().find(want), std::string::npos) << (*src)->lastError();
+  }
+}
+
 TEST(Damaged, WrongFourccIsRejectedByName) {
   const std::string path = tempPath("fourcc-src.mkv");
   writeRecording(path, config720());

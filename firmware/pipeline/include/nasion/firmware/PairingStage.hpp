@@ -2,7 +2,8 @@
 // the tracker its next work, a master and subordinate pair or a master alone (degraded). Live and
 // paced, the policy is the newest pair (older ones skipped and counted), and a master whose
 // partner has not come within two frame periods goes alone; as fast as possible, every capture in
-// order. When both capture stages are done and everything held was handed out, the stream ended.
+// order. When the master's capture stage is done and every master held was handed out, the
+// stream ended (the subordinate's rest is of no use alone, and need not end first).
 #pragma once
 
 #include <cstdint>

@@ -16,11 +16,15 @@
 
 namespace nasion::firmware {
 
-// The tracker's view of a rig from the two devices' calibrations and rig.json.
-track::RigViews rigViews(const core::DeviceCalibration cal[2], const core::RigCalibration& rig,
-                         core::ColorResolution color, core::DepthMode depth);
+// The tracker's view of a rig from the two devices' calibrations and rig.json. A calibration
+// that has no intrinsics for the mode (a sensor size that is not the Kinect's) is an error naming
+// `sources[d]` (the recording or device the calibration came from) and the field.
+core::Expected<track::RigViews> rigViews(const core::DeviceCalibration cal[2],
+                                         const core::RigCalibration& rig,
+                                         core::ColorResolution color, core::DepthMode depth,
+                                         const std::string sources[2]);
 // The same for an opened session, in the master recording's modes.
-track::RigViews rigViews(const Session& s);
+core::Expected<track::RigViews> rigViews(const Session& s);
 
 struct StageTimes {
   double decodeMs = 0, trackMs = 0;

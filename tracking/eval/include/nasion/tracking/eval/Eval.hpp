@@ -57,7 +57,12 @@ core::Expected<std::vector<Sample>> loadSamples(const std::string& path);
 Report compare(const std::vector<Sample>& est, const std::vector<Sample>& ref,
                std::int64_t toleranceUs = 2000);
 // The same after aligning the reference in time and space (see above); maxOffsetMs bounds dt.
-Report compareAligned(const std::vector<Sample>& est, const std::vector<Sample>& ref,
-                      double maxOffsetMs = 3000);
+// Refused (an error saying why) when the estimate spans more than kMaxAlignSpanS (its 10 ms grid
+// is sized from the span), or when fewer than kMinAlignPairs valid estimates find a reference
+// pose at every offset searched: there is then nothing to align, and no figure to report.
+core::Expected<Report> compareAligned(const std::vector<Sample>& est,
+                                      const std::vector<Sample>& ref, double maxOffsetMs = 3000);
+inline constexpr double kMaxAlignSpanS = 4 * 3600;  // 1.44 M grid points, 11.5 MB per signal
+inline constexpr std::size_t kMinAlignPairs = 10;
 
 }  // namespace nasion::eval

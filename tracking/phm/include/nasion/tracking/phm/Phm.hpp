@@ -44,6 +44,24 @@ core::Expected<HeadModel> parsePhm(std::span<const std::uint8_t> bytes, std::str
 // Fails only on values the format cannot hold (names too long, sizes over 4 G).
 core::Expected<std::vector<std::uint8_t>> serializePhm(const HeadModel& model);
 
+// Whether a model (well formed, as parsePhm returns it) has a surface a tracker can use: at least
+// kMinVertices vertices and kMinTriangles triangles, finite coordinates within kMaxExtentMm of
+// the origin, unit normals, triangles of three distinct vertices with at most
+// kMaxDegenerateFraction of zero area, a non-empty face mask whose triangles cover at least
+// kMinFaceAreaMm2, and landmarks that are spread like a face's. The error names `source` and the
+// first reason (with the entry's index), e.g. "s.phm: unusable head model: normal 12 has length
+// 0 (expected 1)".
+core::Status validatePhm(const HeadModel& model, std::string_view source);
+inline constexpr std::size_t kMinVertices = 100;
+inline constexpr std::size_t kMinTriangles = 100;
+inline constexpr double kMaxExtentMm = 1000;           // a head in mm about its nasion
+inline constexpr double kMaxNormalLengthError = 1e-3;  // float32 normals, normalised
+inline constexpr double kDegenerateAreaMm2 = 1e-6;
+inline constexpr double kMaxDegenerateFraction = 0.01;  // slivers of a scanned mesh
+inline constexpr double kMinFaceAreaMm2 = 2000;         // about 45 x 45 mm; a face is ~ 150 x 200
+inline constexpr double kMinLandmarkSpreadMm = 15;      // RMS distance from their centroid
+
+// Reads, parses and validates (validatePhm): the one way a tracker's model is loaded.
 core::Expected<HeadModel> loadPhm(const std::string& path);
 core::Status savePhm(const HeadModel& model, const std::string& path);
 

@@ -127,6 +127,7 @@ class MkvReader {
   core::Status parseLevel1(const Element& e);
   core::Status interpret();
   BlockStatus corrupt(std::uint64_t offset, const char* what) noexcept;
+  void truncatedAt(std::uint64_t offset, const char* what) noexcept;  // sets lastError()
   BlockStatus parseBlock(const Element& block, std::uint64_t elementOffset, BlockRef& out) noexcept;
 
   friend struct ReaderParsing;
@@ -148,6 +149,7 @@ class MkvReader {
   bool m_clusterTruncated = false;
   bool m_haveClusterTime = false;
   std::uint64_t m_clusterEnd = 0;
+  std::uint64_t m_clusterStart = 0;
   std::uint64_t m_clusterTime = 0;
   bool m_ended = false;
   std::string m_error;

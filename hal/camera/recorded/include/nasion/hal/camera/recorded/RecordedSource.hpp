@@ -33,6 +33,9 @@ class RecordedSource final : public CaptureSource {
   std::size_t drainEvents(std::span<DataEvent> out) noexcept override;
   SourceCounters counters() const noexcept override { return m_counters; }
   std::string lastError() const override { return m_reader->lastError(); }
+  // The file ended inside an element (a cut copy, a writer that died): playback stopped there;
+  // lastError() says "truncated at offset N".
+  bool truncated() const noexcept { return m_truncated; }
 
   const mkv::RecordingInfo& recording() const noexcept { return m_reader->info(); }
   FramePool& pool() noexcept { return *m_pool; }
@@ -52,6 +55,7 @@ class RecordedSource final : public CaptureSource {
   mkv::BlockRef m_lookahead;
   bool m_haveLookahead = false;
   bool m_ended = false;
+  bool m_truncated = false;
   std::uint64_t m_sequence = 0;
   std::int64_t m_lastTimestampUs = 0;
   bool m_haveLast = false;

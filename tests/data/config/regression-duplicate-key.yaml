@@ -1,0 +1,4 @@
+board: loopback
+tracker:
+  iterations: 4
+  iterations: 9
