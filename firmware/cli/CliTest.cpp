@@ -163,7 +163,8 @@ TEST(CliBadInput, AHeadModelThatIsADirectoryOrHasNoSurface) {
   const std::string dir = session("bad-phm");
   fs::remove(dir + "/subject.phm");
   fs::create_directory(dir + "/subject.phm");  // once std::bad_alloc
-  expectRefused("track " + dir + " --out " + dir + "/poses.csv", dir + "/subject.phm: is a directory");
+  expectRefused("track " + dir + " --out " + dir + "/poses.csv",
+                dir + "/subject.phm: is a directory");
   expectRefused("run --replay " + dir + " --fast --quiet", dir + "/subject.phm: is a directory");
   fs::remove(dir + "/subject.phm");
   fs::copy_file(kData + "/phm/seed.phm", dir + "/subject.phm");  // well formed, no surface

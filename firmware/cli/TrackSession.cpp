@@ -21,11 +21,11 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   if (!opened.ok()) return opened.error();
   firmware::Session& session = *opened;
   const hal::DeviceConfig& mc = session.masterConfig();
+  auto views = firmware::rigViews(session);
+  if (!views.ok()) return views.error();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
-  auto views = firmware::rigViews(session);
-  if (!views.ok()) return views.error();
   firmware::TrackStage stage(o.config, *views, *session.phm, *det.value());
 
   hal::PairingConfig pc;

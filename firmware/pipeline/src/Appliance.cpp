@@ -106,13 +106,13 @@ core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   if (core::Status s = core::checkRigSerials(*rig, rigPath, serials, where); !s.ok()) return s;
   auto phm = phm::loadPhm(orDefault(cfg.phmPath, dir + "/subject.phm"));
   if (!phm.ok()) return phm.error();
+  const hal::DeviceConfig& mc = p.sources[0]->info().config;
+  auto views = rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode, where);
+  if (!views.ok()) return views.error();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
                                          cfg.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
   if (!det.ok()) return det.error();
   p.detector = std::move(det.value());
-  const hal::DeviceConfig& mc = p.sources[0]->info().config;
-  auto views = rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode, where);
-  if (!views.ok()) return views.error();
   p.track = std::make_unique<TrackStage>(cfg.tracker, *views, *phm, *p.detector);
   return core::Ok{};
 }

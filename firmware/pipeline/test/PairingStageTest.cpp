@@ -138,8 +138,8 @@ TEST(PairingStage, FastEndsWhenTheMasterEndsBeforeTheSubordinate) {
   }
   stop.store(true);
   for (std::thread& t : threads) t.join();
-  EXPECT_EQ(o, PairingOutcome::Ended) << "the stream did not end within 5 s (" << work
-                                      << " pieces of work)";
+  EXPECT_EQ(o, PairingOutcome::Ended)
+      << "the stream did not end within 5 s (" << work << " pieces of work)";
   EXPECT_EQ(work, 3);
   EXPECT_EQ(pairing.counters().pairs, 3u);
 }

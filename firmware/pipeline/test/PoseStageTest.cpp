@@ -31,8 +31,8 @@ struct Rig {
     EXPECT_TRUE(rig.ok() && phm.ok());
     detector = std::move(landmarks::Detector::create(landmarks::kDefaultModel, "").value());
     const std::string sources[2] = {"a", "b"};
-    auto views = rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned,
-                          sources);
+    auto views =
+        rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned, sources);
     EXPECT_TRUE(views.ok());
     track = std::make_unique<TrackStage>(track::TrackerConfig{}, views.value(), *phm, *detector);
     pose = std::make_unique<PoseStage>(pairing, *track, states, out, stats,
@@ -118,9 +118,9 @@ TEST(TrackStage, ACalibrationWithoutTheModesIntrinsicsIsAnErrorNamingTheFileAndF
   const auto rig = core::loadRig(d + "/rig/rig-example.json");
   ASSERT_TRUE(rig.ok());
   const std::string sources[2] = {"s/master.mkv", "s/subordinate.mkv"};
-  ASSERT_TRUE(rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned,
-                       sources)
-                  .ok());
+  ASSERT_TRUE(
+      rigViews(cal, *rig, core::ColorResolution::R720p, core::DepthMode::NfovUnbinned, sources)
+          .ok());
   cal[1].depth.normalized.width = 640;
   cal[1].depth.normalized.height = 576;
   const auto depth =

@@ -74,15 +74,25 @@ TEST(Rig, ErrorsNameTheField) {
        },
        "ref_T_sub.q_wxyz: not a unit quaternion"},
       {[](json& j) { j["master"]["serial"] = 5; }, "master.serial: expected a string"},
-      {[](json& j) { j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 1e-3}; },  // |q| - 1 = 5e-7: within
+      {[](json& j) {
+         j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 1e-3};
+       },  // |q| - 1 = 5e-7: within
        ""},
-      {[](json& j) { j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 2e-3}; },  // 2e-6: not
+      {[](json& j) {
+         j["ref_T_sub"]["q_wxyz"] = {1, 0, 0, 2e-3};
+       },  // 2e-6: not
        "ref_T_sub.q_wxyz: not a unit quaternion"},
-      {[](json& j) { j["ref_T_sub"]["t_mm"] = {0, 0, 0}; },
+      {[](json& j) {
+         j["ref_T_sub"]["t_mm"] = {0, 0, 0};
+       },
        "ref_T_sub.t_mm: baseline 0.000000 mm is outside 100..1000 mm"},
-      {[](json& j) { j["ref_T_sub"]["t_mm"] = {99, 0, 5}; },
+      {[](json& j) {
+         j["ref_T_sub"]["t_mm"] = {99, 0, 5};
+       },
        "ref_T_sub.t_mm: baseline 99.126182 mm is outside 100..1000 mm"},
-      {[](json& j) { j["ref_T_sub"]["t_mm"] = {355000, 0, 0}; },  // metres taken for mm
+      {[](json& j) {
+         j["ref_T_sub"]["t_mm"] = {355000, 0, 0};
+       },  // metres taken for mm
        "ref_T_sub.t_mm: baseline 355000.000000 mm is outside 100..1000 mm"},
       {[](json& j) { j["subordinate"]["serial"] = j["master"]["serial"]; },
        "subordinate.serial: the same as master.serial (000123412312)"},

@@ -330,26 +330,27 @@ core::Status validatePhm(const HeadModel& m, std::string_view source) {
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
       return fail("triangle " + std::to_string(i) + " repeats a vertex");
     const Eigen::Vector3d a = m.vertices[t[0]].cast<double>();
-    const double area = 0.5 * (m.vertices[t[1]].cast<double>() - a)
-                                  .cross(m.vertices[t[2]].cast<double>() - a)
-                                  .norm();
+    const double area =
+        0.5 *
+        (m.vertices[t[1]].cast<double>() - a).cross(m.vertices[t[2]].cast<double>() - a).norm();
     if (area < kDegenerateAreaMm2) ++degenerate;
     if (m.faceMask[t[0]] != 0 && m.faceMask[t[1]] != 0 && m.faceMask[t[2]] != 0)
       faceAreaMm2 += area;
   }
-  if (static_cast<double>(degenerate) > kMaxDegenerateFraction * static_cast<double>(m.triangles.size())) {
+  if (static_cast<double>(degenerate) >
+      kMaxDegenerateFraction * static_cast<double>(m.triangles.size())) {
     return fail(std::to_string(degenerate) + " of " + std::to_string(m.triangles.size()) +
                 " triangles have no area (degenerate)");
   }
   if (faceVertices == 0) return fail("the face mask is empty");
   if (faceAreaMm2 < kMinFaceAreaMm2) {
     return fail("the face region's triangles cover " + std::to_string(faceAreaMm2) +
-                " mm^2, at least " + std::to_string(static_cast<int>(kMinFaceAreaMm2)) +
-                " needed");
+                " mm^2, at least " + std::to_string(static_cast<int>(kMinFaceAreaMm2)) + " needed");
   }
   core::Vec3 centroid = core::Vec3::Zero();
   for (const core::Vec3& p : m.landmarks) {
-    if (!p.allFinite() || p.norm() > kMaxExtentMm) return fail("a landmark is not finite or too far");
+    if (!p.allFinite() || p.norm() > kMaxExtentMm)
+      return fail("a landmark is not finite or too far");
     centroid += p;
   }
   centroid /= static_cast<double>(kLandmarkCount);

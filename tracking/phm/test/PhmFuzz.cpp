@@ -7,7 +7,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   auto m = nasion::phm::parsePhm(std::span<const std::uint8_t>(data, size), "fuzz");
-  if (m.ok()) {  // whatever parses must serialise and parse again
+  if (m.ok()) {  // whatever parses must serialise and parse again, and validate or be refused
+    (void)nasion::phm::validatePhm(*m, "fuzz");
     auto again = nasion::phm::serializePhm(*m);
     if (again.ok() && !nasion::phm::parsePhm(*again, "fuzz-rewritten").ok()) std::abort();
   }

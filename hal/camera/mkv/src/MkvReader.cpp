@@ -430,8 +430,7 @@ struct ReaderParsing {
   Status attachments(const MkvReader::Element& e) {
     return children(e, "Attachments", [&](const MkvReader::Element& af) -> Status {
       if (af.id != id::kAttachedFile) return Ok{};
-      if (Status n = count(r.m_info.attachments.size(), kMaxAttachments, af.offset,
-                           "attachments");
+      if (Status n = count(r.m_info.attachments.size(), kMaxAttachments, af.offset, "attachments");
           !n.ok())
         return n;
       AttachmentInfo a;

@@ -373,10 +373,12 @@ std::vector<std::uint8_t> withTimecodeScale(std::uint64_t scale) {
   EXPECT_LT(at, app);
   EXPECT_LT(app, b.size());
   std::vector<std::uint8_t> out(b.begin(), b.begin() + static_cast<long>(at));
-  for (std::uint8_t v : {0x2A, 0xD7, 0xB1, 0x88}) out.push_back(v);
+  for (std::uint8_t v : std::initializer_list<std::uint8_t>{0x2A, 0xD7, 0xB1, 0x88})
+    out.push_back(v);
   for (int i = 7; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(scale >> (8 * i)));
   out.insert(out.end(), b.begin() + static_cast<long>(at) + 6, b.begin() + static_cast<long>(app));
-  for (std::uint8_t v : {0x57, 0x41, 0x9B}) out.push_back(v);  // 27 bytes of it
+  for (std::uint8_t v : std::initializer_list<std::uint8_t>{0x57, 0x41, 0x9B})  // 27 bytes of it
+    out.push_back(v);
   out.insert(out.end(), b.begin() + static_cast<long>(app) + 3,
              b.begin() + static_cast<long>(app) + 3 + 27);
   out.insert(out.end(), b.begin() + static_cast<long>(app) + 3 + 33, b.end());
@@ -415,8 +417,7 @@ TEST(Damaged, ElementCountsAreBounded) {
   ASSERT_TRUE((*w)->close().ok());
   auto r = mkv::MkvReader::open(p);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("more than 64 tracks"), std::string::npos)
-      << r.error().message;
+  EXPECT_NE(r.error().message.find("more than 64 tracks"), std::string::npos) << r.error().message;
 }
 
 // Attachments were exempt from the 64 MiB cap of metadata elements: the fixture with 65 MiB of
