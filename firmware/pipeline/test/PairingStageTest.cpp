@@ -86,6 +86,8 @@ TEST(PairingStage, FastNeverTakesMoreThanThePairerHolds) {
   EXPECT_EQ(r.pairing.counters().unmatchedMaster, 0u);
 }
 
+constexpr hal::FrameSizes kTinyFrames{16, 16, 16};
+
 // A device that gives `count` captures at 30 Hz from a pool of 12 buffers, as the appliance's
 // (a test double of a recording: the master's cut short).
 class CountingSource final : public hal::CaptureSource {
@@ -107,7 +109,7 @@ class CountingSource final : public hal::CaptureSource {
  private:
   int m_count, m_next = 0;
   std::int64_t m_delayUs;
-  hal::FramePool m_pool{{16, 16, 16}, 12};
+  hal::FramePool m_pool{kTinyFrames, 12};
   hal::SourceInfo m_info;
 };
 

@@ -424,9 +424,9 @@ TEST(Damaged, ElementCountsAreBounded) {
 // Void inside its Attachments (a sparse file) is refused before anything is read of it.
 TEST(Damaged, AttachmentsAreUnderTheSizeCap) {
   const auto b = readAll(std::string(NASION_TEST_DATA_DIR) + "/mkv/color-imu-trigger.mkv");
-  const std::size_t at = find(b, std::vector<std::uint8_t>{0x19, 0x41, 0xA4, 0x69});
+  // The element (not the SeekHead's SeekID of it), with its 2-byte size 0x52D7 = 4823.
+  const std::size_t at = find(b, std::vector<std::uint8_t>{0x19, 0x41, 0xA4, 0x69, 0x52, 0xD7});
   ASSERT_LT(at, b.size());
-  ASSERT_EQ(b[at + 4], 0x52);  // a 2-byte size: 0x52D7 = 4823
   const std::uint64_t oldSize = 4823, pad = 65ull << 20, voidHeader = 1 + 8;
   const std::uint64_t newSize = oldSize + voidHeader + pad;
   std::vector<std::uint8_t> head(b.begin(), b.begin() + static_cast<long>(at) + 4);
