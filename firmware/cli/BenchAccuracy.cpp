@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "BenchSupport.hpp"
+#include "TargetFigures.hpp"
 #include "TrackSession.hpp"
 #include "nasion/firmware/session/Session.hpp"
 #include "nasion/sim/session/Session.hpp"
@@ -234,11 +235,12 @@ class AccuracyRun {
  private:
   struct Acc {
     std::vector<double> t, r, f, ta, ra;
+    std::vector<double> targetMedian, targetP95, targetMax;  // TMS target error, mm
   };
   void record(int id, const std::string& key, const char* method, const char* phmKind,
-              const eval::Report& r, const eval::Report& ra);
-  bool method(int id, const std::string& session, track::Method m, bool perturbed,
-              const std::vector<eval::Sample>& truth);
+              const eval::Report& r, const eval::Report& ra, const TargetFigures* target);
+  bool method(int id, const std::string& session, track::Method m, const phm::HeadModel& exact,
+              const phm::HeadModel* perturbed, const std::vector<eval::Sample>& truth);
 
   int m_subjects;
   double m_durationS;
@@ -250,18 +252,30 @@ class AccuracyRun {
 };
 
 void AccuracyRun::record(int id, const std::string& key, const char* method, const char* phmKind,
-                         const eval::Report& r, const eval::Report& ra) {
+                         const eval::Report& r, const eval::Report& ra,
+                         const TargetFigures* target) {
   Acc& a = m_acc[key];
+  if (target) {
+    a.targetMedian.push_back(target->report.all.medianMm);
+    a.targetP95.push_back(target->report.all.p95Mm);
+    a.targetMax.push_back(target->report.all.maxMm);
+  }
   a.t.push_back(r.overall.translationRmsdMm);
   a.r.push_back(r.overall.rotationRmsdDeg);
   a.f.push_back(r.overall.failureRatePct);
   a.ta.push_back(ra.overall.translationRmsdMm);
   a.ra.push_back(ra.overall.rotationRmsdDeg);
   m_runs += runJson(m_runs.empty(), id, method, phmKind, r, ra);
+  if (target) {
+    m_runs.pop_back();  // the closing brace: the target error joins the item
+    m_runs += ",\"target_error\":" + targetJson(*target) + "}";
+  }
 }
 
-bool AccuracyRun::method(int id, const std::string& session, track::Method m, bool perturbed,
+bool AccuracyRun::method(int id, const std::string& session, track::Method m,
+                         const phm::HeadModel& exact, const phm::HeadModel* perturbedModel,
                          const std::vector<eval::Sample>& truth) {
+  const bool perturbed = perturbedModel != nullptr;
   TrackSessionOptions to;
   to.sessionDir = session;
   to.phmPath = perturbed ? session + "/perturbed.phm" : std::string();
@@ -294,10 +308,22 @@ bool AccuracyRun::method(int id, const std::string& session, track::Method m, bo
     m_dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
     m_dof[key][d.segment][1].push_back(d.errors.rotationRmsdDeg);
   }
-  record(id, key, track::toString(m), phm ? (perturbed ? "perturbed" : "exact") : "none", r, ra);
-  std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg %.2f %%; aligned %.3f mm %.3f deg\n",
+  // The TMS target error: the PHM the method tracked with registered to the true head (a method
+  // without a PHM reports the true head frame itself).
+  auto target =
+      targetFigures(phm ? (perturbed ? perturbedModel : &exact) : nullptr, exact, *est, truth);
+  if (!target.ok()) {
+    std::fprintf(stderr, "nasion bench accuracy: %s\n", target.error().message.c_str());
+    return false;
+  }
+  record(id, key, track::toString(m), phm ? (perturbed ? "perturbed" : "exact") : "none", r, ra,
+         &*target);
+  std::fprintf(stderr,
+               "  subject %d %-22s %.3f mm %.3f deg %.2f %%; aligned %.3f mm %.3f deg; target "
+               "median %.3f p95 %.3f max %.3f mm\n",
                id, key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
-               r.overall.failureRatePct, ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
+               r.overall.failureRatePct, ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg,
+               target->report.all.medianMm, target->report.all.p95Mm, target->report.all.maxMm);
   return true;
 }
 
@@ -339,15 +365,20 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
     const eval::Report r = eval::compare(oracle, truth);
     const eval::Report ra = eval::compareAligned(oracle, truth, 100.0);
     const std::string key = "oracle-depth/perturbed";
-    std::fprintf(stderr, "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg\n", id,
-                 key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
-                 ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg);
-    record(id, key, "oracle-depth", "perturbed", r, ra);
+    auto target = targetFigures(&pertModel, exact, oracle, truth);
+    if (!target.ok()) return fail(target.error());
+    std::fprintf(stderr,
+                 "  subject %d %-22s %.3f mm %.3f deg; aligned %.3f mm %.3f deg; target median "
+                 "%.3f p95 %.3f max %.3f mm\n",
+                 id, key.c_str(), r.overall.translationRmsdMm, r.overall.rotationRmsdDeg,
+                 ra.overall.translationRmsdMm, ra.overall.rotationRmsdDeg,
+                 target->report.all.medianMm, target->report.all.p95Mm, target->report.all.maxMm);
+    record(id, key, "oracle-depth", "perturbed", r, ra, &*target);
   }
   for (const track::Method m : track::kAllMethods) {
     for (const bool pert : {false, true}) {
       if (pert && !usesPhm(m)) continue;
-      if (!method(id, session, m, pert, truth)) return false;
+      if (!method(id, session, m, exact, pert ? &pertModel : nullptr, truth)) return false;
     }
   }
   if (discardRecordings) {
@@ -401,6 +432,17 @@ void AccuracyRun::printTable() const {
                   key.c_str(), t.mean, t.median, t.q1, t.q3, r.mean, r.median, r.q1, r.q3, f.median,
                   f.q1, f.q3);
     }
+  }
+  std::printf(
+      "\nTMS target error at the true C3, C4, F3, Fz, Cz and 20 mm beneath C3 (the model "
+      "registered to the true head by landmarks, then its face); over subjects: median of the "
+      "medians, median of the p95s, max of the maxima, mm (target: median <= 1.0, p95 <= 2.0 "
+      "with an enrolled PHM)\n");
+  for (const auto& [key, a] : m_acc) {
+    if (a.targetMedian.empty()) continue;
+    std::printf("%-24s median %6.3f  p95 %6.3f  max %7.3f\n", key.c_str(),
+                plainStats(a.targetMedian).median, plainStats(a.targetP95).median,
+                *std::max_element(a.targetMax.begin(), a.targetMax.end()));
   }
   std::printf("JSON: %s/bench-accuracy.json; per-DoF plot: %s/bench-accuracy-dof.svg\n",
               m_dir.c_str(), m_dir.c_str());

@@ -1,10 +1,12 @@
-// nasion eval POSES.csv REFERENCE.csv [--align] [--json] [--plot OUT.svg]: the study's metrics.
+// nasion eval POSES.csv REFERENCE.csv [--align] [--json] [--plot OUT.svg]
+//             [--model M.phm --true-model T.phm]: the study's metrics and the TMS target error.
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <string>
 
 #include "Commands.hpp"
+#include "TargetFigures.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
 
 namespace nasion::cli {
@@ -43,7 +45,7 @@ void writeSvg(const eval::Report& r, const std::string& path) {
 }
 
 struct EvalArgs {
-  std::string poses, reference, plot;
+  std::string poses, reference, plot, model, trueModel;
   bool json = false, align = false;
   double maxOffsetMs = 3000;
   CLI::Option* maxOffset = nullptr;
@@ -71,6 +73,28 @@ int runEval(const EvalArgs& a) {
   if (align || r.overall.frames * 2 < est->size())
     r = eval::compareAligned(*est, *ref, maxOffsetMs);
   if (!plot.empty()) writeSvg(r, plot);
+  // The target error, when the true head is known: against the reference as it is (a truth on
+  // the same clock and frame), never after the alignment, which would absorb the model's error.
+  std::string target;
+  if (!a.trueModel.empty()) {
+    auto truthModel = phm::loadPhm(a.trueModel);
+    if (!truthModel.ok()) {
+      std::fprintf(stderr, "nasion eval: %s\n", truthModel.error().message.c_str());
+      return 1;
+    }
+    core::Expected<phm::HeadModel> model = phm::HeadModel{};
+    if (!a.model.empty()) model = phm::loadPhm(a.model);
+    if (!model.ok()) {
+      std::fprintf(stderr, "nasion eval: %s\n", model.error().message.c_str());
+      return 1;
+    }
+    auto f = targetFigures(a.model.empty() ? nullptr : &*model, *truthModel, *est, *ref);
+    if (!f.ok()) {
+      std::fprintf(stderr, "nasion eval: %s\n", f.error().message.c_str());
+      return 1;
+    }
+    target = json ? targetJson(*f) : targetLine(*f);
+  }
   const auto& o = r.overall;
   if (json) {
     std::printf(
@@ -87,7 +111,7 @@ int runEval(const EvalArgs& a) {
           i ? "," : "", d.segment.c_str(), d.errors.frames, d.errors.translationRmsdMm,
           d.errors.rotationRmsdDeg, d.errors.failureRatePct);
     }
-    std::printf("]}\n");
+    std::printf("]%s%s}\n", target.empty() ? "" : ",\"target_error\":", target.c_str());
   } else {
     std::printf(
         "frames %zu, valid %zu: translation RMSD %.3f mm, rotation RMSD %.3f deg, failure rate "
@@ -99,6 +123,7 @@ int runEval(const EvalArgs& a) {
       std::printf("  %-10s frames %5zu  translation %.3f mm  rotation %.3f deg  failures %.3f %%\n",
                   d.segment.c_str(), d.errors.frames, d.errors.translationRmsdMm,
                   d.errors.rotationRmsdDeg, d.errors.failureRatePct);
+    if (!target.empty()) std::printf("%s\n", target.c_str());
   }
   return 0;
 }
@@ -123,6 +148,14 @@ Run addEval(CLI::App& cmd) {
                                 "a periodic motion a wide window can lock onto a wrong period")
                      ->type_name("MS")
                      ->check(within(0, 60000));
+  cmd.add_option("--true-model", a->trueModel,
+                 "the true head (a synthetic session's subject.phm): report the TMS target error "
+                 "at its C3, C4, F3, Fz, Cz and 20 mm beneath C3")
+      ->type_name("TRUE.phm");
+  cmd.add_option("--model", a->model,
+                 "the PHM the poses were tracked with, registered to --true-model by landmarks "
+                 "and then its face (without it the poses are taken as the true head's)")
+      ->type_name("MODEL.phm");
   cmd.add_flag("--json", a->json, "one JSON document instead of text");
   cmd.add_option("--plot", a->plot, "an SVG of the errors over time")->type_name("OUT.svg");
   return [a] { return runEval(*a); };
