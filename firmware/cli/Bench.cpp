@@ -67,6 +67,7 @@ struct BenchArgs {
   int subjects = 10, from = 0;
   double durationS = 24;
   bool reuse = false, discard = false;
+  std::vector<std::string> phms;
 };
 
 void iterationsOption(CLI::App& b, BenchArgs& a, long n) {
@@ -169,6 +170,18 @@ Run addBench(CLI::App& cmd) {
         dirOption(b, a, "/tmp/nasion-bench");
       },
       [](const BenchArgs& a) { return benchSpeed(a.durationS, a.dir); });
+  bench(
+      "enroll-fit",
+      "the MakeHuman fit and PHM annotation (tracking/enroll) on the true face of synthetic "
+      "subjects' PHMs: face RMS, landmarks, 10-20 against the truth",
+      [](CLI::App& b, BenchArgs& a) {
+        b.add_option("PHM", a.phms, "true head models (a synthetic session's subject.phm)")
+            ->required()
+            ->type_name("TRUE.phm...");
+        b.add_option("--out-dir", a.dir, "write each enrolled PHM here")->type_name("DIR");
+        a.dir.clear();
+      },
+      [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir); });
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
   return [runs] {

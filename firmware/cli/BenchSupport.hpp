@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include "nasion/tracking/core/Expected.hpp"
 #include "nasion/tracking/landmarks/Landmarks.hpp"
@@ -25,6 +26,7 @@ int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
                   bool discardRecordings = false);
 int benchPipeline(double durationS, const std::string& dir);
+int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir);
 int benchSpeed(double durationS, const std::string& dir);
 
 // The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated

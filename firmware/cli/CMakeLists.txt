@@ -1,6 +1,6 @@
 # One command-line parser for every subcommand: CLI11 (Debian libcli11-dev, header-only).
 find_package(CLI11 2.1 CONFIG REQUIRED)
-add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp)
+add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchEnrollFit.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp)
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded nasion::hal_camera_jpeg nasion::comms_dds

@@ -18,10 +18,12 @@ import sys
 
 CUT_DM = 5.8  # below the jaw (joint-jaw y = 6.19 dm), above the shoulders (5.6-5.8 dm)
 SKIP_PREFIXES = ("head-trans-",)
+# The joints whose centres the fit starts from (their small cubes' centroids, head.obj's units).
+JOINTS = ("joint-l-eye", "joint-r-eye", "joint-jaw", "joint-head", "joint-head-2")
 
 
 def main(src, out):
-    verts, faces, group = [], [], None
+    verts, faces, group, joints = [], [], None, {}
     for line in open(os.path.join(src, "base.obj")):
         if line.startswith("v "):
             verts.append(line.split()[1:4])
@@ -29,6 +31,8 @@ def main(src, out):
             group = line.split()[1]
         elif line.startswith("f ") and group == "body":
             faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:]])
+        elif line.startswith("f ") and group in JOINTS:
+            joints.setdefault(group, set()).update(int(t.split("/")[0]) - 1 for t in line.split()[1:])
     keep_face = [f for f in faces if all(float(verts[i][1]) > CUT_DM for i in f)]
     used = sorted({i for f in keep_face for i in f})
     new = {old: k for k, old in enumerate(used)}
@@ -45,6 +49,12 @@ def main(src, out):
             o.write("vo %d\n" % old)
         for f in keep_face:
             o.write("f " + " ".join(str(new[i] + 1) for i in f) + "\n")
+    with open(os.path.join(out, "joints.txt"), "w") as o:
+        o.write("# MakeHuman joint centres (CC0 1.0): NAME X Y Z, decimetres, head.obj's axes\n")
+        for name in JOINTS:
+            ids = sorted(joints[name])
+            c = [sum(float(verts[i][k]) for i in ids) / len(ids) for k in range(3)]
+            o.write("%s %.5f %.5f %.5f\n" % (name, c[0], c[1], c[2]))
     count = 0
     for area in sorted(os.listdir(os.path.join(src, "targets"))):
         adir = os.path.join(src, "targets", area)

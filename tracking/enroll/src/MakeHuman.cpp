@@ -69,6 +69,20 @@ core::Status readObj(const std::string& path, LinearHead& h) {
   for (const auto& v : h.base) c += v.cast<double>();
   c /= static_cast<double>(h.base.size());
   for (auto& v : h.base) v -= c.cast<float>();
+  h.joints.clear();
+  const std::string jpath = path.substr(0, path.rfind('/')) + "/joints.txt";
+  std::ifstream j(jpath);
+  if (!j) return core::makeError(jpath + ": cannot open");
+  n = 0;
+  while (std::getline(j, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string name;
+    double x = 0, y = 0, z = 0;
+    if (!(in >> name >> x >> y >> z)) return lineError(jpath, n, "expected 'NAME X Y Z'");
+    h.joints.emplace_back(name, toRas(x, y, z) - c.cast<float>());
+  }
   return core::Ok{};
 }
 
@@ -106,6 +120,13 @@ std::vector<Eigen::Vector3f> LinearHead::shape(std::span<const double> weights) 
       v[targets[k].index[j]] += w * targets[k].offsetMm[j];
   }
   return v;
+}
+
+const Eigen::Vector3f* LinearHead::joint(const std::string& name) const {
+  for (const auto& [n, p] : joints) {
+    if (n == name) return &p;
+  }
+  return nullptr;
 }
 
 int LinearHead::find(const std::string& name) const {
@@ -163,6 +184,7 @@ core::Expected<SimilarityFit> fitLinearHead(const LinearHead& head,
                                             const FitOptions& o) {
   SimilarityFit fit;
   fit.data_T_model = start;
+  fit.scale = o.startScale;
   fit.weights.assign(head.targets.size(), 0.0);
   std::vector<int> active = o.activeTargets;
   if (active.empty()) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -28,6 +29,9 @@ struct LinearHead {
                                       // the centroid of the base mesh
   std::vector<Triangle> triangles;    // counter-clockwise seen from outside
   std::vector<TargetOffsets> targets;
+  // Joint centres of the base mesh (joints.txt: eyes, jaw, head), same frame.
+  std::vector<std::pair<std::string, Eigen::Vector3f>> joints;
+  const Eigen::Vector3f* joint(const std::string& name) const;
 
   // base + sum_k w_k target_k (weights.size() == targets.size()).
   std::vector<Eigen::Vector3f> shape(std::span<const double> weights) const;
@@ -35,7 +39,7 @@ struct LinearHead {
   int find(const std::string& name) const;
 };
 
-// Reads DIR/head.obj and DIR/targets/<area>/*.target (MakeHuman's formats, decimetres, y up,
+// Reads DIR/head.obj, DIR/joints.txt and DIR/targets/<area>/*.target (MakeHuman's formats, decimetres, y up,
 // z forward, x to the model's left) into S_head's axes and millimetres. Errors name the file and
 // line.
 core::Expected<LinearHead> loadMakeHuman(const std::string& dir);
@@ -51,6 +55,7 @@ struct SimilarityFit {
 
 struct FitOptions {
   int iterations = 30;
+  double startScale = 1.0;
   double maxDistanceMm = 10.0, finalDistanceMm = 4.0;  // correspondence gate, shrinking
   double priorWeight = 50.0;  // lambda of lambda * |w|^2 against the mm^2 of the residuals
   std::vector<int> activeTargets;  // the targets that are fitted (empty: all); others stay 0
