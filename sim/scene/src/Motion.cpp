@@ -52,11 +52,11 @@ Trajectory Trajectory::make(Preset preset, std::uint64_t seed) {
   };
   switch (preset) {
     case Preset::Facescan:
-      // Two sets of clockwise and counter-clockwise head rolls (circles of the face).
-      for (int set = 0; set < 2; ++set) {
-        add("rolls", 5.0, 1, 1, 0, 0, 0, 0, 15 * kDeg, 25 * kDeg);
-        add("rolls", 5.0, 2, 1, 0, 0, 0, 0, 15 * kDeg, 25 * kDeg);
-      }
+      // The clinic's face scan (tracking/enroll/README.md): look straight, turn slowly to one
+      // side and the other (about 40 deg), then up and down (about 20 deg); 19 s in all.
+      add("straight", 2.0, 0, 1, 0, 0, 0, 0, 0, 0);
+      add("turn", 8.0, 0, 1, 0, 0, 0, 0, 0, 40 * kDeg);
+      add("nod", 6.0, 0, 1, 0, 0, 0, 0, 20 * kDeg, 0);
       break;
     case Preset::Protocol:
       // The study's protocol, one DoF at a time, then combined pitch+yaw circles both ways.
