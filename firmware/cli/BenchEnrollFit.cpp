@@ -96,9 +96,9 @@ int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outD
       if (p.name == "F4") f4 = e;
     }
     const eval::Percentiles lm = eval::percentiles(lmErr), tt = eval::percentiles(ttErr);
-    std::printf("%-28s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %7.2f\n",
-                truth->subjectId.c_str(), n ? std::sqrt(sse / static_cast<double>(n)) : 0.0,
-                lm.medianMm, tt.medianMm, tt.maxMm, f3, f4, fitted->report.fit.rmsMm, seconds);
+    std::printf("%-28s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %7.2f\n", truth->subjectId.c_str(),
+                n ? std::sqrt(sse / static_cast<double>(n)) : 0.0, lm.medianMm, tt.medianMm,
+                tt.maxMm, f3, f4, fitted->report.fit.rmsMm, seconds);
     if (!outDir.empty()) {
       const std::string out = outDir + "/" + truth->subjectId + "-enrolled.phm";
       if (auto s = phm::savePhm(model, out); !s.ok()) {

@@ -73,7 +73,8 @@ core::Expected<FaceFitResult> fitHeadToFace(const LinearHead& prior, const FaceS
   for (std::size_t i = 0; i < lm.size(); ++i) lm[i] = rep.head_T_scan * scan.landmarks[i];
   std::vector<Eigen::Vector3f> sv;
   sv.reserve(scan.vertices.size());
-  for (const auto& v : scan.vertices) sv.push_back((rep.head_T_scan * v.cast<double>()).cast<float>());
+  for (const auto& v : scan.vertices)
+    sv.push_back((rep.head_T_scan * v.cast<double>()).cast<float>());
   const Surface data(sv, scan.triangles);
 
   // Start: the prior's eyeballs behind the scan's eye contours (about 11 mm), scaled by the

@@ -54,8 +54,8 @@ IcpResult icpPointToPlane(std::span<const core::Vec3> source, const Surface& tar
       ++inliers;
     }
     r.iterations = it + 1;
-    r.inlierFraction = source.empty() ? 0 : static_cast<double>(inliers) /
-                                                static_cast<double>(source.size());
+    r.inlierFraction =
+        source.empty() ? 0 : static_cast<double>(inliers) / static_cast<double>(source.size());
     if (inliers < 6) {
       r.status = IcpStatus::TooFewPoints;
       return r;
@@ -102,7 +102,8 @@ core::Expected<HeadRegistration> registerModelToHead(const phm::HeadModel& model
   reg.landmarkRmsMm = std::sqrt(sse / static_cast<double>(src.size()));
   std::vector<core::Vec3> face;
   for (std::size_t i = 0; i < model.vertices.size(); ++i) {
-    if (i < model.faceMask.size() && model.faceMask[i]) face.push_back(model.vertices[i].cast<double>());
+    if (i < model.faceMask.size() && model.faceMask[i])
+      face.push_back(model.vertices[i].cast<double>());
   }
   reg.icp = icpPointToPlane(face, headSurface, *rigid, criteria);
   if (reg.icp.status == IcpStatus::TooFewPoints)

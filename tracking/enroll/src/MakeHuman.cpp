@@ -86,8 +86,7 @@ core::Status readObj(const std::string& path, LinearHead& h) {
   return core::Ok{};
 }
 
-core::Status readTarget(const std::filesystem::path& path, std::size_t vertices,
-                        TargetOffsets& t) {
+core::Status readTarget(const std::filesystem::path& path, std::size_t vertices, TargetOffsets& t) {
   std::ifstream f(path);
   if (!f) return core::makeError(path.string() + ": cannot open");
   std::string line;
@@ -192,9 +191,8 @@ core::Expected<SimilarityFit> fitLinearHead(const LinearHead& head,
   }
   const auto K = static_cast<Eigen::Index>(active.size());
   // Dense per-vertex columns of the active targets: D[k] holds target k's offset at every vertex.
-  std::vector<std::vector<Eigen::Vector3f>> D(active.size(),
-                                              std::vector<Eigen::Vector3f>(head.base.size(),
-                                                                           Eigen::Vector3f::Zero()));
+  std::vector<std::vector<Eigen::Vector3f>> D(
+      active.size(), std::vector<Eigen::Vector3f>(head.base.size(), Eigen::Vector3f::Zero()));
   for (std::size_t a = 0; a < active.size(); ++a) {
     const TargetOffsets& t = head.targets[static_cast<std::size_t>(active[a])];
     for (std::size_t j = 0; j < t.index.size(); ++j) D[a][t.index[j]] = t.offsetMm[j];
@@ -256,8 +254,7 @@ core::Expected<SimilarityFit> fitLinearHead(const LinearHead& head,
       correspond(v, modelMask, fit.scale, fit.data_T_model, data, o.finalDistanceMm);
   double sse = 0;
   for (const Correspondence& k : c) {
-    const double r =
-        k.n.dot(fit.data_T_model * (fit.scale * v[k.vertex].cast<double>()) - k.q);
+    const double r = k.n.dot(fit.data_T_model * (fit.scale * v[k.vertex].cast<double>()) - k.q);
     sse += r * r;
   }
   std::size_t masked = 0;

@@ -88,10 +88,10 @@ core::Expected<std::vector<phm::NamedPoint>> placeTenTwenty(const Surface& s, co
       return core::makeError("10-20: the circumference (through Fpz and T7) could not be traced");
   }
   std::vector<phm::NamedPoint> points = {
-      {"Fpz", mid[0]},  {"Fz", mid[1]},   {"Cz", mid[2]},   {"Pz", mid[3]},  {"Oz", mid[4]},
-      {"T7", cor[0]},   {"C3", cor[1]},   {"C4", cor[3]},   {"T8", cor[4]},  {"Fp1", circ[0]},
-      {"F7", circ[1]},  {"P7", circ[2]},  {"O1", circ[3]},  {"O2", circ[4]}, {"P8", circ[5]},
-      {"F8", circ[6]},  {"Fp2", circ[7]}};
+      {"Fpz", mid[0]}, {"Fz", mid[1]},  {"Cz", mid[2]},  {"Pz", mid[3]},  {"Oz", mid[4]},
+      {"T7", cor[0]},  {"C3", cor[1]},  {"C4", cor[3]},  {"T8", cor[4]},  {"Fp1", circ[0]},
+      {"F7", circ[1]}, {"P7", circ[2]}, {"O1", circ[3]}, {"O2", circ[4]}, {"P8", circ[5]},
+      {"F8", circ[6]}, {"Fp2", circ[7]}};
   const auto between = [&](const char* name, std::initializer_list<const char*> around) -> bool {
     Vec3 dir = Vec3::Zero();
     for (const char* a : around) {

@@ -16,9 +16,8 @@ TEST(FaceFit, MakeHumanFaceGivesACompletePhm) {
   ASSERT_TRUE(h.ok()) << h.error().message;
   std::vector<double> w(h->targets.size(), 0.0);
   FitOptions o;
-  const std::pair<const char*, double> truth[] = {{"nose/nose-flaring-incr", 0.6},
-                                                  {"head/head-oval", 0.4},
-                                                  {"chin/chin-width-incr", 0.5}};
+  const std::pair<const char*, double> truth[] = {
+      {"nose/nose-flaring-incr", 0.6}, {"head/head-oval", 0.4}, {"chin/chin-width-incr", 0.5}};
   for (const auto& [name, value] : truth) {
     const int k = h->find(name);
     ASSERT_GE(k, 0) << name;

@@ -55,7 +55,8 @@ phm::HeadModel headModel(const test::Mesh& m) {
   for (const auto& v : m.v) h.faceMask.push_back(v.y() > 45 && v.z() > -40 ? 1 : 0);
   // Landmarks: the vertices nearest 68 directions over the face.
   for (std::size_t k = 0; k < phm::kLandmarkCount; ++k) {
-    const double ax = -0.5 + static_cast<double>(k % 9) / 8.0, az = -0.5 + static_cast<double>(k / 9) / 8.0;
+    const double ax = -0.5 + static_cast<double>(k % 9) / 8.0,
+                 az = -0.5 + static_cast<double>(k / 9) / 8.0;
     h.landmarks[k] = test::headPoint(Eigen::Vector3d(ax, 1.0, az).normalized());
   }
   h.points = {{"nasion", test::headPoint(Eigen::Vector3d(0, 1, 0.15).normalized())},
@@ -88,8 +89,7 @@ TEST(HeadRegistration, SurfaceRemovesTheLandmarksError) {
   auto reg = registerModelToHead(model, head, headSurface);
   ASSERT_TRUE(reg.ok()) << reg.error().message;
   EXPECT_GT(reg->landmarkRmsMm, 1.0);
-  const double landmarkOnly =
-      (reg->head_T_model_landmarks.translation() - T.translation()).norm();
+  const double landmarkOnly = (reg->head_T_model_landmarks.translation() - T.translation()).norm();
   EXPECT_GT(landmarkOnly, 0.1);
   EXPECT_LT((reg->head_T_model.translation() - T.translation()).norm(), 0.05);
   EXPECT_LT(angleDeg(reg->head_T_model, T), 0.02);

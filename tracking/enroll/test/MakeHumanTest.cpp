@@ -38,7 +38,8 @@ TEST(MakeHuman, LoadsTheHeadInSHeadAxes) {
   for (const auto& v : h->base) c += v.cast<double>() / static_cast<double>(h->base.size());
   double vol = 0;
   for (const auto& t : h->triangles) {
-    const Eigen::Vector3d a = h->base[t[0]].cast<double>() - c, b = h->base[t[1]].cast<double>() - c,
+    const Eigen::Vector3d a = h->base[t[0]].cast<double>() - c,
+                          b = h->base[t[1]].cast<double>() - c,
                           d = h->base[t[2]].cast<double>() - c;
     vol += a.dot(b.cross(d));
   }
@@ -60,9 +61,9 @@ TEST(MakeHuman, FitRecoversKnownWeightsAndSimilarity) {
   auto h = loadMakeHuman(kDir);
   ASSERT_TRUE(h.ok()) << h.error().message;
   const std::pair<const char*, double> truth[] = {
-      {"nose/nose-flaring-incr", 0.7},   {"head/head-oval", 0.5},
-      {"chin/chin-width-incr", 0.6},     {"forehead/forehead-scale-vert-incr", 0.4},
-      {"mouth/mouth-angles-up", 0.8},    {"nose/nose-base-up", 0.3},
+      {"nose/nose-flaring-incr", 0.7},     {"head/head-oval", 0.5},
+      {"chin/chin-width-incr", 0.6},       {"forehead/forehead-scale-vert-incr", 0.4},
+      {"mouth/mouth-angles-up", 0.8},      {"nose/nose-base-up", 0.3},
       {"head/head-scale-depth-incr", 0.5}, {"eyebrows/eyebrows-angle-up", 0.6}};
   std::vector<double> w(h->targets.size(), 0.0);
   FitOptions o;
@@ -75,8 +76,8 @@ TEST(MakeHuman, FitRecoversKnownWeightsAndSimilarity) {
     o.activeTargets.push_back(k);
   }
   // Four distractors the data do not use: they must stay near 0.
-  for (const char* name : {"nose/nose-flaring-decr", "chin/chin-width-decr",
-                           "head/head-round", "nose/nose-compression-compress"}) {
+  for (const char* name : {"nose/nose-flaring-decr", "chin/chin-width-decr", "head/head-round",
+                           "nose/nose-compression-compress"}) {
     const int k = h->find(name);
     ASSERT_GE(k, 0) << name;
     o.activeTargets.push_back(k);

@@ -13,7 +13,9 @@ namespace {
 constexpr double kR = 90.0;
 const core::Vec3 kC(3.0, -5.0, 10.0);
 
-core::Vec3 onSphere(const core::Vec3& dir) { return kC + kR * dir.normalized(); }
+core::Vec3 onSphere(const core::Vec3& dir) {
+  return kC + kR * dir.normalized();
+}
 
 TEST(TenTwenty, SphereMatchesAnalyticPositions) {
   const test::Mesh m = test::icosphere(5, [](const Eigen::Vector3d& d) { return onSphere(d); });
@@ -38,7 +40,8 @@ TEST(TenTwenty, SphereMatchesAnalyticPositions) {
   }
   // Coronal: from lpa (-x) over the vertex.
   const std::pair<const char*, double> cor[] = {{"T7", 0.1}, {"C3", 0.3}, {"C4", 0.7}, {"T8", 0.9}};
-  for (const auto& [name, fr] : cor) want[name] = onSphere({-std::cos(fr * pi), 0, std::sin(fr * pi)});
+  for (const auto& [name, fr] : cor)
+    want[name] = onSphere({-std::cos(fr * pi), 0, std::sin(fr * pi)});
   // Circumference: the great circle through Fpz and T7, from Fpz towards T7.
   const core::Vec3 e1 = (want["Fpz"] - kC).normalized();
   const core::Vec3 t7 = (want["T7"] - kC).normalized();

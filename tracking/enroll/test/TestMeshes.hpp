@@ -22,9 +22,9 @@ struct Mesh {
 template <class F>
 Mesh icosphere(int levels, F&& f) {
   const double p = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> u = {{-1, p, 0}, {1, p, 0},  {-1, -p, 0}, {1, -p, 0},
-                                    {0, -1, p}, {0, 1, p},  {0, -1, -p}, {0, 1, -p},
-                                    {p, 0, -1}, {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
+  std::vector<Eigen::Vector3d> u = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0},
+                                    {0, -1, p}, {0, 1, p}, {0, -1, -p}, {0, 1, -p},
+                                    {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
   for (auto& x : u) x.normalize();
   std::vector<Triangle> t = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                              {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -64,8 +64,8 @@ inline Eigen::Vector3d headPoint(const Eigen::Vector3d& d) {
   Eigen::Vector3d p(75 * d.x(), 95 * d.y(), 85 * d.z());
   const double nose = 20.0 * std::exp(-(d.x() * d.x() + (d.z() + 0.1) * (d.z() + 0.1)) / 0.01) *
                       std::max(0.0, d.y());
-  const double brow = 6.0 * std::exp(-((d.z() - 0.25) * (d.z() - 0.25)) / 0.004) *
-                      std::max(0.0, d.y() - 0.5);
+  const double brow =
+      6.0 * std::exp(-((d.z() - 0.25) * (d.z() - 0.25)) / 0.004) * std::max(0.0, d.y() - 0.5);
   return p + d * (nose + brow);
 }
 

@@ -23,9 +23,9 @@ struct FaceScan {
 
 struct FaceFitReport {
   SimilarityFit fit;
-  double faceRmsMm = 0;        // the scan's vertices to the fitted surface, RMS over those within 5 mm
-  double faceCoverage = 0;     // fraction of the scan's vertices within 5 mm of the fit
-  core::Se3 head_T_scan;       // S_head from the scan's frame (nasion origin, RAS from landmarks)
+  double faceRmsMm = 0;     // the scan's vertices to the fitted surface, RMS over those within 5 mm
+  double faceCoverage = 0;  // fraction of the scan's vertices within 5 mm of the fit
+  core::Se3 head_T_scan;    // S_head from the scan's frame (nasion origin, RAS from landmarks)
 };
 
 struct FaceFitResult {

@@ -15,9 +15,9 @@ namespace nasion::enroll {
 
 struct IcpCriteria {
   int maxIterations = 40;
-  double relativeChange = 1e-7;    // stop when the step is below this (rad, and mm / 100 mm)
-  double maxDistanceMm = 8.0;      // correspondences further than this are outliers at start
-  double finalDistanceMm = 3.0;    // ... shrinking to this over the iterations (trimmed ICP)
+  double relativeChange = 1e-7;  // stop when the step is below this (rad, and mm / 100 mm)
+  double maxDistanceMm = 8.0;    // correspondences further than this are outliers at start
+  double finalDistanceMm = 3.0;  // ... shrinking to this over the iterations (trimmed ICP)
 };
 
 enum class IcpStatus { Converged, MaxIterations, TooFewPoints };
@@ -36,13 +36,14 @@ IcpResult icpPointToPlane(std::span<const core::Vec3> source, const Surface& tar
                           const core::Se3& start, const IcpCriteria& criteria = {});
 
 // Least-squares rigid fit dst ~ T src of corresponding points (Kabsch); needs 3 or more points.
-core::Expected<core::Se3> fitRigid(std::span<const core::Vec3> src, std::span<const core::Vec3> dst);
+core::Expected<core::Se3> fitRigid(std::span<const core::Vec3> src,
+                                   std::span<const core::Vec3> dst);
 
 struct HeadRegistration {
-  core::Se3 head_T_model;           // maps the model's points into the head's frame
-  double landmarkRmsMm = 0;         // the point fit's RMS (nasion, lpa, rpa, 68 landmarks)
-  core::Se3 head_T_model_landmarks; // the point fit alone
-  IcpResult icp;                    // the surface refinement
+  core::Se3 head_T_model;            // maps the model's points into the head's frame
+  double landmarkRmsMm = 0;          // the point fit's RMS (nasion, lpa, rpa, 68 landmarks)
+  core::Se3 head_T_model_landmarks;  // the point fit alone
+  IcpResult icp;                     // the surface refinement
 };
 
 // `model` registered to `head` (whose surface is `headSurface`). Fails when a model lacks nasion,

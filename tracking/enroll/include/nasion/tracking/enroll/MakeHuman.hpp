@@ -39,16 +39,16 @@ struct LinearHead {
   int find(const std::string& name) const;
 };
 
-// Reads DIR/head.obj, DIR/joints.txt and DIR/targets/<area>/*.target (MakeHuman's formats, decimetres, y up,
-// z forward, x to the model's left) into S_head's axes and millimetres. Errors name the file and
-// line.
+// Reads DIR/head.obj, DIR/joints.txt and DIR/targets/<area>/*.target (MakeHuman's formats,
+// decimetres, y up, z forward, x to the model's left) into S_head's axes and millimetres. Errors
+// name the file and line.
 core::Expected<LinearHead> loadMakeHuman(const std::string& dir);
 
 struct SimilarityFit {
   double scale = 1.0;
-  core::Se3 data_T_model;            // rotation and translation; the model is scaled first
-  std::vector<double> weights;       // one per target
-  double rmsMm = 0;                  // point-to-plane RMS of the inliers at the end
+  core::Se3 data_T_model;       // rotation and translation; the model is scaled first
+  std::vector<double> weights;  // one per target
+  double rmsMm = 0;             // point-to-plane RMS of the inliers at the end
   double inlierFraction = 0;
   int iterations = 0;
 };
@@ -57,7 +57,7 @@ struct FitOptions {
   int iterations = 30;
   double startScale = 1.0;
   double maxDistanceMm = 10.0, finalDistanceMm = 4.0;  // correspondence gate, shrinking
-  double priorWeight = 50.0;  // lambda of lambda * |w|^2 against the mm^2 of the residuals
+  double priorWeight = 50.0;       // lambda of lambda * |w|^2 against the mm^2 of the residuals
   std::vector<int> activeTargets;  // the targets that are fitted (empty: all); others stay 0
 };
 

@@ -26,11 +26,11 @@ struct Percentiles {
 };
 
 struct TargetReport {
-  Percentiles all;                 // every (frame, target) pair
+  Percentiles all;                     // every (frame, target) pair
   std::vector<Percentiles> perTarget;  // in the order of the targets given
   std::vector<std::string> names;
-  std::size_t frames = 0;          // valid estimate frames with a truth sample
-  std::size_t framesOver5Mm = 0;   // valid frames where some target is off by more than 5 mm
+  std::size_t frames = 0;         // valid estimate frames with a truth sample
+  std::size_t framesOver5Mm = 0;  // valid frames where some target is off by more than 5 mm
 };
 
 // Valid estimate frames are matched to valid truth samples within toleranceUs (interpolated as
