@@ -68,6 +68,7 @@ struct BenchArgs {
   double durationS = 24;
   bool reuse = false, discard = false;
   std::vector<std::string> phms;
+  double priorWeight = 50.0;
 };
 
 void iterationsOption(CLI::App& b, BenchArgs& a, long n) {
@@ -180,8 +181,12 @@ Run addBench(CLI::App& cmd) {
             ->type_name("TRUE.phm...");
         b.add_option("--out-dir", a.dir, "write each enrolled PHM here")->type_name("DIR");
         a.dir.clear();
+        b.add_option("--prior-weight", a.priorWeight,
+                     "the weights' prior (lambda of lambda |w|^2 against mm^2 of residual)")
+            ->type_name("L")
+            ->check(positive());
       },
-      [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir); });
+      [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir, a.priorWeight); });
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
   return [runs] {

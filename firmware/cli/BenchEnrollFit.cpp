@@ -39,7 +39,8 @@ enroll::FaceScan faceOf(const phm::HeadModel& truth) {
 
 }  // namespace
 
-int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir) {
+int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir,
+                   double priorWeight) {
   auto prior = enroll::loadMakeHuman(std::string(NASION_SOURCE_DIR) + "/assets/makehuman-head");
   if (!prior.ok()) {
     std::fprintf(stderr, "nasion bench enroll-fit: %s\n", prior.error().message.c_str());
@@ -54,7 +55,9 @@ int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outD
       return 1;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    auto fitted = enroll::fitHeadToFace(*prior, faceOf(*truth), truth->subjectId);
+    enroll::FitOptions fo;
+    fo.priorWeight = priorWeight;
+    auto fitted = enroll::fitHeadToFace(*prior, faceOf(*truth), truth->subjectId, fo);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!fitted.ok()) {

@@ -26,7 +26,8 @@ int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
                   bool discardRecordings = false);
 int benchPipeline(double durationS, const std::string& dir);
-int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir);
+int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir,
+                   double priorWeight);
 int benchSpeed(double durationS, const std::string& dir);
 
 // The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated

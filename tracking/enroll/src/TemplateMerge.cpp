@@ -9,7 +9,9 @@ namespace {
 
 // 21 bits per axis, offset so that +-1 km of cells of a millimetre fit.
 std::uint64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z) noexcept {
-  const auto q = [](std::int64_t v) { return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1FFFFFu; };
+  const auto q = [](std::int64_t v) {
+    return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1FFFFFu;
+  };
   return q(x) | (q(y) << 21) | (q(z) << 42);
 }
 

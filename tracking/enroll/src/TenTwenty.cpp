@@ -81,11 +81,17 @@ core::Expected<std::vector<phm::NamedPoint>> placeTenTwenty(const Surface& s, co
       return core::makeError("10-20: the coronal arc (lpa to rpa) could not be traced");
   }
   {
-    const Vec3 e1 = (mid[0] - c).normalized();
-    const Vec3 e2 = orthogonalTo(cor[0] - c, e1);
-    if (!arcPoints(s, c, e1, e2, 2 * std::numbers::pi,
+    // The circumference passes through Fpz, T7, Oz and T8: its plane is parallel to T7-T8 and
+    // Fpz-Oz through the mean of the four, and its rays start from c moved into that plane.
+    const Vec3 normal = (cor[4] - cor[0]).cross(mid[0] - mid[4]).normalized();
+    const Vec3 at = 0.25 * (mid[0] + mid[4] + cor[0] + cor[4]);
+    const Vec3 cc = c - normal * normal.dot(c - at);
+    const Vec3 e1 = (mid[0] - cc).normalized();
+    const Vec3 e2 = orthogonalTo(cor[0] - cc, e1);
+    if (!arcPoints(s, cc, e1, e2, 2 * std::numbers::pi,
                    {0.05, 0.15, 0.35, 0.45, 0.55, 0.65, 0.85, 0.95}, circ))
-      return core::makeError("10-20: the circumference (through Fpz and T7) could not be traced");
+      return core::makeError(
+          "10-20: the circumference (through Fpz, T7, Oz, T8) could not be traced");
   }
   std::vector<phm::NamedPoint> points = {
       {"Fpz", mid[0]}, {"Fz", mid[1]},  {"Cz", mid[2]},  {"Pz", mid[3]},  {"Oz", mid[4]},

@@ -49,8 +49,9 @@ TEST(MakeHuman, LoadsTheHeadInSHeadAxes) {
 TEST(MakeHuman, BadTargetLineIsNamed) {
   const std::string dir = std::string(::testing::TempDir()) + "/mh-bad";
   std::filesystem::create_directories(dir + "/targets/nose");
-  std::filesystem::copy_file(kDir + "/head.obj", dir + "/head.obj",
-                             std::filesystem::copy_options::overwrite_existing);
+  for (const char* f : {"/head.obj", "/joints.txt"})
+    std::filesystem::copy_file(kDir + f, dir + f,
+                               std::filesystem::copy_options::overwrite_existing);
   std::ofstream(dir + "/targets/nose/x.target") << "# c\n1 0 0 0\n99999999 0.1 0 0\n";
   auto h = loadMakeHuman(dir);
   ASSERT_FALSE(h.ok());

@@ -42,15 +42,17 @@ TEST(TenTwenty, SphereMatchesAnalyticPositions) {
   const std::pair<const char*, double> cor[] = {{"T7", 0.1}, {"C3", 0.3}, {"C4", 0.7}, {"T8", 0.9}};
   for (const auto& [name, fr] : cor)
     want[name] = onSphere({-std::cos(fr * pi), 0, std::sin(fr * pi)});
-  // Circumference: the great circle through Fpz and T7, from Fpz towards T7.
-  const core::Vec3 e1 = (want["Fpz"] - kC).normalized();
-  const core::Vec3 t7 = (want["T7"] - kC).normalized();
-  const core::Vec3 e2 = (t7 - e1 * e1.dot(t7)).normalized();
+  // Circumference: the circle through Fpz, T7, Oz, T8, at 18 deg (10 % of 180) above the
+  // equator; equal arcs are equal azimuths, from the front (+y) towards the left (-x).
+  const double el = 0.1 * pi;
   const std::pair<const char*, double> circ[] = {{"Fp1", 0.05}, {"F7", 0.15}, {"P7", 0.35},
                                                  {"O1", 0.45},  {"O2", 0.55}, {"P8", 0.65},
                                                  {"F8", 0.85},  {"Fp2", 0.95}};
-  for (const auto& [name, fr] : circ)
-    want[name] = onSphere(std::cos(2 * pi * fr) * e1 + std::sin(2 * pi * fr) * e2);
+  for (const auto& [name, fr] : circ) {
+    const double az = 2 * pi * fr;
+    want[name] =
+        onSphere({-std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el)});
+  }
   const auto dirOf = [&](const char* n) { return (want[n] - kC).normalized(); };
   want["F3"] = onSphere(dirOf("Fz") + dirOf("F7") + dirOf("Fp1") + dirOf("C3"));
   want["F4"] = onSphere(dirOf("Fz") + dirOf("F8") + dirOf("Fp2") + dirOf("C4"));

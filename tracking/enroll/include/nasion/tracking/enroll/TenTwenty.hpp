@@ -7,8 +7,9 @@
 // the preauricular points moved into the midsagittal plane through the nasion) trace
 //   - the midline, nasion to inion over the vertex: Fpz, Fz, Cz, Pz, Oz at 10, 30, 50, 70, 90 %;
 //   - the coronal arc, lpa to rpa through Cz: T7, C3, C4, T8 at 10, 30, 70, 90 % (50 % is Cz);
-//   - the circumference through Fpz and T7 (a full turn, from Fpz towards T7): Fp1, F7, P7, O1,
-//     O2, P8, F8, Fp2 at 5, 15, 35, 45, 55, 65, 85, 95 %;
+//   - the circumference through Fpz, T7, Oz and T8 (its plane parallel to T7-T8 and Fpz-Oz through
+//     their mean; a full turn from Fpz towards T7, rays from c moved into that plane): Fp1, F7,
+//     P7, O1, O2, P8, F8, Fp2 at 5, 15, 35, 45, 55, 65, 85, 95 %;
 //   - F3, F4, P3, P4 where the ray along the mean direction (from c) of their four neighbours
 //     (F3: Fz, F7, Fp1, C3) meets the surface.
 // The frame is the surface's: "up" is (rpa - lpa) x (nasion - c), so a model in its own RAS frame
