@@ -31,6 +31,13 @@ core::Vec3 closestOnTriangle(const core::Vec3& p, const core::Vec3& a, const cor
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
+std::size_t cellIndex(const std::array<int, 3>& dims, int x, int y, int z) noexcept {
+  return (static_cast<std::size_t>(z) * static_cast<std::size_t>(dims[1]) +
+          static_cast<std::size_t>(y)) *
+             static_cast<std::size_t>(dims[0]) +
+         static_cast<std::size_t>(x);
+}
+
 }  // namespace
 
 Surface::Surface(std::span<const Eigen::Vector3f> vertices, std::span<const Triangle> triangles,
@@ -67,8 +74,7 @@ Surface::Surface(std::span<const Eigen::Vector3f> vertices, std::span<const Tria
     }
     for (int z = i0[2]; z <= i1[2]; ++z)
       for (int y = i0[1]; y <= i1[1]; ++y)
-        for (int x = i0[0]; x <= i1[0]; ++x)
-          fn(static_cast<std::size_t>((z * m_dims[1] + y) * m_dims[0] + x));
+        for (int x = i0[0]; x <= i1[0]; ++x) fn(cellIndex(m_dims, x, y, z));
   };
   for (const Triangle& t : m_tris) forCells(t, [&](std::size_t c) { ++count[c + 1]; });
   for (std::size_t c = 0; c < cells; ++c) count[c + 1] += count[c];
@@ -119,7 +125,7 @@ bool Surface::closest(const core::Vec3& p, double maxDistanceMm, core::Vec3& q,
   for (int z = i0[2]; z <= i1[2]; ++z)
     for (int y = i0[1]; y <= i1[1]; ++y)
       for (int x = i0[0]; x <= i1[0]; ++x) {
-        const auto c = static_cast<std::size_t>((z * m_dims[1] + y) * m_dims[0] + x);
+        const std::size_t c = cellIndex(m_dims, x, y, z);
         for (std::uint32_t k = m_cellStart[c]; k < m_cellStart[c + 1]; ++k) {
           const Triangle& t = m_tris[m_cellTris[k]];
           const core::Vec3 cq = closestOnTriangle(p, m_v[t[0]], m_v[t[1]], m_v[t[2]]);
