@@ -43,6 +43,16 @@ if(NOT NASION_FUZZ)
                    $<TARGET_FILE:minimal_subscriber> $<TARGET_FILE:test_publisher>
                    ${PROJECT_SOURCE_DIR}/board/loopback/cyclonedds.xml)
   set_tests_properties(integration.minimal_subscriber PROPERTIES LABELS integration TIMEOUT 60)
+  # And the ROS 2 consumer of the standard mirror, from the ROS 2 IDL alone (ROS is not installed).
+  idlc_generate(TARGET nasion_ros2_idl_c FILES ${PROJECT_SOURCE_DIR}/comms/idl/Ros2.idl
+                DEFAULT_EXTENSIBILITY final)
+  add_executable(minimal_ros_subscriber integration/MinimalRosSubscriber.c)
+  target_link_libraries(minimal_ros_subscriber PRIVATE nasion_ros2_idl_c CycloneDDS::ddsc)
+  add_test(NAME integration.minimal_ros_subscriber
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/minimal-ros-subscriber.sh
+                   $<TARGET_FILE:minimal_ros_subscriber> $<TARGET_FILE:test_publisher>
+                   ${PROJECT_SOURCE_DIR}/board/loopback/cyclonedds.xml)
+  set_tests_properties(integration.minimal_ros_subscriber PROPERTIES LABELS integration TIMEOUT 60)
 endif()
 
 # hil: recorded (synthetic) sessions through the real pipeline.
