@@ -1,10 +1,11 @@
 # One command-line parser for every subcommand: CLI11 (Debian libcli11-dev, header-only).
 find_package(CLI11 2.1 CONFIG REQUIRED)
-add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp BenchAccuracy.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp)
+nasion_find_opencv(core imgcodecs)  # calibrate: the image pairs
+add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp BenchAccuracy.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp Calibrate.cpp)
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded nasion::hal_camera_jpeg nasion::comms_dds
-  nasion::tracking_landmarks nasion::sim_session nasion::firmware_session nasion::firmware_pipeline nasion::tracking_eval
+  nasion::tracking_landmarks nasion::sim_session nasion::firmware_session nasion::firmware_pipeline nasion::tracking_eval nasion::tracking_calib OpenCV::imgcodecs
   nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 

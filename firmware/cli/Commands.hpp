@@ -14,5 +14,6 @@ Run addTrack(CLI::App& cmd);
 Run addEval(CLI::App& cmd);
 Run addEcho(CLI::App& cmd);
 Run addBench(CLI::App& cmd);
+Run addCalibrate(CLI::App& cmd);
 
 }  // namespace nasion::cli

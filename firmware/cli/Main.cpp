@@ -31,6 +31,10 @@ constexpr Command kCommands[] = {
      nasion::cli::addLandmarks},
     {"synth", "render a synthetic session (two Kinects, a moving head) with ground truth",
      nasion::cli::addSynth},
+    {"calibrate",
+     "the rig's ref_T_sub from a session of a calibration board (rig.json), or a stereo pair "
+     "from image pairs",
+     nasion::cli::addCalibrate},
     {"track", "track a recorded session offline (any of the study's methods) into a Pose CSV",
      nasion::cli::addTrack},
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "Commands.hpp"
+#include "nasion/sim/session/CalibrationSession.hpp"
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/phm/Phm.hpp"
@@ -106,12 +107,45 @@ struct SynthArgs {
   std::string annotationOut;
   bool quiet = false;
   CLI::Option* triggersOption = nullptr;
+  std::string board = calib::kDefaultBoard;  // --preset calibration
+  std::string subordinatePose;
 };
+
+// TX,TY,TZ,RX,RY,RZ: mm, and a rotation vector in degrees.
+bool parsePose(const std::string& v, core::Se3& pose) {
+  const auto parts = split(v, ',');
+  double x[6];
+  if (parts.size() != 6) return false;
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (!parseNumber(parts[i], x[i])) return false;
+  }
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  pose = core::Se3(core::expSo3(core::Vec3(x[3], x[4], x[5]) * kDeg), core::Vec3(x[0], x[1], x[2]));
+  return true;
+}
+
+bool parseBoard(const std::string& v, calib::BoardSpec& b) {
+  auto r = calib::parseBoardSpec(v);
+  if (r.ok()) b = r.value();
+  return r.ok();
+}
 
 void addSessionOptions(CLI::App& cmd, SynthArgs& a) {
   SessionOptions& o = a.o;
   cmd.add_option("--out", o.outDir, "output session directory")->required()->type_name("DIR");
-  cmd.add_option("--preset", a.preset, "facescan | protocol | random | still")->type_name("NAME");
+  cmd.add_option("--preset", a.preset,
+                 "facescan | protocol | random | still | calibration (a board, no subject)")
+      ->type_name("NAME");
+  cmd.add_option("--board", a.board,
+                 "the calibration preset's board: chessboard:COLSxROWS:SQUARE_MM or "
+                 "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT]")
+      ->type_name("SPEC")
+      ->check(parsedBy(parseBoard, "a board SPEC"));
+  cmd.add_option("--subordinate-pose", a.subordinatePose,
+                 "ref_T_sub of the rig: mm, and a rotation vector in degrees (default: the "
+                 "study's rig, 355 mm baseline)")
+      ->type_name("TX,TY,TZ,RX,RY,RZ")
+      ->check(parsedBy(parsePose, "TX,TY,TZ,RX,RY,RZ (mm, deg)"));
   cmd.add_option("--subject", o.subject, "synthetic subject id (0: the scan's own proportions)")
       ->type_name("N");
   cmd.add_option("--seed", o.seed, "random seed of noise, drops and the random preset")
@@ -200,6 +234,14 @@ void addReferenceOptions(CLI::App& cmd, SynthArgs& a) {
 // the preset's names are the synthetic world's).
 core::Status resolve(SynthArgs& a) {
   SessionOptions& o = a.o;
+  if (!a.subordinatePose.empty()) parsePose(a.subordinatePose, o.ref_T_sub.emplace());
+  if (a.preset == "calibration") {
+    for (const auto& [name, res] : kColors) {
+      if (a.color == name) o.color = res;
+    }
+    for (const std::string& v : a.drops) parseDrop(v, o.drops.emplace_back());
+    return core::Ok{};
+  }
   auto preset = sim::parsePreset(a.preset);
   if (!preset.ok()) return preset.error();
   o.preset = preset.value();
@@ -223,10 +265,42 @@ int fail(const core::Error& e) {
   return 1;
 }
 
+// A progress line on stderr, once per percent.
+std::function<void(const sim::Progress&)> progressLine(bool quiet) {
+  auto lastShown = std::make_shared<std::int64_t>(-1);
+  return [quiet, lastShown](const sim::Progress& p) {
+    if (quiet) return;
+    const std::int64_t pct = p.frames ? p.frame * 100 / p.frames : 100;
+    if (pct == *lastShown && p.frame != p.frames) return;
+    *lastShown = pct;
+    std::fprintf(stderr, "\rnasion synth: frame %lld/%lld (%lld%%)",
+                 static_cast<long long>(p.frame), static_cast<long long>(p.frames),
+                 static_cast<long long>(pct));
+    if (p.frame == p.frames) std::fprintf(stderr, "\n");
+  };
+}
+
+int runCalibrationSynth(SynthArgs& a) {
+  sim::CalibrationSessionOptions co;
+  co.session = a.o;
+  parseBoard(a.board, co.board);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto s = sim::writeCalibrationSession(co, progressLine(a.quiet)); !s.ok())
+    return fail(s.error());
+  if (!a.quiet) {
+    std::printf("nasion synth: %s: calibration, board %s, %s; rendered in %.2f s\n",
+                co.session.outDir.c_str(), calib::toString(co.board).c_str(),
+                core::toString(co.session.color),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return 0;
+}
+
 int runSynth(SynthArgs& a) {
   if (auto r = resolve(a); !r.ok()) return usageError("synth", r.error().message);
   const SessionOptions& o = a.o;
   if (auto v = sim::validate(o); !v.ok()) return usageError("synth", v.error().message);
+  if (a.preset == "calibration") return runCalibrationSynth(a);
 
   const auto t0 = std::chrono::steady_clock::now();
   auto det = landmarks::Detector::create(a.assets.landmarkModel);
@@ -241,17 +315,7 @@ int runSynth(SynthArgs& a) {
     }
   }
   const auto t1 = std::chrono::steady_clock::now();
-  std::int64_t lastShown = -1;
-  const auto progress = [&](const sim::Progress& p) {
-    if (a.quiet) return;
-    const std::int64_t pct = p.frames ? p.frame * 100 / p.frames : 100;
-    if (pct == lastShown && p.frame != p.frames) return;
-    lastShown = pct;
-    std::fprintf(stderr, "\rnasion synth: frame %lld/%lld (%lld%%)",
-                 static_cast<long long>(p.frame), static_cast<long long>(p.frames),
-                 static_cast<long long>(pct));
-    if (p.frame == p.frames) std::fprintf(stderr, "\n");
-  };
+  const auto progress = progressLine(a.quiet);
   if (auto s = sim::writeSession(o, *bundle, progress); !s.ok()) return fail(s.error());
   if (auto s = phm::savePhm(bundle->model, o.outDir + "/subject.phm"); !s.ok())
     return fail(s.error());

@@ -60,6 +60,13 @@ core::Status validate(const SessionOptions& o) {
     return bad("--reference-noise", "expected >= 0");
   if (!(o.referenceDropProbability >= 0 && o.referenceDropProbability < 1))
     return bad("--reference-drops", "expected 0..1");
+  if (o.ref_T_sub) {
+    const double baseline = o.ref_T_sub->translation().norm();
+    const double angleDeg = core::logSo3(o.ref_T_sub->rotation()).norm() * 180.0 / 3.14159265358979;
+    if (!(baseline >= 50 && baseline <= 2000) || !(angleDeg <= 60))
+      return bad("--subordinate-pose",
+                 "expected a baseline of 50..2000 mm and a rotation of at most 60 deg");
+  }
   return core::Ok{};
 }
 

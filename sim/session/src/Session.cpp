@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "Recordings.hpp"
 #include "Reference.hpp"
 #include "nasion/hal/camera/TriggerTrack.hpp"
 #include "nasion/hal/camera/jpeg/Jpeg.hpp"
@@ -24,7 +25,6 @@ namespace {
 
 using core::makeError;
 using core::Se3;
-using Recordings = std::array<std::unique_ptr<hal::mkv::MkvWriter>, 2>;
 
 // session.json: every option the session was made with.
 std::string sessionJson(const SessionOptions& o, const Rig& rig, std::int64_t frames) {
@@ -83,28 +83,6 @@ core::Status checkSubject(const Subject& s) {
   return core::Ok{};
 }
 
-// Both devices' recordings, as k4arecorder writes them in wired-sync mode; the master carries the
-// trigger track.
-core::Status openRecordings(const SessionOptions& o, const Rig& rig, Recordings& writer) {
-  for (int d = 0; d < 2; ++d) {
-    hal::mkv::RecordingSpec spec;
-    spec.config.colorResolution = o.color;
-    spec.config.syncMode = d == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
-    spec.config.subordinateDelayOffMasterUs = d == 0 ? 0 : kSubordinateDelayUs;
-    spec.device = {rig.serial[d], "1.6.110", "1.6.79"};
-    spec.calibrationJson = rig.calibrationJson[d];
-    if (d == 0) spec.customTracks.push_back({hal::kTriggerTrackName, hal::kTriggerCodecId, {}});
-    spec.dateUtc = 1767225600;  // 2026-01-01T00:00:00Z: a fixed date keeps the files reproducible
-    spec.uidSeed = core::splitMix64(o.seed * 31 + static_cast<std::uint64_t>(o.subject) * 7 +
-                                    static_cast<std::uint64_t>(d) + 1);
-    auto w =
-        hal::mkv::MkvWriter::create(o.outDir + (d == 0 ? "/master.mkv" : "/subordinate.mkv"), spec);
-    if (!w.ok()) return w.error();
-    writer[static_cast<std::size_t>(d)] = std::move(w.value());
-  }
-  return core::Ok{};
-}
-
 // The simulated TMS pulses: one rising-edge block each on the master's trigger track, written as
 // the master's clock passes them.
 class TriggerWriter {
@@ -129,33 +107,6 @@ class TriggerWriter {
   std::size_t m_next = 0;
 };
 
-// The device's last render as one capture at device time tUs: MJPEG color, depth and IR.
-core::Status writeCapture(const DeviceRenderer& r, int jpegQuality, std::int64_t tUs,
-                          std::int64_t frame, hal::mkv::MkvWriter& writer) {
-  const core::Intrinsics& Kc = r.colorIntrinsics();
-  const core::Intrinsics& Kd = r.depthIntrinsics();
-  const auto jpeg = hal::jpeg::encode(r.colorRgb(), Kc.width, Kc.height, Kc.width * 3,
-                                      hal::jpeg::PixelFormat::Rgb24, jpegQuality, 1);
-  hal::Capture c;
-  c.color = {jpeg.data(), jpeg.size(), Kc.width, Kc.height, 0, tUs};
-  const std::size_t dn = static_cast<std::size_t>(Kd.width) * Kd.height;
-  c.depth = {reinterpret_cast<const std::uint8_t*>(r.depthMm()),
-             dn * 2,
-             Kd.width,
-             Kd.height,
-             Kd.width * 2,
-             tUs};
-  c.ir = {reinterpret_cast<const std::uint8_t*>(r.ir()),
-          dn * 2,
-          Kd.width,
-          Kd.height,
-          Kd.width * 2,
-          tUs};
-  c.deviceTimestampUs = tUs;
-  c.sequence = static_cast<std::uint64_t>(frame);
-  return writer.writeCapture(c);
-}
-
 // One truth.csv row: ref_T_head at the master's device time, and the preset's segment.
 void appendTruth(std::string& truth, std::int64_t tUs, std::int64_t frame, const Se3& ref_T_head,
                  const char* segment) {
@@ -175,11 +126,55 @@ void appendTruth(std::string& truth, std::int64_t tUs, std::int64_t frame, const
 
 }  // namespace
 
+// Both devices' recordings, as k4arecorder writes them in wired-sync mode; the master carries the
+// trigger track.
+core::Status openRecordings(const SessionOptions& o, const Rig& rig, Recordings& writer) {
+  for (int d = 0; d < 2; ++d) {
+    hal::mkv::RecordingSpec spec;
+    spec.config.colorResolution = o.color;
+    spec.config.syncMode = d == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
+    spec.config.subordinateDelayOffMasterUs = d == 0 ? 0 : kSubordinateDelayUs;
+    spec.device = {rig.serial[d], "1.6.110", "1.6.79"};
+    spec.calibrationJson = rig.calibrationJson[d];
+    if (d == 0) spec.customTracks.push_back({hal::kTriggerTrackName, hal::kTriggerCodecId, {}});
+    spec.dateUtc = 1767225600;  // 2026-01-01T00:00:00Z: a fixed date keeps the files reproducible
+    spec.uidSeed = core::splitMix64(o.seed * 31 + static_cast<std::uint64_t>(o.subject) * 7 +
+                                    static_cast<std::uint64_t>(d) + 1);
+    auto w =
+        hal::mkv::MkvWriter::create(o.outDir + (d == 0 ? "/master.mkv" : "/subordinate.mkv"), spec);
+    if (!w.ok()) return w.error();
+    writer[static_cast<std::size_t>(d)] = std::move(w.value());
+  }
+  return core::Ok{};
+}
+
+core::Status writeCapture(const std::uint8_t* rgb, const core::Intrinsics& Kc,
+                          const std::uint16_t* depthMm, const std::uint16_t* ir,
+                          const core::Intrinsics& Kd, int jpegQuality, std::int64_t tUs,
+                          std::int64_t frame, hal::mkv::MkvWriter& writer) {
+  const auto jpeg = hal::jpeg::encode(rgb, Kc.width, Kc.height, Kc.width * 3,
+                                      hal::jpeg::PixelFormat::Rgb24, jpegQuality, 1);
+  hal::Capture c;
+  c.color = {jpeg.data(), jpeg.size(), Kc.width, Kc.height, 0, tUs};
+  const std::size_t dn = static_cast<std::size_t>(Kd.width) * Kd.height;
+  c.depth = {reinterpret_cast<const std::uint8_t*>(depthMm),
+             dn * 2,
+             Kd.width,
+             Kd.height,
+             Kd.width * 2,
+             tUs};
+  c.ir = {
+      reinterpret_cast<const std::uint8_t*>(ir), dn * 2, Kd.width, Kd.height, Kd.width * 2, tUs};
+  c.deviceTimestampUs = tUs;
+  c.sequence = static_cast<std::uint64_t>(frame);
+  return writer.writeCapture(c);
+}
+
 core::Status writeSession(const SessionOptions& o, const Subject& subject,
                           const std::function<void(const Progress&)>& progress) {
   if (auto v = validate(o); !v.ok()) return v;
   if (auto v = checkSubject(subject); !v.ok()) return v;
-  auto rigE = makeRig();
+  auto rigE = makeRig(o.ref_T_sub);
   if (!rigE.ok()) return rigE.error();
   const Rig& rig = rigE.value();
   std::error_code ec;
@@ -211,7 +206,10 @@ core::Status writeSession(const SessionOptions& o, const Subject& subject,
       const double t = static_cast<double>(td - kFirstTimestampUs) * 1e-6;
       if (dropped(o.drops, o.randomDropProbability, o.seed, static_cast<int>(d), t, k)) continue;
       dev[d]->render(t, k, poseAt);
-      if (auto s = writeCapture(*dev[d], o.sensor.jpegQuality, td, k, *writer[d]); !s.ok())
+      if (auto s = writeCapture(dev[d]->colorRgb(), dev[d]->colorIntrinsics(), dev[d]->depthMm(),
+                                dev[d]->ir(), dev[d]->depthIntrinsics(), o.sensor.jpegQuality, td,
+                                k, *writer[d]);
+          !s.ok())
         return s;
     }
     Se3 h, torso;

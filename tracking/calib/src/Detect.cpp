@@ -40,10 +40,11 @@ DetectResult detectChessboard(const BoardSpec& b, const cv::Mat& img) {
   DetectResult r;
   std::vector<cv::Point2f> pts;
   const cv::Size pattern(b.cols, b.rows);
-  if (!cv::findChessboardCorners(img, pattern, pts,
-                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-    r.detail = "no " + std::to_string(b.cols) + "x" + std::to_string(b.rows) +
-               " inner-corner chessboard";
+  if (!cv::findChessboardCorners(
+          img, pattern, pts,
+          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
+    r.detail =
+        "no " + std::to_string(b.cols) + "x" + std::to_string(b.rows) + " inner-corner chessboard";
     return r;
   }
   cv::cornerSubPix(img, pts, cv::Size(5, 5), cv::Size(-1, -1),

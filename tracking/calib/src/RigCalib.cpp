@@ -311,8 +311,8 @@ Initial initialPoses(const BoardSpec& board, const std::vector<RigView>& views,
 
 // The per-view candidate ref_T_sub that explains the subordinate's corners of every view best
 // (robust to a few bad views).
-Se3 initialExtrinsic(const BoardSpec& board, const std::vector<RigView>& views,
-                     const Initial& in, const Intrinsics& Ksub, double huber) {
+Se3 initialExtrinsic(const BoardSpec& board, const std::vector<RigView>& views, const Initial& in,
+                     const Intrinsics& Ksub, double huber) {
   Se3 best;
   double bestCost = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < in.index.size(); ++k) {
@@ -337,8 +337,8 @@ Se3 initialExtrinsic(const BoardSpec& board, const std::vector<RigView>& views,
   return best;
 }
 
-void computeCoverage(const Problem& p, const std::vector<std::size_t>& index,
-                     const Intrinsics K[2], const BoardSpec& board, RigCalibResult& res) {
+void computeCoverage(const Problem& p, const std::vector<std::size_t>& index, const Intrinsics K[2],
+                     const BoardSpec& board, RigCalibResult& res) {
   constexpr int kGx = 16, kGy = 9;
   std::vector<bool> cell[2] = {std::vector<bool>(kGx * kGy), std::vector<bool>(kGx * kGy)};
   for (const Obs& o : p.obs) {
@@ -364,9 +364,9 @@ void computeCoverage(const Problem& p, const std::vector<std::size_t>& index,
   res.tiltSpreadDeg = 0;
   for (std::size_t a = 0; a < normals.size(); ++a)
     for (std::size_t b = a + 1; b < normals.size(); ++b)
-      res.tiltSpreadDeg = std::max(
-          res.tiltSpreadDeg,
-          std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)) * kRadToDeg);
+      res.tiltSpreadDeg =
+          std::max(res.tiltSpreadDeg,
+                   std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)) * kRadToDeg);
 }
 
 // Per-view RMS, view and corner rejection; returns whether anything was newly rejected.
@@ -407,8 +407,7 @@ bool rejectOutliers(Problem& p, const std::vector<std::size_t>& index, const Rig
   std::vector<double> viewRms;
   for (std::size_t v = 0; v < V; ++v) {
     RigViewReport& rep = res.views[index[v]];
-    for (int c = 0; c < 2; ++c)
-      rep.rmsPx[c] = n[c][v] > 0 ? std::sqrt(ss[c][v] / n[c][v]) : 0.0;
+    for (int c = 0; c < 2; ++c) rep.rmsPx[c] = n[c][v] > 0 ? std::sqrt(ss[c][v] / n[c][v]) : 0.0;
     if (p.active[v]) viewRms.push_back(std::max(rep.rmsPx[0], rep.rmsPx[1]));
   }
   const double viewLimit = std::max(o.rejectViewPx, 3.0 * medianOf(viewRms));
@@ -476,7 +475,8 @@ RigCalibResult calibrateRig(const BoardSpec& board, const std::vector<RigView>& 
                   "cameras share, at several distances and tilts, holding it still now and then";
     return res;
   };
-  if (static_cast<int>(in.index.size()) < o.minViews) return tooFew(static_cast<int>(in.index.size()));
+  if (static_cast<int>(in.index.size()) < o.minViews)
+    return tooFew(static_cast<int>(in.index.size()));
 
   Problem p;
   p.K = K;
@@ -511,19 +511,19 @@ RigCalibResult calibrateRig(const BoardSpec& board, const std::vector<RigView>& 
   if (res.viewsUsed < o.minViews) return tooFew(res.viewsUsed);
   if (res.depthMaxMm - res.depthMinMm < o.minDepthSpreadMm) {
     res.status = RigCalibStatus::DegenerateCoverage;
-    res.message = fmt("every view is at about one distance (%.0f..%.0f mm)", res.depthMinMm,
-                      res.depthMaxMm) +
-                  fmt(": move the board nearer and farther (a spread of at least %.0f mm)",
-                      o.minDepthSpreadMm);
+    res.message =
+        fmt("every view is at about one distance (%.0f..%.0f mm)", res.depthMinMm, res.depthMaxMm) +
+        fmt(": move the board nearer and farther (a spread of at least %.0f mm)",
+            o.minDepthSpreadMm);
     return res;
   }
   if (res.tiltSpreadDeg < o.minTiltSpreadDeg) {
     res.status = RigCalibStatus::DegenerateCoverage;
-    res.message = fmt("every view has about one orientation (normals within %.1f deg)",
-                      res.tiltSpreadDeg) +
-                  fmt(": tilt the board left, right, up and down (a spread of at least %.0f "
-                      "deg)",
-                      o.minTiltSpreadDeg);
+    res.message =
+        fmt("every view has about one orientation (normals within %.1f deg)", res.tiltSpreadDeg) +
+        fmt(": tilt the board left, right, up and down (a spread of at least %.0f "
+            "deg)",
+            o.minTiltSpreadDeg);
     return res;
   }
   res.status = RigCalibStatus::Ok;

@@ -43,8 +43,8 @@ StereoPairResult calibrateStereoPair(const BoardSpec& board,
   }
   res.viewsUsed = static_cast<int>(obj.size());
   if (res.viewsUsed < minViews) {
-    res.message = std::to_string(res.viewsUsed) + " image pairs with the board in both images (need " +
-                  std::to_string(minViews) +
+    res.message = std::to_string(res.viewsUsed) +
+                  " image pairs with the board in both images (need " + std::to_string(minViews) +
                   "): take more pairs, with the board at several distances and tilts";
     return res;
   }
@@ -55,10 +55,9 @@ StereoPairResult calibrateStereoPair(const BoardSpec& board,
     cv::calibrateCamera(obj, img[c], size, K[c], D[c], rv, tv);
   }
   cv::Mat R, T, E, F;
-  res.rmsPx = cv::stereoCalibrate(obj, img[0], img[1], K[0], D[0], K[1], D[1], size, R, T, E, F,
-                                  cv::CALIB_USE_INTRINSIC_GUESS,
-                                  cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
-                                                   100, 1e-9));
+  res.rmsPx = cv::stereoCalibrate(
+      obj, img[0], img[1], K[0], D[0], K[1], D[1], size, R, T, E, F, cv::CALIB_USE_INTRINSIC_GUESS,
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
   res.left = toPinhole(K[0], D[0]);
   res.right = toPinhole(K[1], D[1]);
   for (int i = 0; i < 3; ++i) {

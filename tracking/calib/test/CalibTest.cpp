@@ -49,9 +49,9 @@ TEST(Board, ParsesSpecs) {
   EXPECT_EQ(c->cornerCount(), 54);
   EXPECT_NEAR(c->corner(10).x(), 50.0, 1e-12);  // col 1, row 1
   EXPECT_NEAR(c->corner(10).y(), 50.0, 1e-12);
-  for (const char* bad : {"charuco:8x6:40", "charuco:8x6:40:45", "chess:9x6:25", "chessboard:9:25",
-                          "chessboard:9x6:-1", "charuco:8x6:40:30:DICT_9X9_1",
-                          "charuco:20x20:40:30:DICT_4X4_50"}) {
+  for (const char* bad :
+       {"charuco:8x6:40", "charuco:8x6:40:45", "chess:9x6:25", "chessboard:9:25",
+        "chessboard:9x6:-1", "charuco:8x6:40:30:DICT_9X9_1", "charuco:20x20:40:30:DICT_4X4_50"}) {
     auto r = parseBoardSpec(bad);
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_NE(r.error().message.find("expected"), std::string::npos) << r.error().message;

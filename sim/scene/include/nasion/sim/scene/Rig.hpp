@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "nasion/tracking/core/Calibration.hpp"
@@ -20,7 +21,9 @@ struct Rig {
   std::string serial[2];
   core::RigCalibration calibration;
 };
-core::Expected<Rig> makeRig();
+// ref_T_sub: the subordinate's pose instead of the default rig's (`nasion synth
+// --subordinate-pose`).
+core::Expected<Rig> makeRig(const std::optional<core::Se3>& ref_T_sub = std::nullopt);
 
 // Master device timestamp (us) of frame k; the subordinate's is 160 us later (the SDK's
 // recommended subordinate delay: the two depth cameras' laser pulses never overlap).

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,8 @@ struct SessionOptions {
   double referenceNoiseDeg = 0.1;
   double referenceRateHz = 20.0;
   double referenceDropProbability = 0.00672;  // the study's NDI failure rate (0.672 %)
+  // The subordinate's pose (--subordinate-pose); none: the default rig (sim/scene/Rig.hpp).
+  std::optional<core::Se3> ref_T_sub;
 };
 
 // Checks ranges; the error names the option.

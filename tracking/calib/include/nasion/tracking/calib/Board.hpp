@@ -29,7 +29,7 @@ struct BoardSpec {
   BoardKind kind = BoardKind::Charuco;
   int cols = 8, rows = 6;  // charuco: squares; chessboard: inner corners
   double squareMm = 40.0;
-  double markerMm = 30.0;                // charuco only
+  double markerMm = 30.0;                   // charuco only
   std::string dictionary = "DICT_5X5_100";  // charuco only
 
   int innerCols() const noexcept { return kind == BoardKind::Charuco ? cols - 1 : cols; }
@@ -64,14 +64,15 @@ class BoardPattern {
 
  private:
   BoardSpec m_board;
-  int m_cells = 0;                   // marker cells across, border included
+  int m_cells = 0;                    // marker cells across, border included
   std::vector<int> m_markerOfSquare;  // per square (row-major): marker index or -1
   std::vector<std::uint8_t> m_bits;   // per marker: m_cells x m_cells, 1 = black
 };
 
 // The board as printed, 8-bit gray (0 black, 255 white), pxPerMm pixels per mm, covering exactly
 // [0, widthMm) x [0, heightMm) of the board frame: pixel (i, j) is the square
-// [i / pxPerMm, (i + 1) / pxPerMm) x [j / pxPerMm, (j + 1) / pxPerMm). The top-left square is black.
+// [i / pxPerMm, (i + 1) / pxPerMm) x [j / pxPerMm, (j + 1) / pxPerMm). The top-left square is
+// black.
 struct BoardImage {
   int width = 0, height = 0;
   double pxPerMm = 0;

@@ -34,12 +34,12 @@ struct RigView {
 };
 
 struct RigCalibOptions {
-  int minViews = 10;                 // synchronous views used, fewer is a refusal
-  int minCornersPerCamera = 6;       // per view and camera
-  double huberPx = 1.0;              // Huber threshold of the robust cost
-  double rejectViewPx = 1.0;         // a view's RMS above max(this, 3 x median) rejects it
-  double minDepthSpreadMm = 100.0;   // board distances must span at least this
-  double minTiltSpreadDeg = 10.0;    // board normals must span at least this angle
+  int minViews = 10;                // synchronous views used, fewer is a refusal
+  int minCornersPerCamera = 6;      // per view and camera
+  double huberPx = 1.0;             // Huber threshold of the robust cost
+  double rejectViewPx = 1.0;        // a view's RMS above max(this, 3 x median) rejects it
+  double minDepthSpreadMm = 100.0;  // board distances must span at least this
+  double minTiltSpreadDeg = 10.0;   // board normals must span at least this angle
   int maxIterations = 60;
 };
 

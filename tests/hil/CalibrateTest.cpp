@@ -1,0 +1,134 @@
+// hil: a synthetic calibration session (a ChArUco board moved through both Kinects' views, on a
+// rig other than the default) -> `calibrateSession` -> rig.json -> tracking a synthetic subject
+// with that calibrated rig, through the real playback, decode and fused tracker.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "nasion/firmware/TrackStage.hpp"
+#include "nasion/firmware/session/Calibrate.hpp"
+#include "nasion/firmware/session/Session.hpp"
+#include "nasion/sim/session/CalibrationSession.hpp"
+#include "nasion/sim/session/Session.hpp"
+#include "nasion/sim/subject/Subject.hpp"
+
+namespace nasion {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Tracks every pair of a session with the rig at rigPath; RMSD (mm, deg) of the valid poses.
+void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& valid,
+               std::size_t& pairs, double& tMm, double& rDeg) {
+  firmware::SessionOptions so;
+  so.rigPath = rigPath;
+  so.truth = firmware::Load::Required;
+  auto session = firmware::Session::open(dir, so);
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  std::map<std::int64_t, core::Se3> truth;
+  for (const eval::Sample& t : *session->truth) truth[t.tUs] = t.pose;
+  static auto det = landmarks::Detector::create();
+  ASSERT_TRUE(det.ok());
+  firmware::TrackStage stage(track::TrackerConfig{}, firmware::rigViews(*session), *session->phm,
+                             **det);
+  hal::PairingConfig pc;
+  pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;
+  hal::CapturePairer pairer(pc);
+  hal::PooledCapture a, b;
+  hal::CapturePair pair;
+  bool mEnd = false, sEnd = false;
+  double se = 0, sr = 0;
+  valid = pairs = 0;
+  while (!mEnd || !sEnd) {
+    if (!mEnd && !(mEnd = session->recording[0]->next(a) != hal::ReadStatus::Ok))
+      pairer.pushMaster(std::move(a));
+    if (!sEnd && !(sEnd = session->recording[1]->next(b) != hal::ReadStatus::Ok))
+      pairer.pushSubordinate(std::move(b));
+    while (pairer.pop(pair)) {
+      const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
+      ++pairs;
+      if (!r.valid) continue;
+      ++valid;
+      const core::Se3& g = truth.at(pair.master.capture.deviceTimestampUs);
+      se += (r.ref_T_head.translation() - g.translation()).squaredNorm();
+      sr += std::pow(core::logSo3(r.ref_T_head.rotation() * g.rotation().conjugate()).norm(), 2);
+    }
+  }
+  tMm = std::sqrt(se / static_cast<double>(std::max<std::size_t>(valid, 1)));
+  rDeg = std::sqrt(sr / static_cast<double>(std::max<std::size_t>(valid, 1))) / kDeg;
+}
+
+TEST(HilCalibrate, CalibrationSessionToRigJsonToTracking) {
+  // A rig other than the default: 340 mm baseline, turned in by 1.5 deg.
+  const core::Se3 truthRig(core::expSo3(core::Vec3(0.5, -1.5, 0.8) * kDeg),
+                           core::Vec3(340.0, 4.0, -3.0));
+  sim::CalibrationSessionOptions co;
+  co.session.outDir = ::testing::TempDir() + "/nasion-hil-calibration";
+  co.session.color = core::ColorResolution::R720p;
+  co.session.durationS = 8.0;
+  co.session.seed = 5;
+  co.session.ref_T_sub = truthRig;
+  co.board = calib::parseBoardSpec(calib::kDefaultBoard).value();
+  ASSERT_TRUE(sim::writeCalibrationSession(co).ok());
+
+  firmware::CalibrateSessionOptions o;
+  o.every = 4;
+  auto c = firmware::calibrateSession(co.session.outDir, co.board, o);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_TRUE(c->ok()) << c->refusal;
+  const calib::RigCalibResult& r = c->result;
+  const double dt = (r.ref_T_sub.translation() - truthRig.translation()).norm();
+  const double dr =
+      core::logSo3(r.ref_T_sub.rotation() * truthRig.rotation().conjugate()).norm() / kDeg;
+  std::printf(
+      "[ figure ] calibration session (720p, 8 s, every 4th pair): %d of %d views used, RMS %.3f "
+      "px, ref_T_sub error %.3f mm, %.4f deg; sigma %.3f %.3f %.3f mm\n",
+      r.viewsUsed, c->examined, r.rmsPx, dt, dr, r.sigma[0], r.sigma[1], r.sigma[2]);
+  EXPECT_LT(dt, 0.3);
+  EXPECT_LT(dr, 0.03);
+  EXPECT_LE(r.rmsPx, 0.3);
+  EXPECT_GE(r.viewsUsed, 30);
+  const std::string report = firmware::calibrationReport(*c, co.board, co.session.outDir);
+  EXPECT_NE(report.find("\"views_used\""), std::string::npos);
+  // The serials come from the recordings.
+  auto truthJson = core::loadRig(co.session.outDir + "/rig.json");
+  ASSERT_TRUE(truthJson.ok());
+  EXPECT_EQ(c->rig.master.serial, truthJson->master.serial);
+  EXPECT_EQ(c->rig.subordinate.serial, truthJson->subordinate.serial);
+  const std::string calibrated = ::testing::TempDir() + "/nasion-hil-calibrated-rig.json";
+  ASSERT_TRUE(firmware::writeFileAtomically(calibrated, core::serializeRig(c->rig)).ok());
+
+  // Tracking on the same rig, with the calibrated rig.json instead of the true one.
+  auto det = landmarks::Detector::create();
+  ASSERT_TRUE(det.ok());
+  auto subject = sim::makeSubject(sim::defaultAssets(), 2, **det);
+  ASSERT_TRUE(subject.ok());
+  sim::SessionOptions so;
+  so.outDir = ::testing::TempDir() + "/nasion-hil-calibrated-tracking";
+  so.color = core::ColorResolution::R720p;
+  so.preset = sim::Preset::Random;
+  so.durationS = 3.0;
+  so.seed = 11;
+  so.ref_T_sub = truthRig;
+  ASSERT_TRUE(sim::writeSession(so, *subject).ok());
+  ASSERT_TRUE(phm::savePhm(subject->model, so.outDir + "/subject.phm").ok());
+  std::size_t valid = 0, pairs = 0, validTrue = 0, pairsTrue = 0;
+  double tMm = 0, rDeg = 0, tTrue = 0, rTrue = 0;
+  trackWith(so.outDir, calibrated, valid, pairs, tMm, rDeg);
+  trackWith(so.outDir, "", validTrue, pairsTrue, tTrue, rTrue);
+  std::printf(
+      "[ figure ] tracking (720p random, 3 s) with the calibrated rig: %zu/%zu valid, RMSD %.3f "
+      "mm %.3f deg; with the true rig: %zu/%zu valid, %.3f mm %.3f deg\n",
+      valid, pairs, tMm, rDeg, validTrue, pairsTrue, tTrue, rTrue);
+  EXPECT_GE(pairs, 85u);
+  EXPECT_EQ(valid, validTrue);
+  EXPECT_LT(tMm, 1.5);
+  EXPECT_LT(rDeg, 0.6);
+  EXPECT_LT(std::abs(tMm - tTrue), 0.1);
+  EXPECT_LT(std::abs(rDeg - rTrue), 0.05);
+}
+
+}  // namespace
+}  // namespace nasion
