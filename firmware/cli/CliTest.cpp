@@ -221,6 +221,24 @@ TEST(Cli, UsageErrorsExitTwoNamingTheFlag) {
   EXPECT_NE(keys.out.find("| `state.max_coast_s` |"), std::string::npos) << keys.out;
 }
 
+TEST(Cli, CalibrateRefusesBadUsageAndMissingRecordings) {
+  EXPECT_EQ(run("calibrate --help").exitCode, 0);
+  const CmdResult spec = run("calibrate /tmp --board charuco:8x6 --out /tmp/x.json");
+  EXPECT_EQ(spec.exitCode, 2);
+  EXPECT_NE(spec.out.find("charuco:COLSxROWS:SQUARE_MM:MARKER_MM"), std::string::npos) << spec.out;
+  EXPECT_EQ(run("calibrate --left 'a*.png' --board chessboard:9x6:25 --out /tmp/x.json").exitCode,
+            2);
+  const CmdResult missing =
+      run("calibrate /nonexistent-session --board charuco:8x6:40:30 --out /tmp/x.json");
+  EXPECT_EQ(missing.exitCode, 1);
+  EXPECT_NE(missing.out.find("/nonexistent-session/master.mkv"), std::string::npos) << missing.out;
+  const CmdResult noImages =
+      run("calibrate --left '/nonexistent/*.png' --right '/nonexistent/*.png' --board "
+          "chessboard:9x6:25 --out /tmp/x.json");
+  EXPECT_EQ(noImages.exitCode, 1);
+  EXPECT_NE(noImages.out.find("no files match"), std::string::npos) << noImages.out;
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   if (argc < 2) {
@@ -239,6 +257,9 @@ TEST(Cli, SynthRejectsBadOptionsNamingThem) {
   const Case cases[] = {
       {"synth --out /tmp/x --distance-mm 2000", "--distance-mm"},
       {"synth --out /tmp/x --preset dance", "--preset"},
+      {"synth --out /tmp/x --subordinate-pose 1,2,3", "--subordinate-pose"},
+      {"synth --out /tmp/x --subordinate-pose 5,0,0,0,0,0", "--subordinate-pose"},
+      {"synth --out /tmp/x --preset calibration --board chess:9x6", "--board"},
       {"synth --out /tmp/x --color 4k", "--color"},
       {"synth --out /tmp/x --jpeg-quality 101", "--jpeg-quality"},
       {"synth --out /tmp/x --occlusion 1", "--occlusion"},

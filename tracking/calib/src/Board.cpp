@@ -122,7 +122,8 @@ BoardPattern::BoardPattern(const BoardSpec& b) : m_board(b) {
     // The marker's top-left corner lies in its square; which square it is says where it goes.
     const cv::Point3f tl = board->objPoints[m][0];
     const int sx = static_cast<int>(tl.x / b.squareMm), sy = static_cast<int>(tl.y / b.squareMm);
-    m_markerOfSquare[static_cast<std::size_t>(sy * (b.innerCols() + 1) + sx)] = static_cast<int>(m);
+    const int square = sy * (b.innerCols() + 1) + sx;
+    m_markerOfSquare[static_cast<std::size_t>(square)] = static_cast<int>(m);
     cv::Mat bits;
     board->dictionary->drawMarker(board->ids[m], m_cells, bits, 1);
     for (int y = 0; y < m_cells; ++y)
@@ -137,7 +138,8 @@ bool BoardPattern::black(double xMm, double yMm) const noexcept {
   if (!(xMm >= 0 && yMm >= 0 && xMm < b.widthMm() && yMm < b.heightMm())) return false;
   const int sx = static_cast<int>(xMm / b.squareMm), sy = static_cast<int>(yMm / b.squareMm);
   if ((sx + sy) % 2 == 0) return true;
-  const int m = m_markerOfSquare[static_cast<std::size_t>(sy * (b.innerCols() + 1) + sx)];
+  const int square = sy * (b.innerCols() + 1) + sx;
+  const int m = m_markerOfSquare[static_cast<std::size_t>(square)];
   if (m < 0) return false;
   const double inset = (b.squareMm - b.markerMm) / 2;
   const double mx = (xMm - sx * b.squareMm - inset) / b.markerMm;

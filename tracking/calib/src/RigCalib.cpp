@@ -340,16 +340,18 @@ Se3 initialExtrinsic(const BoardSpec& board, const std::vector<RigView>& views, 
 void computeCoverage(const Problem& p, const std::vector<std::size_t>& index, const Intrinsics K[2],
                      const BoardSpec& board, RigCalibResult& res) {
   constexpr int kGx = 16, kGy = 9;
-  std::vector<bool> cell[2] = {std::vector<bool>(kGx * kGy), std::vector<bool>(kGx * kGy)};
+  constexpr std::size_t kCells = static_cast<std::size_t>(kGx) * kGy;
+  std::vector<bool> cell[2] = {std::vector<bool>(kCells), std::vector<bool>(kCells)};
   for (const Obs& o : p.obs) {
     if (!o.inlier || !p.active[static_cast<std::size_t>(o.view)]) continue;
     const int gx = std::clamp(static_cast<int>(o.px.x() / K[o.cam].width * kGx), 0, kGx - 1);
     const int gy = std::clamp(static_cast<int>(o.px.y() / K[o.cam].height * kGy), 0, kGy - 1);
-    cell[o.cam][static_cast<std::size_t>(gy * kGx + gx)] = true;
+    const int at = gy * kGx + gx;
+    cell[o.cam][static_cast<std::size_t>(at)] = true;
   }
   for (int c = 0; c < 2; ++c)
-    res.coverage[c] =
-        static_cast<double>(std::count(cell[c].begin(), cell[c].end(), true)) / (kGx * kGy);
+    res.coverage[c] = static_cast<double>(std::count(cell[c].begin(), cell[c].end(), true)) /
+                      static_cast<double>(kCells);
   const Vec3 centre(board.widthMm() / 2, board.heightMm() / 2, 0);
   std::vector<Vec3> normals;
   res.depthMinMm = std::numeric_limits<double>::infinity();

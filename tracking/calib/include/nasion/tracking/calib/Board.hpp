@@ -40,7 +40,8 @@ struct BoardSpec {
   double heightMm() const noexcept { return (innerRows() + 1) * squareMm; }
   // Corner `id` in the board frame (z = 0), mm.
   core::Vec3 corner(int id) const noexcept {
-    return {(id % innerCols() + 1) * squareMm, (id / innerCols() + 1) * squareMm, 0.0};
+    const int col = id % innerCols(), row = id / innerCols();
+    return {(col + 1) * squareMm, (row + 1) * squareMm, 0.0};
   }
 };
 
