@@ -31,3 +31,9 @@ if(EXISTS ${NASION_IGTL_EXAMPLES}/Receiver/ReceiveClient.cxx AND NOT NASION_FUZZ
 else()
   message(STATUS "openigtlink-examples is not installed: no hil.igtl")
 endif()
+nasion_add_unit_test(calibrate SOURCES CalibrateTest.cpp LABEL hil TIMEOUT 300
+  LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session)
+# Not a test: the calibration's error over rigs and seeds (tests/README.md).
+add_executable(calibration_figures CalibrationFigures.cpp)
+target_link_libraries(calibration_figures PRIVATE nasion::firmware_session nasion::sim_session)
+target_compile_options(calibration_figures PRIVATE ${NASION_WARNINGS})
