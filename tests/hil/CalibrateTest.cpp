@@ -31,8 +31,9 @@ void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& 
   for (const eval::Sample& t : *session->truth) truth[t.tUs] = t.pose;
   static auto det = landmarks::Detector::create();
   ASSERT_TRUE(det.ok());
-  firmware::TrackStage stage(track::TrackerConfig{}, firmware::rigViews(*session), *session->phm,
-                             **det);
+  auto views = firmware::rigViews(*session);
+  ASSERT_TRUE(views.ok()) << views.error().message;
+  firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, **det);
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;
   hal::CapturePairer pairer(pc);
