@@ -125,8 +125,10 @@ int main(int argc, char** argv) {
       (void)p.publish(t);
     }
     std::this_thread::sleep_for(std::chrono::seconds(1));
-  } else if (scenario == "poses") {  // 30 HeadPoses at 30 Hz, for a subscriber of that topic only
-    if (!waitForReaders(p, Topic::HeadPose, 10)) return 3;
+  } else if (scenario == "poses" || scenario == "ros-poses") {
+    // 30 HeadPoses at 30 Hz, for a subscriber of that topic only (or of its ROS 2 mirror).
+    if (!waitForReaders(p, scenario == "poses" ? Topic::HeadPose : Topic::RosHeadPose, 10))
+      return 3;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     for (int k = 0; k < 30; ++k) {
       HeadPoseMsg m = pose(k);

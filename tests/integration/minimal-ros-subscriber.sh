@@ -10,7 +10,7 @@ out=$(mktemp /tmp/nasion-minimal-ros.XXXXXX)
 CYCLONEDDS_URI=file://$xml "$sub" 74 24 20 >"$out" &
 spid=$!
 sleep 0.5  # reliable and volatile: the reader must be there before the first pose
-"$pub" poses "$xml" 74 || { echo "test_publisher failed"; kill $spid; exit 1; }
+"$pub" ros-poses "$xml" 74 || { echo "test_publisher failed"; kill $spid; exit 1; }
 wait $spid
 rc=$?
 n=$(wc -l <"$out")

@@ -326,8 +326,7 @@ Status Publisher::publish(TriggerEventMsg& m) noexcept {
   if (!p.config.rosMirror || !m.poseValid) return st;  // ROS tools get valid poses only
   // ROS mirror: the head at the pulse, metres, stamped with the pulse's time on the wall clock.
   auto& r = p.rosPulse;
-  const std::int64_t wall =
-      m.kernelMonotonicNs + (nowNs(CLOCK_REALTIME) - nowNs(CLOCK_MONOTONIC));
+  const std::int64_t wall = m.kernelMonotonicNs + (nowNs(CLOCK_REALTIME) - nowNs(CLOCK_MONOTONIC));
   r.header.stamp.sec = static_cast<std::int32_t>(wall / 1'000'000'000);
   r.header.stamp.nanosec = static_cast<std::uint32_t>(wall % 1'000'000'000);
   const core::Vec3 t = m.ref_T_head.translation() / 1000.0;

@@ -58,7 +58,7 @@ struct Parts {
   std::unique_ptr<landmarks::Detector> detector;
   std::unique_ptr<TrackStage> track;
   std::unique_ptr<comms::Publisher> publisher;
-  comms::HeadModelMsg headModel;  // the PHM's named points, published once at start
+  comms::HeadModelMsg headModel;            // the PHM's named points, published once at start
   phm::HeadModel model;                     // the tracker's, kept for the OpenIGTLink model
   std::unique_ptr<comms::IgtlServer> igtl;  // igtl.enabled only
   std::unique_ptr<hal::gpio::Backend> ownedGpio;
