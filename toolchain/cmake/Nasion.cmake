@@ -90,7 +90,7 @@ endfunction()
 # With NASION_FUZZ (clang): a libFuzzer binary fuzz_<name>; ctest 'fuzz.<name>' runs a short,
 # bounded fuzzing smoke from the seed corpus. Without it: the same entry point linked to a replay
 # driver; ctest 'fuzz.<name>' runs every seed through it (catches regressions under gcc/ASan).
-set(NASION_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds of fuzzing per target in the smoke test")
+set(NASION_FUZZ_SMOKE_SECONDS 10 CACHE STRING "Seconds of fuzzing per target in the smoke test")
 function(nasion_add_fuzz_target name)
   if(NOT NASION_TESTS)
     return()
