@@ -53,7 +53,16 @@ class FaultySource final : public hal::CaptureSource {
       if (m_t0 < 0) m_t0 = out.capture.deviceTimestampUs;
       const double t = static_cast<double>(out.capture.deviceTimestampUs - m_t0) * 1e-6;
       const bool unplugged = t >= m_fault.unplugFromS && t < m_fault.unplugToS;
-      if (unplugged || m_rng.uniform() < m_fault.dropRate) {
+      if (unplugged) {
+        // A device that delivers nothing: each read waits a frame period and comes back empty,
+        // as a live read times out ("call again"; a replay's reader would otherwise run to the
+        // end of the file at once, and the recording would simply end).
+        out.frame.reset();
+        ++m_lost;
+        std::this_thread::sleep_for(std::chrono::microseconds(33'333));
+        return hal::ReadStatus::Corrupt;
+      }
+      if (m_rng.uniform() < m_fault.dropRate) {
         out.frame.reset();
         ++m_lost;
         continue;
@@ -114,6 +123,7 @@ struct Figures {
   double highNotTrackingS = 0;  // the longest stretch of interlock high while not TRACKING
   double interlockHighS = 0;
   int exitCode = 0;
+  std::string faultReason;
   PipelineState finalState = PipelineState::Boot;
 };
 
@@ -178,6 +188,7 @@ Figures run(const Fault& f, std::uint32_t domain) {
   fig.pulses = r->pulses;
   fig.pulsesLost = r->pulsesLost;
   fig.exitCode = r->exitCode;
+  fig.faultReason = r->faultReason;
   fig.interlockHighS = r->interlockHighS;
   fig.finalState = r->finalState;
   if (truth.ok()) {
@@ -258,7 +269,9 @@ TEST(HilFaults, NoFramesAtAllIsAFault) {
   EXPECT_EQ(fig.pulsesLost, 0u);
   EXPECT_EQ(fig.validOver5mm, 0u);
   EXPECT_LE(fig.highNotTrackingS, 0.034);
+  // The capture stage keeps beating (its reads come back empty): the state machine's own FAULT.
   EXPECT_EQ(fig.exitCode, 3) << "no frames for watchdog.stall_s: FAULT";
+  EXPECT_EQ(fig.faultReason, "no frames from the cameras");
   EXPECT_FALSE(fig.finalState == PipelineState::Tracking);
   EXPECT_EQ(fig.finalState, PipelineState::Fault);
 }
