@@ -153,6 +153,20 @@ void copyText(char (&dst)[N], const char (&src)[M]) {
 
 }  // namespace
 
+namespace {
+// A ROS point (or vector) and quaternion into a received sample.
+template <class P, class Q>
+void rosPose(const P& p, const Q& q, RosPoseSample& o) noexcept {
+  o.position[0] = p.x;
+  o.position[1] = p.y;
+  o.position[2] = p.z;
+  o.orientationXyzw[0] = q.x;
+  o.orientationXyzw[1] = q.y;
+  o.orientationXyzw[2] = q.z;
+  o.orientationXyzw[3] = q.w;
+}
+}  // namespace
+
 const char* topicName(Topic t) noexcept {
   switch (t) {
     case Topic::HeadPose:
@@ -557,26 +571,14 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
           const auto& p =
               *static_cast<geometry_msgs_msg_dds__PoseWithCovarianceStamped_*>(buffers[j]);
           rosHeader(p.header, o.ros);
-          o.ros.position[0] = p.pose.pose.position.x;
-          o.ros.position[1] = p.pose.pose.position.y;
-          o.ros.position[2] = p.pose.pose.position.z;
-          o.ros.orientationXyzw[0] = p.pose.pose.orientation.x;
-          o.ros.orientationXyzw[1] = p.pose.pose.orientation.y;
-          o.ros.orientationXyzw[2] = p.pose.pose.orientation.z;
-          o.ros.orientationXyzw[3] = p.pose.pose.orientation.w;
+          rosPose(p.pose.pose.position, p.pose.pose.orientation, o.ros);
           std::memcpy(o.ros.covariance, p.pose.covariance, sizeof o.ros.covariance);
           break;
         }
         case Topic::RosPulsePose: {
           const auto& p = *static_cast<geometry_msgs_msg_dds__PoseStamped_*>(buffers[j]);
           rosHeader(p.header, o.ros);
-          o.ros.position[0] = p.pose.position.x;
-          o.ros.position[1] = p.pose.position.y;
-          o.ros.position[2] = p.pose.position.z;
-          o.ros.orientationXyzw[0] = p.pose.orientation.x;
-          o.ros.orientationXyzw[1] = p.pose.orientation.y;
-          o.ros.orientationXyzw[2] = p.pose.orientation.z;
-          o.ros.orientationXyzw[3] = p.pose.orientation.w;
+          rosPose(p.pose.position, p.pose.orientation, o.ros);
           break;
         }
         case Topic::RosTf: {
@@ -588,13 +590,7 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
           const auto& e = m.transforms._buffer[0];
           rosHeader(e.header, o.ros);
           setText(o.ros.childFrameId, e.child_frame_id);
-          o.ros.position[0] = e.transform.translation.x;
-          o.ros.position[1] = e.transform.translation.y;
-          o.ros.position[2] = e.transform.translation.z;
-          o.ros.orientationXyzw[0] = e.transform.rotation.x;
-          o.ros.orientationXyzw[1] = e.transform.rotation.y;
-          o.ros.orientationXyzw[2] = e.transform.rotation.z;
-          o.ros.orientationXyzw[3] = e.transform.rotation.w;
+          rosPose(e.transform.translation, e.transform.rotation, o.ros);
           break;
         }
       }

@@ -23,13 +23,6 @@ namespace nasion::firmware {
 
 namespace {
 
-double cpuSeconds() noexcept {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
-}
-
 std::string orDefault(const std::string& v, std::string_view d) {
   return v.empty() ? std::string(d) : v;
 }

@@ -75,15 +75,6 @@ void PublishStage::publish(PoseOut& p) noexcept {
   showLive(p, lat, n, now);
 }
 
-namespace {
-double processCpuS() noexcept {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
-}
-}  // namespace
-
 void PublishStage::sendStatus(const PoseOut& p) noexcept {
   comms::DeviceStatusMsg& s = m_statusMsg;
   s.deviceTimeUs = p.pose.deviceTimeUs;
@@ -101,7 +92,7 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
   for (int d = 0; d < 2; ++d)
     if (m_status.sources[d] != nullptr) captures[d] = m_status.sources[d]->counters().captures;
   if (closes) {
-    const double cpu = processCpuS();
+    const double cpu = cpuSeconds();
     if (!first) {
       for (int d = 0; d < 2; ++d)
         m_fps[d] =

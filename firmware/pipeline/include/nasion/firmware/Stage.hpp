@@ -16,6 +16,8 @@ using comms::PipelineState;
 
 // CLOCK_MONOTONIC in nanoseconds (the host clock of ARCHITECTURE.md, section 4).
 std::int64_t monotonicNs() noexcept;
+// The process's CPU time (user + system) in seconds.
+double cpuSeconds() noexcept;
 
 // A thread's proof of progress: a counter of the passes through its loop (each pass waits at most
 // a few milliseconds for work), which the watchdog reads. A thread that is stuck in a call stops
