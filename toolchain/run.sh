@@ -5,6 +5,8 @@
 #   toolchain/run.sh bench  install what is missing, build (release + Open3D), run the benchmarks
 #                           (not CI: about 10 minutes, plus `nasion bench accuracy`'s 26 on two
 #                           processes)
+#   toolchain/run.sh tidy   clang-tidy over every translation unit (the test job checks only what
+#                           changed since the commit in toolchain/clang-tidy-baseline)
 #   toolchain/run.sh fuzz-long [RUNS]  every fuzz target for RUNS executions (default 10^6) from
 #                           its seed corpus (not CI); crashes are left in build/fuzz/crash_*
 # Both are idempotent and work from any directory.
@@ -57,7 +59,10 @@ test_job() {
   stage "format check"; toolchain/check-format.sh; stage_done
   stage "build (ci: -O2, assertions, -Werror)"; build ci; stage_done
   stage "tests: unit, hil, integration, fuzz corpus replay"; ctest --preset ci; stage_done
-  stage "clang-tidy (focused, toolchain/.clang-tidy)"; toolchain/run-clang-tidy.sh build/ci; stage_done
+  # clang-tidy on the translation units changed since the last full clean run (the baseline
+  # commit; `toolchain/run.sh tidy` is the full run, about 8 minutes, and moves the baseline).
+  stage "clang-tidy (toolchain/.clang-tidy; what changed since toolchain/clang-tidy-baseline)"
+  toolchain/run-clang-tidy.sh build/ci --since "$(cat toolchain/clang-tidy-baseline)"; stage_done
   # The sanitizer presets run one label each: only its tests (and what they run) are built.
   stage "build (asan: ASan+UBSan; the unit tests)"; build asan nasion_unit_tests; stage_done
   stage "unit tests under ASan+UBSan"; ctest --preset asan; stage_done
@@ -91,6 +96,14 @@ bench_job() {
   echo "  $nasion bench accuracy --subjects 10 --reuse    # the table over all ten"
 }
 
+tidy_job() {  # every translation unit; on success the baseline of the test job's check moves here
+  stage "bootstrap (build + test packages)"; toolchain/bootstrap.sh --test; stage_done
+  stage "build (ci)"; build ci; stage_done
+  stage "clang-tidy: every translation unit"; toolchain/run-clang-tidy.sh build/ci; stage_done
+  git rev-parse HEAD > toolchain/clang-tidy-baseline
+  echo "toolchain/clang-tidy-baseline is now $(git rev-parse --short HEAD): commit it"
+}
+
 fuzz_long_job() {
   local runs=${1:-1000000}
   stage "bootstrap (build + test packages)"; toolchain/bootstrap.sh --test; stage_done
@@ -119,7 +132,8 @@ fuzz_long_job() {
 case "${1:-}" in
   fuzz-long) shift; fuzz_long_job "$@" ;;
   main) main_job ;;
+  tidy) tidy_job ;;
   test) test_job ;;
   bench) bench_job ;;
-  *) echo "usage: $0 main|test|bench|fuzz-long [RUNS]" >&2; exit 2 ;;
+  *) echo "usage: $0 main|test|bench|tidy|fuzz-long [RUNS]" >&2; exit 2 ;;
 esac
