@@ -35,7 +35,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)  # the appliance configuration (firmware/pipeline)
 
 enable_testing()
-if(NASION_TESTS AND NOT NASION_FUZZ)
+if(NASION_TESTS)
   find_package(GTest REQUIRED)
   nasion_find_opencv(core calib3d)  # test reference for the camera model
 endif()
@@ -49,5 +49,5 @@ add_subdirectory(firmware)
 add_subdirectory(tests)
 
 # The per-label build targets (nasion_unit_tests, ...; nasion_fuzz_targets): toolchain/run.sh test
-# builds only these for the asan and fuzz presets.
+# builds only these for the fuzz preset (clang ASan+UBSan: the unit tests and the fuzz targets).
 nasion_add_label_targets()

@@ -5,12 +5,12 @@ add_subdirectory(k4a_double)
 if(NOT NASION_TESTS)
   return()
 endif()
+# Replaces global operator new/delete (on top of malloc, so ASan still sees every block) in the
+# test executables that link it.
+add_library(nasion_test_alloc STATIC support/AllocationCounter.cpp)
+target_include_directories(nasion_test_alloc PUBLIC support)
+target_compile_options(nasion_test_alloc PRIVATE ${NASION_WARNINGS})
 if(NOT NASION_FUZZ)
-  # Replaces global operator new/delete (on top of malloc, so ASan still sees every block) in
-  # the test executables that link it.
-  add_library(nasion_test_alloc STATIC support/AllocationCounter.cpp)
-  target_include_directories(nasion_test_alloc PUBLIC support)
-  target_compile_options(nasion_test_alloc PRIVATE ${NASION_WARNINGS})
   add_library(nasion_fuzz_replay STATIC fuzz/Replay.cpp)
   target_compile_options(nasion_fuzz_replay PRIVATE ${NASION_WARNINGS})
 endif()

@@ -7,6 +7,9 @@
 #                           processes)
 #   toolchain/run.sh tidy   clang-tidy over every translation unit (the test job checks only what
 #                           changed since the commit in toolchain/clang-tidy-baseline)
+#   toolchain/run.sh soak [MINUTES]  the appliance on a looped replay (a pulse every second) for
+#                           MINUTES (default 60): RSS, fds, CPU, latency p99 each minute, a plot
+#                           in build/soak/soak.svg (not CI)
 #   toolchain/run.sh fuzz-long [RUNS]  every fuzz target for RUNS executions (default 10^6) from
 #                           its seed corpus (not CI); crashes are left in build/fuzz/crash_*
 # Both are idempotent and work from any directory.
@@ -18,9 +21,10 @@ stage_start=0
 stage() { stage_start=$SECONDS; echo; echo "== $* =="; }
 stage_done() { echo "-- $((SECONDS - stage_start)) s"; }
 
-build() {  # build PRESET [TARGET]: everything, or only TARGET and what it needs
+build() {  # build PRESET ["TARGET..."]: everything, or only the targets and what they need
   cmake --preset "$1" >/dev/null
-  cmake --build --preset "$1" ${2:+--target "$2"}
+  # shellcheck disable=SC2086  # TARGETS is a list
+  cmake --build --preset "$1" ${2:+--target $2}
 }
 
 main_job() {
@@ -63,11 +67,12 @@ test_job() {
   # commit; `toolchain/run.sh tidy` is the full run, about 8 minutes, and moves the baseline).
   stage "clang-tidy (toolchain/.clang-tidy; what changed since toolchain/clang-tidy-baseline)"
   toolchain/run-clang-tidy.sh build/ci --since "$(cat toolchain/clang-tidy-baseline)"; stage_done
-  # The sanitizer presets run one label each: only its tests (and what they run) are built.
-  stage "build (asan: ASan+UBSan; the unit tests)"; build asan nasion_unit_tests; stage_done
-  stage "unit tests under ASan+UBSan"; ctest --preset asan; stage_done
-  stage "build (fuzz: clang libFuzzer; the fuzz targets)"; build fuzz nasion_fuzz_targets; stage_done
-  stage "fuzz smoke"; ctest --preset fuzz; stage_done
+  # One sanitizer build (clang ASan+UBSan with libFuzzer's coverage) for both the unit tests and
+  # the fuzz targets: only those (and what their tests run) are built. gcc's ASan build of the
+  # unit tests is `cmake --preset asan` (the same tests; not in CI, to share one build).
+  stage "build (fuzz: clang ASan+UBSan; the unit tests and the fuzz targets)"
+  build fuzz "nasion_unit_tests nasion_fuzz_targets"; stage_done
+  stage "unit tests under ASan+UBSan, fuzz smoke"; ctest --preset fuzz; stage_done
   echo
   echo "all checks passed in $((SECONDS - t0)) s"
 }
@@ -94,6 +99,21 @@ bench_job() {
   echo "  $nasion bench accuracy --subjects 5 --discard-recordings &"
   echo "  $nasion bench accuracy --from 5 --subjects 10 --discard-recordings; wait"
   echo "  $nasion bench accuracy --subjects 10 --reuse    # the table over all ten"
+}
+
+soak_job() {  # the appliance on a looped replay for MINUTES (default 60), sampled each minute
+  local minutes=${1:-60}
+  stage "bootstrap"; toolchain/bootstrap.sh; stage_done
+  stage "build (release)"; build release; stage_done
+  local nasion=build/release/firmware/cli/nasion session=build/soak-session
+  if [ ! -f "$session/subject.phm" ]; then
+    stage "nasion synth: a 20 s session with a TMS pulse every second, looped by the soak"
+    "$nasion" synth --out "$session" --preset random --color 720p --duration-s 20 \
+        --triggers "$(seq -s, 1 19)"
+    stage_done
+  fi
+  stage "soak: nasion run --loop for $minutes min (RSS, fds, CPU, latency each minute)"
+  python3 toolchain/soak.py "$nasion" "$session" build/soak "$minutes"; stage_done
 }
 
 tidy_job() {  # every translation unit; on success the baseline of the test job's check moves here
@@ -133,7 +153,8 @@ case "${1:-}" in
   fuzz-long) shift; fuzz_long_job "$@" ;;
   main) main_job ;;
   tidy) tidy_job ;;
+  soak) shift; soak_job "$@" ;;
   test) test_job ;;
   bench) bench_job ;;
-  *) echo "usage: $0 main|test|bench|tidy|fuzz-long [RUNS]" >&2; exit 2 ;;
+  *) echo "usage: $0 main|test|bench|tidy|soak [MINUTES]|fuzz-long [RUNS]" >&2; exit 2 ;;
 esac

@@ -1,4 +1,4 @@
-// nasion run --config FILE | --replay SESSION_DIR [--fast] [--poses-out POSES.csv]: the
+// nasion run --config FILE | --replay SESSION_DIR [--fast] [--loop] [--poses-out POSES.csv]: the
 // appliance (firmware/pipeline/Appliance.hpp). Options given on the command line override the
 // configuration file's. SIGTERM and SIGINT stop it cleanly with the interlock low.
 #include <atomic>
@@ -19,7 +19,7 @@ std::atomic<bool> g_stop{false};
 
 struct RunArgs {
   std::string configPath, replay, posesOut, ddsConfig, pulseLog;
-  bool fast = false, quiet = false;
+  bool fast = false, quiet = false, loop = false;
   CLI::Option* duration = nullptr;
   CLI::Option* domain = nullptr;
   CLI::Option* igtlPort = nullptr;
@@ -40,6 +40,7 @@ int runAppliance(const RunArgs& a) {
     cfg = firmware::replayDefaults(a.replay);
   }
   if (a.fast) cfg.input.fast = true;
+  if (a.loop) cfg.input.loop = true;
   if (a.quiet) cfg.liveView = false;
   if (!a.posesOut.empty()) cfg.posesCsv = a.posesOut;
   if (!a.ddsConfig.empty()) cfg.ddsProfile = a.ddsConfig;
@@ -106,6 +107,9 @@ Run addRun(CLI::App& cmd) {
       },
       "print the configuration's keys (firmware/README.md's table) and exit");
   cmd.add_flag("--fast", a->fast, "replay as fast as possible (source.fast)");
+  cmd.add_flag("--loop", a->loop,
+               "replay the session again and again, later each time (soak tests; stop with "
+               "SIGTERM or --duration-s)");
   cmd.add_option("--poses-out", a->posesOut,
                  "every published pose: Pose CSV, then state and latency_ms (output.poses_csv)")
       ->type_name("POSES.csv");

@@ -10,6 +10,12 @@ nasion_add_unit_test(appliance SOURCES ApplianceTest.cpp LABEL hil TIMEOUT 900
   LIBS nasion::firmware_pipeline nasion::sim_session nasion::hal_gpio_sim nasion_test_alloc)
 nasion_add_unit_test(faults SOURCES FaultInjectionTest.cpp LABEL hil TIMEOUT 600
   LIBS nasion::firmware_pipeline nasion::sim_session nasion::hal_gpio_sim nasion::tracking_eval)
+if(TARGET test_faults)
+  # `nasion echo` as the DDS reader that stops acknowledging.
+  target_compile_definitions(test_faults PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                 NASION_CLI="$<TARGET_FILE:nasion>")
+  add_dependencies(test_faults nasion)
+endif()
 if(TARGET k4a_double)
   nasion_add_unit_test(live SOURCES LiveTest.cpp LABEL hil TIMEOUT 300
     LIBS nasion::sim_session nasion::tracking_eval nasion::hal_camera_recorded nlohmann_json::nlohmann_json

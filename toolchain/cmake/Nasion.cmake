@@ -36,7 +36,7 @@ endfunction()
 # Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>' (run
 # through WRAPPER when given, e.g. umockdev-wrapper).
 function(nasion_add_unit_test name)
-  if(NASION_FUZZ OR NOT NASION_TESTS)
+  if(NOT NASION_TESTS)
     return()
   endif()
   cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER" "SOURCES;LIBS;ARGS" ${ARGN})
@@ -67,7 +67,8 @@ function(nasion_add_unit_test name)
 endfunction()
 
 # After every unit: nasion_unit_tests, nasion_hil_tests, ... (see nasion_add_unit_test) and
-# nasion_fuzz_targets, the targets `toolchain/run.sh test` builds for the asan and fuzz presets.
+# nasion_fuzz_targets, the targets `toolchain/run.sh test` builds for the fuzz (clang ASan+UBSan)
+# preset.
 function(nasion_add_label_targets)
   get_property(labels GLOBAL PROPERTY NASION_TEST_LABELS)
   if(labels)

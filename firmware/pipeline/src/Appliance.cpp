@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nasion/firmware/FailSafe.hpp"
+#include "nasion/firmware/LoopingSource.hpp"
 #include "nasion/firmware/Topology.hpp"
 #include "nasion/hal/camera/OpenSource.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -46,6 +47,7 @@ constexpr std::size_t kPoolDepth = 12;
 // Everything BOOT makes, owned for the run.
 struct Parts {
   const board::BoardSpec* board = nullptr;
+  LoopPeriod loopPeriod;  // input.loop: the two looping replays' common period
   std::unique_ptr<hal::CaptureSource> sources[2];
   core::DeviceCalibration calibration[2];
   std::unique_ptr<landmarks::Detector> detector;
@@ -101,6 +103,8 @@ core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);
     p.sources[d] = std::move(s.value());
+    if (cfg.input.loop && !dir.empty())
+      p.sources[d] = std::make_unique<LoopingSource>(std::move(p.sources[d]), p.loopPeriod);
     if (hooks.wrapSource) p.sources[d] = hooks.wrapSource(d, std::move(p.sources[d]));
     const std::string& where = dir.empty() ? spec.serial : paths[d];
     auto c = core::parseK4aCalibration(p.sources[d]->info().calibrationJson, where);
@@ -340,6 +344,12 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   t.pairing.fps = p.sources[0]->info().config.fps;
   t.pairing.subordinateDelayUs = p.sources[1]->info().config.subordinateDelayOffMasterUs;
   t.pairing.fast = cfg.input.fast;
+  // Wired sync (the master's Sync Out to the subordinate's Sync In): a pair is two images taken
+  // together, to 1 ms (ten times what the SDK's examples allow); beyond, the sync is lost and the
+  // master goes on alone (degraded) instead of being fused with an image of another moment.
+  const bool wired = p.sources[0]->info().config.syncMode == hal::WiredSyncMode::Master &&
+                     p.sources[1]->info().config.syncMode == hal::WiredSyncMode::Subordinate;
+  t.pairing.syncToleranceUs = wired ? 1000 : 0;
   // Of a device's kPoolDepth buffers: the queue's 8, the pair being tracked and the one being
   // read; the pairer holds the rest. As fast as possible, a full pool would drop a capture.
   t.pairing.holdPerDevice = kPoolDepth - CaptureQueue::capacity() - 2;
@@ -353,6 +363,7 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   t.gpio.holdNs = p.framePeriodUs() * 1000 + 100'000'000;  // a frame period + the worst latency
   t.stallNs = static_cast<std::int64_t>(cfg.stallS * 1e9);
   t.onPose = hooks.onPose;
+  t.beforePulseLogSync = hooks.beforePulseLogSync;
   return t;
 }
 

@@ -8,6 +8,7 @@ hal::PairingConfig pairingConfig(const PairingStageConfig& c) {
   p.fps = c.fps;
   p.subordinateDelayUs = c.subordinateDelayUs;
   p.queueDepth = c.holdPerDevice;
+  p.syncToleranceUs = c.syncToleranceUs;
   p.policy = c.fast ? hal::PairPolicy::Every : hal::PairPolicy::Newest;
   p.masterAlone = true;
   return p;

@@ -27,6 +27,7 @@ std::size_t PulseIoStage::drain() noexcept {
       bool ok = true;
       for (std::size_t i = 0; i < n; ++i)
         ok = m_log->append(m_batch[i].kind, m_batch[i].pulse, m_batch[i].wallNs, false) && ok;
+      if (m_beforeSync) m_beforeSync();
       ok = ok && m_log->sync();
       if (ok) {
         m_logged.fetch_add(n);
@@ -37,6 +38,9 @@ std::size_t PulseIoStage::drain() noexcept {
     }
     for (std::size_t i = 0; i < n; ++i)
       if (m_batch[i].kind == hal::gpio::PulseLog::Record::Pose) publish(m_batch[i].pulse);
+    // Alive after each batch: a slow disk with pulses always queued keeps this loop busy, and
+    // only a flush that itself hangs past the watchdog's stall time is a stall.
+    m_heartbeat.beat();
   }
 }
 

@@ -6,7 +6,10 @@
 namespace nasion::hal {
 
 CapturePairer::CapturePairer(const PairingConfig& config)
-    : m_config(config), m_tolerance(framePeriodUs(config.fps) / 2) {
+    : m_config(config),
+      m_tolerance(config.syncToleranceUs > 0
+                      ? std::min(config.syncToleranceUs, framePeriodUs(config.fps) / 2)
+                      : framePeriodUs(config.fps) / 2) {
   m_config.queueDepth = std::max<std::size_t>(1, config.queueDepth);
   for (Queue& q : m_q) q.items = std::make_unique<PooledCapture[]>(m_config.queueDepth);
 }

@@ -40,6 +40,27 @@ TEST(CapturePairer, PairsBySubordinateDelayWithinHalfAFramePeriod) {
   EXPECT_EQ(r.masterPool.inUse(), 0u);  // popped pairs released their buffers
 }
 
+// Wired sync lost: the subordinate's clock runs away from the master's by 2 ms a frame. Within
+// the wired-sync tolerance the frames pair; beyond it they are two moments, never one pair, even
+// while the skew is still under half a frame period.
+TEST(CapturePairer, InWiredSyncASkewBeyondTheSyncToleranceIsNoPair) {
+  PairingConfig c{30, kSubDelay, 4};
+  c.syncToleranceUs = 1000;
+  Rig r(c);
+  EXPECT_EQ(r.pairer.toleranceUs(), 1000);
+  std::vector<std::int64_t> skews;
+  for (int k = 0; k < 8; ++k) {
+    r.master(1'000'000 + k * kPeriod);
+    r.sub(1'000'000 + k * kPeriod + kSubDelay + k * 2000);
+    CapturePair p;
+    while (r.pairer.pop(p)) skews.push_back(p.skewUs);
+  }
+  EXPECT_EQ(skews, (std::vector<std::int64_t>{0}));
+  EXPECT_EQ(r.pairer.counters().pairs, 1u);
+  PairingConfig loose{30, kSubDelay, 4};
+  EXPECT_EQ(CapturePairer(loose).toleranceUs(), kPeriod / 2) << "free-running: half a frame";
+}
+
 TEST(CapturePairer, UnmatchedCapturesAreCountedNeverPaired) {
   Rig r;
   const std::int64_t t0 = 5'000'000;

@@ -41,7 +41,10 @@ std::vector<std::pair<std::string, Intrinsics>> allModes() {
 }
 
 TEST(CameraModel, MatchesOpenCvRationalModel) {
-  for (const auto& [name, K] : allModes()) {
+  for (const auto& mode : allModes()) {
+    // Named references, not a structured binding: clang 14 cannot capture one in a lambda.
+    const std::string& name = mode.first;
+    const Intrinsics& K = mode.second;
     const cv::Matx33d cameraMatrix(K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
     // OpenCV's order: k1, k2, p1, p2, k3, k4, k5, k6 (rational model).
     const std::vector<double> dist = {K.k1, K.k2, K.p1, K.p2, K.k3, K.k4, K.k5, K.k6};
@@ -110,7 +113,10 @@ TEST(CameraModel, Rational6ktDropsTheFactorTwoOnCrossTerms) {
 }
 
 TEST(CameraModel, UnprojectProjectRoundTripOverEveryModesWholeImage) {
-  for (const auto& [name, K] : allModes()) {
+  for (const auto& mode : allModes()) {
+    // Named references, not a structured binding: clang 14 cannot capture one in a lambda.
+    const std::string& name = mode.first;
+    const Intrinsics& K = mode.second;
     // Every pixel centre on a 2-pixel lattice plus the last row and column: the whole image.
     long valid = 0, total = 0;
     double maxErr = 0.0;
@@ -144,7 +150,10 @@ TEST(CameraModel, UnprojectProjectRoundTripOverEveryModesWholeImage) {
 }
 
 TEST(CameraModel, ProjectionJacobiansMatchNumerical) {
-  for (const auto& [name, K] : allModes()) {
+  for (const auto& mode : allModes()) {
+    // Named references, not a structured binding: clang 14 cannot capture one in a lambda.
+    const std::string& name = mode.first;
+    const Intrinsics& K = mode.second;
     for (int i = 0; i < 50; ++i) {
       const Vec3 P(test::uniform(-400, 400), test::uniform(-300, 300), test::uniform(400, 1500));
       Vec2 uv;

@@ -63,11 +63,12 @@ core::Expected<std::unique_ptr<RecordedSource>> RecordedSource::open(
   return s;
 }
 
-void RecordedSource::rewind() noexcept {
+bool RecordedSource::rewind() noexcept {
   m_reader->rewind();
   m_haveLookahead = false;
   m_ended = false;
   m_haveLast = false;
+  return true;
 }
 
 void RecordedSource::pushEvent(const mkv::BlockRef& b, std::int32_t track) noexcept {

@@ -70,6 +70,9 @@ struct ApplianceHooks {
   // in one that injects faults (unplugs, drops, timestamp jumps, damaged images).
   std::function<std::unique_ptr<hal::CaptureSource>(int, std::unique_ptr<hal::CaptureSource>)>
       wrapSource;
+  // Tests (the pulse log's disk seam): runs on the pulse.io thread before each flush of the
+  // pulse log to the disk, e.g. sleeps as a stalled SD card would.
+  std::function<void()> beforePulseLogSync;
 };
 
 // Runs the appliance. Errors at BOOT (a file, the DDS profile, a GPIO line) are returned; once

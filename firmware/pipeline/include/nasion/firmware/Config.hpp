@@ -32,6 +32,7 @@ struct SourceConfig {
   std::string replayDir;  // a recorded session; empty: live devices
   bool fast = false;      // replay as fast as possible instead of at the recorded timing
   double durationS = 0;   // stop after this much device time (0: the whole recording)
+  bool loop = false;      // a replay starts again at its end, for ever (`nasion run --loop`, soak)
   std::string masterSerial, subordinateSerial;  // live: the devices and their roles
   // Live: the modes both devices are started in (a replay has its recording's).
   core::ColorResolution colorResolution = core::ColorResolution::R1080p;

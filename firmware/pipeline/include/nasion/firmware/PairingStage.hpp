@@ -16,8 +16,9 @@ namespace nasion::firmware {
 struct PairingStageConfig {
   int fps = 30;
   std::int64_t subordinateDelayUs = 0;
-  bool fast = false;              // every capture in order, none skipped
-  std::size_t holdPerDevice = 2;  // captures held per device while waiting for a partner
+  bool fast = false;                 // every capture in order, none skipped
+  std::size_t holdPerDevice = 2;     // captures held per device while waiting for a partner
+  std::int64_t syncToleranceUs = 0;  // hal::PairingConfig::syncToleranceUs
 };
 
 enum class PairingOutcome : std::uint8_t { Work, Idle, Ended };

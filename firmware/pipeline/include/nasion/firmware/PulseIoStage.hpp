@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 
 #include "nasion/comms/Bus.hpp"
 #include "nasion/firmware/SpscQueue.hpp"
@@ -32,8 +33,10 @@ struct PulseIoCounters {
 
 class PulseIoStage {
  public:
-  PulseIoStage(PulseQueue& in, comms::Publisher* publisher, hal::gpio::PulseLog* log)
-      : m_in(in), m_publisher(publisher), m_log(log) {}
+  // beforeSync (tests, the fault suite: a stalled disk) runs before each flush to the disk.
+  PulseIoStage(PulseQueue& in, comms::Publisher* publisher, hal::gpio::PulseLog* log,
+               std::function<void()> beforeSync = {})
+      : m_in(in), m_publisher(publisher), m_log(log), m_beforeSync(std::move(beforeSync)) {}
 
   // Until the producer is done and the queue is empty.
   void run(const std::atomic<bool>& producerDone) noexcept;
@@ -52,6 +55,7 @@ class PulseIoStage {
   PulseQueue& m_in;
   comms::Publisher* m_publisher;
   hal::gpio::PulseLog* m_log;
+  std::function<void()> m_beforeSync;
   static constexpr std::size_t kBatch = 256;
   PulseRecord m_batch[kBatch];
   std::atomic<bool> m_failed{false};

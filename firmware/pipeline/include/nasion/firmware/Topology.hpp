@@ -18,6 +18,7 @@
 
 #include <array>
 #include <atomic>
+#include <functional>
 #include <thread>
 
 #include "nasion/firmware/CaptureStage.hpp"
@@ -61,6 +62,7 @@ struct TopologyConfig {
   GpioStageConfig gpio;
   std::int64_t stallNs = 2'000'000'000;
   PublishStage::PoseHook onPose;
+  std::function<void()> beforePulseLogSync;  // tests: ApplianceHooks::beforePulseLogSync
 };
 
 class Topology {

@@ -5,7 +5,8 @@
 // the two depth cameras' IR pulses do not overlap), and each device's depth may be offset from
 // its color by its own depth delay, which the capture times already reflect (a capture's time is
 // its color time). A subordinate capture at ts pairs with the master capture at tm when
-//   |ts - (tm + subordinateDelayUs)| <= tolerance,   tolerance = half a frame period.
+//   |ts - (tm + subordinateDelayUs)| <= tolerance,   tolerance = half a frame period, or the
+// wired-sync tolerance (syncToleranceUs) when the devices are in wired sync.
 // Unmatched captures are counted and dropped, never paired anyway. Timestamps that go
 // backwards or skip frames are detected per device and counted.
 //
@@ -34,6 +35,11 @@ struct PairingConfig {
   std::size_t queueDepth = 4;  // captures held per device while waiting for a partner
   PairPolicy policy = PairPolicy::Every;
   bool masterAlone = false;  // a master without its partner comes out alone instead of dropped
+  // Wired sync: the two devices expose together, so a pair's skew is the subordinate's delay to
+  // within microseconds (the SDK's green-screen example allows 100 us). A larger skew means the
+  // sync is lost (a cable out, a clock that jumped): the two images were not taken together and
+  // are not paired. 0: free-running devices, half a frame period.
+  std::int64_t syncToleranceUs = 0;
 };
 
 struct CapturePair {

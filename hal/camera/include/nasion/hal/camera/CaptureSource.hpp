@@ -61,6 +61,9 @@ class CaptureSource {
   virtual std::size_t drainEvents(std::span<DataEvent> out) noexcept = 0;
   virtual SourceCounters counters() const noexcept = 0;
   virtual std::string lastError() const = 0;
+  // Back to the first capture, for a looping replay (the sequence numbers go on). false: this
+  // source cannot (a live device). No heap allocation.
+  virtual bool rewind() noexcept { return false; }
 };
 
 }  // namespace nasion::hal

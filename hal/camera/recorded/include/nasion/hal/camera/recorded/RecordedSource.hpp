@@ -41,7 +41,7 @@ class RecordedSource final : public CaptureSource {
   FramePool& pool() noexcept { return *m_pool; }
   std::uint64_t eventsLost() const noexcept { return m_eventsLost; }
   // Back to the start (for looping replays). Counters are kept.
-  void rewind() noexcept;
+  bool rewind() noexcept override;
 
  private:
   RecordedSource() = default;
