@@ -8,6 +8,7 @@ namespace nasion::firmware {
 namespace {
 
 constexpr std::int64_t kPeriod = 33'333;
+constexpr hal::FrameSizes kTinyFrames{16, 16, 16};
 
 // A recording of `count` captures at 30 Hz from device time t0, with one trigger event at the
 // time of its last capture; it can rewind (as RecordedSource does) or not (as a live device).
@@ -46,7 +47,7 @@ class ScriptedSource final : public hal::CaptureSource {
   std::int64_t m_t0;
   bool m_canRewind, m_event = false;
   std::uint64_t m_sequence = 0;
-  hal::FramePool m_pool{{16, 16, 16}, 4};
+  hal::FramePool m_pool{kTinyFrames, 4};
   hal::SourceInfo m_info;
 };
 
