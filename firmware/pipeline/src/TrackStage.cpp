@@ -1,5 +1,6 @@
 #include "nasion/firmware/TrackStage.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 namespace nasion::firmware {
@@ -31,9 +32,16 @@ core::Expected<track::RigViews> rigViews(const Session& s) {
 
 TrackStage::TrackStage(const track::TrackerConfig& config, const track::RigViews& views,
                        const phm::HeadModel& phm, landmarks::Detector& detector)
-    : m_views(views), m_tracker(config, views, phm, detector) {
-  for (int c = 0; c < 2; ++c)
+    : m_views(views),
+      m_tracker(config, views, phm, detector),
+      m_decoder(std::max(views.color[0].K.width, views.color[1].K.width)) {
+  std::size_t pixels = 0;
+  for (int c = 0; c < 2; ++c) {
     m_gray[c].resize(static_cast<std::size_t>(views.color[c].K.width) * views.color[c].K.height);
+    pixels = std::max(pixels, m_gray[c].size());
+  }
+  // An MJPEG frame of the mode is well under a byte per pixel (1080p: about 0.2).
+  m_decoder.reserve(pixels);
 }
 
 track::TrackResult TrackStage::process(const hal::Capture* master, const hal::Capture* subordinate,

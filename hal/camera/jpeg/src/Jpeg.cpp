@@ -21,6 +21,7 @@ struct ErrorManager {
 };
 
 constexpr JDIMENSION kMaxSide = 8192;
+constexpr std::size_t kArenaBytesPerPixelOfWidth = 40;  // see Decoder::arenaBytesFor
 
 [[noreturn]] void onError(j_common_ptr cinfo) {
   auto* err = reinterpret_cast<ErrorManager*>(cinfo->err);
@@ -48,23 +49,168 @@ const char* toString(DecodeStatus s) noexcept {
   return "?";
 }
 
+namespace {
+
+// Every block of the arena starts on 64 bytes, and a sample row's length is a multiple of 64:
+// libjpeg-turbo's SIMD routines need 32-byte aligned rows and may write up to 2 * ALIGN_SIZE
+// (64) samples past a row's end, which its own alloc_sarray pads for (jmemmgr.c, ALIGN_SIZE).
+constexpr std::size_t kAlign = 64;
+
+constexpr std::size_t alignUp(std::size_t n, std::size_t a) noexcept {
+  return (n + a - 1) / a * a;
+}
+
+// The memory manager methods the decoder replaces (jpeglib.h, struct jpeg_memory_mgr), kept to
+// serve what the arena does not: the permanent pool (the source and marker managers, the
+// quantisation and Huffman tables: allocated once, on the first frame) and any overflow.
+struct LibjpegMethods {
+  void* (*allocSmall)(j_common_ptr, int, size_t) = nullptr;
+  void* (*allocLarge)(j_common_ptr, int, size_t) = nullptr;
+  JSAMPARRAY (*allocSarray)(j_common_ptr, int, JDIMENSION, JDIMENSION) = nullptr;
+  JBLOCKARRAY (*allocBarray)(j_common_ptr, int, JDIMENSION, JDIMENSION) = nullptr;
+  void (*freePool)(j_common_ptr, int) = nullptr;
+};
+
+// JPOOL_IMAGE served from one block: a bump allocator, reset when libjpeg frees the pool
+// (jpeg_abort_decompress after every image, and on every error).
+struct Arena {
+  std::unique_ptr<std::uint8_t[]> storage;
+  std::uint8_t* base = nullptr;
+  std::size_t capacity = 0, used = 0, highWater = 0;
+  std::uint64_t overflows = 0;
+
+  void* take(std::size_t n) noexcept {
+    const std::size_t at = alignUp(used, kAlign);
+    if (n > capacity || at > capacity - n) return nullptr;
+    used = at + n;
+    highWater = std::max(highWater, used);
+    return base + at;
+  }
+};
+
+}  // namespace
+
 struct Decoder::State {
   jpeg_decompress_struct cinfo{};
   ErrorManager err{};
-  std::vector<std::uint8_t> cut;  // the reduced JPEG of the restart-marker path; grows rarely
+  std::vector<std::uint8_t> cut;  // the reduced JPEG of the restart-marker path; see reserve()
+  Arena arena;
+  LibjpegMethods libjpeg;
 };
 
-Decoder::Decoder() : m_state(std::make_unique<State>()) {
+namespace {
+
+Decoder::State& stateOf(j_common_ptr c) noexcept {
+  return *static_cast<Decoder::State*>(c->client_data);
+}
+
+void* allocSmall(j_common_ptr c, int pool, size_t n) {
+  Decoder::State& s = stateOf(c);
+  if (pool == JPOOL_IMAGE) {
+    if (void* p = s.arena.take(n)) return p;
+    ++s.arena.overflows;
+  }
+  return s.libjpeg.allocSmall(c, pool, n);
+}
+
+void* allocLarge(j_common_ptr c, int pool, size_t n) {
+  Decoder::State& s = stateOf(c);
+  if (pool == JPOOL_IMAGE) {
+    if (void* p = s.arena.take(n)) return p;
+    ++s.arena.overflows;
+  }
+  return s.libjpeg.allocLarge(c, pool, n);
+}
+
+// A 2-D array as libjpeg's alloc_sarray/alloc_barray make it: the row pointers, then the rows,
+// each `rowBytes` apart. nullptr (and the arena as it was) when it does not fit.
+template <class Row>
+Row* takeArray(Arena& a, std::size_t rowBytes, JDIMENSION rows) noexcept {
+  const std::size_t mark = a.used;
+  auto* pointers = static_cast<Row*>(a.take(sizeof(Row) * rows));
+  auto* data = static_cast<std::uint8_t*>(
+      pointers != nullptr && rowBytes <= a.capacity / std::max<JDIMENSION>(rows, 1)
+          ? a.take(rowBytes * rows)
+          : nullptr);
+  if (data == nullptr) {
+    a.used = mark;
+    return nullptr;
+  }
+  for (JDIMENSION r = 0; r < rows; ++r) pointers[r] = reinterpret_cast<Row>(data + rowBytes * r);
+  return pointers;
+}
+
+JSAMPARRAY allocSarray(j_common_ptr c, int pool, JDIMENSION samplesPerRow, JDIMENSION rows) {
+  Decoder::State& s = stateOf(c);
+  if (pool == JPOOL_IMAGE) {
+    const std::size_t rowBytes = alignUp(std::size_t{samplesPerRow} * sizeof(JSAMPLE), kAlign);
+    if (JSAMPARRAY p = takeArray<JSAMPROW>(s.arena, rowBytes, rows)) return p;
+    ++s.arena.overflows;
+  }
+  return s.libjpeg.allocSarray(c, pool, samplesPerRow, rows);
+}
+
+JBLOCKARRAY allocBarray(j_common_ptr c, int pool, JDIMENSION blocksPerRow, JDIMENSION rows) {
+  Decoder::State& s = stateOf(c);
+  if (pool == JPOOL_IMAGE) {
+    const std::size_t rowBytes = alignUp(std::size_t{blocksPerRow} * sizeof(JBLOCK), kAlign);
+    if (JBLOCKARRAY p = takeArray<JBLOCKROW>(s.arena, rowBytes, rows)) return p;
+    ++s.arena.overflows;
+  }
+  return s.libjpeg.allocBarray(c, pool, blocksPerRow, rows);
+}
+
+void freePool(j_common_ptr c, int pool) {
+  Decoder::State& s = stateOf(c);
+  if (pool == JPOOL_IMAGE) s.arena.used = 0;
+  s.libjpeg.freePool(c, pool);  // what overflowed, and the virtual arrays' backing store
+}
+
+}  // namespace
+
+std::size_t Decoder::arenaBytesFor(int maxWidth) noexcept {
+  // What one image's pool holds grows with the width: the main controller's context rows and the
+  // upsampling and colour conversion rows of three components, all rows as wide as the image.
+  // A full-size RGB decode of a 4:2:0 frame is the most demanding the decoder does: at 3840 px
+  // its pool peaks at 143 KB, 37 bytes per pixel of width (`unit.hal.jpeg` prints the figure and
+  // checks that 2160p frames, full, scaled and by region, fit). 40 per pixel plus 64 KiB leaves
+  // a margin for the fixed part (master, Huffman tables, the MCU buffer).
+  const std::size_t w = alignUp(static_cast<std::size_t>(std::max(maxWidth, 16)), 16);
+  return alignUp(64 * 1024 + w * kArenaBytesPerPixelOfWidth, 4096);
+}
+
+Decoder::Decoder(int maxWidth) : m_state(std::make_unique<State>()) {
   State& s = *m_state;
   s.cinfo.err = jpeg_std_error(&s.err.pub);
   s.err.pub.error_exit = onError;
   s.err.pub.emit_message = onMessage;
   s.err.message = m_error;
   jpeg_create_decompress(&s.cinfo);
+  Arena& a = s.arena;
+  a.capacity = arenaBytesFor(maxWidth);
+  a.storage = std::make_unique<std::uint8_t[]>(a.capacity + kAlign);
+  a.base = a.storage.get() + (kAlign - reinterpret_cast<std::uintptr_t>(a.storage.get()) % kAlign);
+  jpeg_memory_mgr& m = *s.cinfo.mem;
+  s.libjpeg = {m.alloc_small, m.alloc_large, m.alloc_sarray, m.alloc_barray, m.free_pool};
+  s.cinfo.client_data = &s;
+  m.alloc_small = allocSmall;
+  m.alloc_large = allocLarge;
+  m.alloc_sarray = allocSarray;
+  m.alloc_barray = allocBarray;
+  m.free_pool = freePool;
 }
 
 Decoder::~Decoder() {
   jpeg_destroy_decompress(&m_state->cinfo);
+}
+
+ArenaStats Decoder::arena() const noexcept {
+  const Arena& a = m_state->arena;
+  return {a.capacity, a.highWater, a.overflows};
+}
+
+void Decoder::reserve(std::size_t jpegBytes) {
+  m_state->cut.reserve(jpegBytes + jpegBytes / 4);
 }
 
 namespace {

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <vector>
+
+#include "AllocationCounter.hpp"
 
 namespace nasion::hal::jpeg {
 namespace {
@@ -172,6 +175,60 @@ TEST(Jpeg, BadDataAndSmallBuffersAreReportedNotCrashed) {
   EXPECT_TRUE(r.status == DecodeStatus::Ok || r.status == DecodeStatus::BadData);
   EXPECT_EQ(d.decode(jpg, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status,
             DecodeStatus::Ok);
+}
+
+// Decoding allocates nothing: libjpeg's per-image pool comes from the decoder's arena, counted at
+// the C allocator (interposed by nasion_test_alloc; not under ASan). A 2160p 4:2:0 frame with
+// restart markers, as the Kinect's widest mode: full RGB (the arena's sizing case), full gray,
+// half scale, a region by the restart cut and one by the skip path; then a decoder sized for a
+// narrower frame, which still decodes it through libjpeg's own manager and counts the overflow.
+TEST(Jpeg, DecodingAllocatesNothingOnce2160pFramesFitTheArena) {
+  if (!nasion::test::mallocCountingAvailable()) GTEST_SKIP() << "ASan owns malloc here";
+  const int w = 3840, h = 2160;
+  const auto rgb = pattern(w, h);
+  const auto marked = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 85, 1);
+  const auto plain = encode(rgb.data(), w, h, w * 3, PixelFormat::Rgb24, 85);
+  Decoder d(w);
+  d.reserve(plain.size());
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
+  const auto all = [&] {
+    int ok = 0;
+    ok += d.decode(marked, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status ==
+          DecodeStatus::Ok;
+    ok += d.decode(plain, PixelFormat::Gray8, out.data(), out.size(), w).status == DecodeStatus::Ok;
+    ok += d.decodeScaled(marked, 2, PixelFormat::Gray8, out.data(), out.size(), w / 2).status ==
+          DecodeStatus::Ok;
+    const auto r = d.decodeRegion(marked, Rect{1700, 900, 400, 400}, PixelFormat::Gray8, out.data(),
+                                  out.size(), 432);
+    ok += r.status == DecodeStatus::Ok && r.restartCut;
+    const auto q = d.decodeRegion(plain, Rect{1700, 900, 400, 400}, PixelFormat::Gray8, out.data(),
+                                  out.size(), 432);
+    ok += q.status == DecodeStatus::Ok && !q.restartCut;
+    ImageInfo info;
+    ok += d.info(plain, info);
+    return ok;
+  };
+  ASSERT_EQ(all(), 6);  // the first frame also makes libjpeg's permanent tables, once
+  nasion::test::AllocationScope scope;
+  for (int round = 0; round < 3; ++round) ASSERT_EQ(all(), 6) << d.lastError();
+  const nasion::test::MallocCounts c = scope.c();
+  const ArenaStats a = d.arena();
+  std::printf(
+      "[ figure ] 2160p decodes x18: %llu malloc, %llu realloc, %llu free; arena %zu of "
+      "%zu bytes used, %llu overflows\n",
+      static_cast<unsigned long long>(c.malloc), static_cast<unsigned long long>(c.realloc),
+      static_cast<unsigned long long>(c.free), a.highWaterBytes, a.capacityBytes,
+      static_cast<unsigned long long>(a.overflows));
+  EXPECT_EQ(c.allocations(), 0u);
+  EXPECT_EQ(c.free, 0u);
+  EXPECT_EQ(scope.count(), 0u);
+  EXPECT_EQ(a.overflows, 0u);
+  EXPECT_LE(a.highWaterBytes, a.capacityBytes);
+  // A decoder sized for 720p takes a 2160p frame all the same, from libjpeg's own manager.
+  Decoder small(1280);
+  EXPECT_EQ(small.decode(marked, PixelFormat::Rgb24, out.data(), out.size(), w * 3).status,
+            DecodeStatus::Ok);
+  EXPECT_GT(small.arena().overflows, 0u);
 }
 
 }  // namespace

@@ -9,6 +9,15 @@
 // instead cuts the entropy-coded data at the markers and decodes only the MCU rows the region
 // needs (about 8x); DecodeResult::restartCut says which path was taken.
 // One decoder per thread; reusing it reuses libjpeg's state and the cut buffer.
+//
+// Memory: libjpeg's per-image pool (JPOOL_IMAGE: the coefficient, main, upsampling and colour
+// conversion buffers, the Huffman tables, the master decompressor) is created and freed for
+// every image. The decoder gives libjpeg its own memory manager methods (the `cinfo->mem`
+// function pointers the library calls for every pool allocation) that serve that pool from one
+// arena allocated at construction, reset when libjpeg frees the pool: a baseline frame up to the
+// arena's width decodes with no call to malloc (`unit.hal.jpeg` counts them). A request the
+// arena cannot hold (a wider or progressive frame: its whole-image coefficient arrays) goes to
+// libjpeg's own manager and is counted in `arena().overflows`.
 #pragma once
 
 #include <cstddef>
@@ -47,9 +56,17 @@ struct ImageInfo {
   int components = 0;
 };
 
+// The image-pool arena's figures.
+struct ArenaStats {
+  std::size_t capacityBytes = 0;
+  std::size_t highWaterBytes = 0;  // the most one image has used
+  std::uint64_t overflows = 0;     // requests served by libjpeg's own (malloc) manager
+};
+
 class Decoder {
  public:
-  Decoder();
+  // The widest frame (px) to decode without an allocation; 3840 is the Kinect's widest mode.
+  explicit Decoder(int maxWidth = 3840);
   ~Decoder();
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;
@@ -70,6 +87,11 @@ class Decoder {
                             std::uint8_t* dst, std::size_t dstBytes, int strideBytes) noexcept;
 
   const char* lastError() const noexcept { return m_error; }
+  ArenaStats arena() const noexcept;
+  // Sizes the restart-marker path's buffer for JPEGs up to `jpegBytes` (it grows, once, past it).
+  void reserve(std::size_t jpegBytes);
+  // The arena that decodes any baseline frame up to maxWidth px wide (see Jpeg.cpp).
+  static std::size_t arenaBytesFor(int maxWidth) noexcept;
 
   struct State;
 
