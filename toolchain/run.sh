@@ -76,6 +76,8 @@ bench_job() {
   local nasion=build/release/firmware/cli/nasion
   stage "nasion bench speed"; "$nasion" bench speed; stage_done
   stage "nasion bench pipeline"; "$nasion" bench pipeline; stage_done
+  stage "nasion bench budget: start-up, RSS, CPU per thread (+ a Raspberry Pi 5 estimate)"
+  "$nasion" bench budget; stage_done
   stage "bench_icp: our ICP, a KD-tree variant and Open3D on the same depth frames"
   build/release/tests/bench/bench_icp /tmp/nasion-bench/protocol-s00-24s
   stage_done

@@ -1,5 +1,5 @@
-// nasion bench core | jpeg | playback | dds | synth | accuracy | pipeline | speed: benchmarks, one
-// subcommand each with its own options. Print figures; never assert on time.
+// nasion bench core | jpeg | playback | dds | synth | accuracy | pipeline | speed | budget:
+// benchmarks, one subcommand each with its own options. Print figures; never assert on time.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -69,6 +69,7 @@ struct BenchArgs {
   bool reuse = false, discard = false;
   std::vector<std::string> phms;
   double priorWeight = 50.0;
+  std::string parts;  // budget: the breakdown child's session
 };
 
 void iterationsOption(CLI::App& b, BenchArgs& a, long n) {
@@ -177,6 +178,21 @@ Run addBench(CLI::App& cmd) {
         dirOption(b, a, "/tmp/nasion-bench");
       },
       [](const BenchArgs& a) { return benchSpeed(a.durationS, a.dir); });
+  bench(
+      "budget",
+      "the box's budgets: `nasion run --replay` as a child on the cached 1080p session: start "
+      "-> READY and -> first valid pose, RSS over the run with a breakdown, CPU per thread",
+      [](CLI::App& b, BenchArgs& a) {
+        durationOption(b, a, 24);
+        dirOption(b, a, "/tmp/nasion-bench");
+        // The breakdown runs in a fresh process: this one, with --parts.
+        b.add_option("--parts", a.parts, "(internal) measure the parts of BOOT on SESSION")
+            ->type_name("SESSION")
+            ->group("");
+      },
+      [](const BenchArgs& a) {
+        return a.parts.empty() ? benchBudget(a.durationS, a.dir) : benchBudgetParts(a.parts);
+      });
   bench(
       "enroll-fit",
       "the MakeHuman fit and PHM annotation (tracking/enroll) on the true face of synthetic "

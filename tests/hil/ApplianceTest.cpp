@@ -5,9 +5,14 @@
 // a FAULT with the interlock low.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -54,6 +59,27 @@ struct RemoveAtEnd {
   }
 };
 
+// This process's resident set, MB, from /proc/self/statm with system calls only (the hook that
+// reads it runs inside the counted steady state).
+double rssMb() {
+  const int fd = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return 0;
+  char buf[128] = {};
+  const ssize_t got = ::read(fd, buf, sizeof buf - 1);
+  ::close(fd);
+  if (got <= 0) return 0;
+  const char* resident = std::strchr(buf, ' ');
+  if (resident == nullptr) return 0;
+  const double pages = std::strtod(resident + 1, nullptr);
+  return pages * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+// Per frame of the steady state, C allocator calls left: Cyclone DDS's serialisation buffers
+// (comms/README.md, "Allocation"); measured 2.37 malloc and 2.02 realloc per frame, libjpeg's
+// 10 malloc per frame (5 per decode, two decodes) gone with the decoder's arena.
+constexpr double kMallocPerFrame = 3.0;
+constexpr double kReallocPerFrame = 2.5;
+
 firmware::ApplianceConfig configFor(const std::string& dir, std::uint32_t domain) {
   firmware::ApplianceConfig c = firmware::replayDefaults(dir);
   c.ddsDomain = domain;
@@ -73,27 +99,62 @@ TEST(HilAppliance, NothingAllocatesInSteadyStateOverA60SecondReplay) {
   firmware::ApplianceHooks hooks;
   // Steady state: from the 90th pose (3 s, the pools, DDS and the trigger path warmed up) to the
   // last. Counted in every thread of the process through the global operator new.
+  // The C allocator too (malloc, calloc, realloc, free; interposed, not under ASan), and the RSS.
+  // The hook runs on the publish thread, one pose at a time.
   std::atomic<std::uint64_t> atStart{0}, atEnd{0};
+  test::MallocCounts cStart, cEnd;
+  double rssStartMb = 0, rssMinMb = 1e9, rssMaxMb = 0;
+  std::size_t counted = 0;
   std::atomic<std::size_t> n{0};
+  const char* mallocTrap = std::getenv("NASION_MALLOC_TRAP");  // N: the stacks of N allocations
   hooks.onPose = [&](const comms::HeadPoseMsg&, PipelineState) {
     const std::size_t k = n.fetch_add(1);
     if (k == 90) {
       atStart.store(test::allocationCount());
+      cStart = test::mallocCounts();
+      rssStartMb = rssMb();
       if (std::getenv("NASION_ALLOC_TRAP") != nullptr) test::armAllocationTrap(true);
     }
+    if (mallocTrap != nullptr && k >= 90 && k < 90 + std::strtoul(mallocTrap, nullptr, 10))
+      test::armMallocTrap(true);
+    if (k >= 90 && k % 150 == 0) {  // every 5 s: the RSS stays flat
+      const double mb = rssMb();
+      rssMinMb = std::min(rssMinMb, mb);
+      rssMaxMb = std::max(rssMaxMb, mb);
+    }
     atEnd.store(test::allocationCount());
+    cEnd = test::mallocCounts();
+    counted = k - 90;
   };
   auto r = firmware::runAppliance(c, hooks);
   ASSERT_TRUE(r.ok()) << r.error().message;
   const std::uint64_t steady = atEnd.load() - atStart.load();
+  const test::MallocCounts cs = cEnd - cStart;
+  const auto perFrame = [&](std::uint64_t v) {
+    return static_cast<double>(v) / static_cast<double>(std::max<std::size_t>(counted, 1));
+  };
   std::printf(
       "[ figure ] 60 s replay: %zu poses, %.2f %% valid, %llu pulses, heap allocations in "
-      "steady state (poses 90..%zu, all threads): %llu\n",
+      "steady state (poses 90..%zu, all threads): operator new %llu; C allocator %llu malloc "
+      "(%.2f per frame), %llu realloc (%.2f per frame), %llu free; RSS %.1f MB at pose 90, "
+      "%.1f..%.1f MB after\n",
       r->poses, 100.0 * static_cast<double>(r->valid) / static_cast<double>(r->poses),
-      static_cast<unsigned long long>(r->pulses), r->poses,
-      static_cast<unsigned long long>(steady));
+      static_cast<unsigned long long>(r->pulses), r->poses, static_cast<unsigned long long>(steady),
+      static_cast<unsigned long long>(cs.malloc), perFrame(cs.malloc),
+      static_cast<unsigned long long>(cs.realloc), perFrame(cs.realloc),
+      static_cast<unsigned long long>(cs.free), rssStartMb, rssMinMb, rssMaxMb);
   EXPECT_GE(r->poses, 1790u);
   EXPECT_EQ(steady, 0u);
+  if (test::mallocCountingAvailable()) {
+    // What is left is Cyclone DDS's write path (comms/README.md, "Allocation"): per HeadPose
+    // and per ROS pose mirror one serialisation buffer grown once and freed at once.
+    EXPECT_LE(perFrame(cs.malloc), kMallocPerFrame);
+    EXPECT_LE(perFrame(cs.realloc), kReallocPerFrame);
+    // Freed at once: what was allocated in the steady state is (nearly) all freed by its end.
+    EXPECT_LE(cs.malloc, cs.free + 16) << "blocks outstanding grow";
+  }
+  EXPECT_LT(rssMaxMb, 400.0) << "the steady-state RSS budget";
+  EXPECT_LT(rssMaxMb - rssStartMb, 8.0) << "the RSS grows in steady state";
   EXPECT_EQ(r->pulses, o.triggerTimesS.size()) << "every pulse of the trigger track comes out";
   EXPECT_EQ(r->pulsesInvalid, 0u);
   EXPECT_GT(static_cast<double>(r->valid), 0.99 * static_cast<double>(r->poses));

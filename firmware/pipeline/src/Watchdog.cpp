@@ -4,6 +4,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 
@@ -52,9 +53,14 @@ bool sdNotify(const char* message) noexcept {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::strncpy(addr.sun_path, path, sizeof addr.sun_path - 1);
-  if (addr.sun_path[0] == '@') addr.sun_path[0] = '\0';  // abstract namespace
+  const std::size_t pathLen = std::strlen(addr.sun_path);
+  // An abstract name ('@' for the leading NUL) is exactly its bytes: no trailing NULs count.
+  const bool abstract = addr.sun_path[0] == '@';
+  if (abstract) addr.sun_path[0] = '\0';
+  const auto addrLen =
+      static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + pathLen + (abstract ? 0 : 1));
   const std::size_t n = std::strlen(message);
-  const bool sent = ::sendto(fd, message, n, 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr) ==
+  const bool sent = ::sendto(fd, message, n, 0, reinterpret_cast<sockaddr*>(&addr), addrLen) ==
                     static_cast<ssize_t>(n);
   ::close(fd);
   return sent;

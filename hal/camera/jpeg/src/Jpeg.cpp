@@ -176,7 +176,7 @@ std::size_t Decoder::arenaBytesFor(int maxWidth) noexcept {
   // checks that 2160p frames, full, scaled and by region, fit). 40 per pixel plus 64 KiB leaves
   // a margin for the fixed part (master, Huffman tables, the MCU buffer).
   const std::size_t w = alignUp(static_cast<std::size_t>(std::max(maxWidth, 16)), 16);
-  return alignUp(64 * 1024 + w * kArenaBytesPerPixelOfWidth, 4096);
+  return alignUp(std::size_t{64} * 1024 + w * kArenaBytesPerPixelOfWidth, 4096);
 }
 
 Decoder::Decoder(int maxWidth) : m_state(std::make_unique<State>()) {
