@@ -87,6 +87,7 @@ double totalCpu(const std::string& proc) {
 
 pid_t spawn(const std::vector<std::string>& args, const char* notifySocket) {
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   // This binary by its own path (exec'd as /proc/self/exe its main thread would be named "exe").
@@ -145,6 +146,10 @@ int watchAppliance(const std::string& session, int domain, RunFigures& f) {
   const pid_t pid =
       spawn({"nasion", "run", "--replay", session, "--quiet", "--domain", std::to_string(domain)},
             name.c_str());
+  if (pid < 0) {
+    ::close(fd);
+    return 1;
+  }
   const std::string proc = "/proc/" + std::to_string(pid);
   double nextSample = 0;
   for (;;) {
@@ -366,7 +371,7 @@ int benchBudget(double durationS, const std::string& dir) {
   std::fflush(stdout);
   const pid_t parts = spawn({"nasion", "bench", "budget", "--parts", *session}, nullptr);
   int status = 0;
-  ::waitpid(parts, &status, 0);
+  if (parts < 0 || ::waitpid(parts, &status, 0) != parts) return 1;
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return 1;
   RunFigures f;
   if (watchAppliance(*session, 82, f) != 0) return 1;
