@@ -64,6 +64,7 @@ struct BenchArgs {
   long iterations = 0;
   std::string dir = "/tmp/nasion-bench";
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
+  std::string security;  // bench dds: DDS Security's directory (box -> consumer)
   int subjects = 10, from = 0;
   double durationS = 24;
   bool reuse = false, discard = false;
@@ -136,8 +137,12 @@ Run addBench(CLI::App& cmd) {
       [](CLI::App& b, BenchArgs& a) {
         iterationsOption(b, a, 2000);
         b.add_option("--config", a.config, "the Cyclone DDS profile")->type_name("XML");
+        b.add_option("--security", a.security,
+                     "with DDS Security: toolchain/make-dds-security.sh's directory (the box "
+                     "publishes, the consumer receives)")
+            ->type_name("DIR");
       },
-      [](const BenchArgs& a) { return benchDds(a.iterations, a.config); });
+      [](const BenchArgs& a) { return benchDds(a.iterations, a.config, a.security); });
   bench(
       "igtl",
       "OpenIGTLink TRANSFORM latency p50/p99 from publication to two loopback clients, and "

@@ -70,17 +70,26 @@ int receiver(const DdsConfig& c, long latencySamples) {
 
 }  // namespace
 
-int benchDds(long samples, const std::string& configPath) {
+int benchDds(long samples, const std::string& configPath, const std::string& securityDir) {
   DdsConfig c;
   c.domainId = 91;
   c.cycloneConfig = "file://" + configPath;
   c.rosMirror = false;
-  std::printf("nasion bench dds: HeadPose over Cyclone DDS on loopback, two processes (%s)\n",
-              configPath.c_str());
+  c.security.enabled = !securityDir.empty();
+  c.security.dir = securityDir;
+  c.security.identity = "box";
+  std::printf("nasion bench dds: HeadPose over Cyclone DDS on loopback, two processes (%s)%s%s\n",
+              configPath.c_str(), securityDir.empty() ? "" : ", DDS Security from ",
+              securityDir.c_str());
+  if (c.security.enabled) {
+    if (const std::string why = checkSecurity(c.security); !why.empty())
+      return std::fprintf(stderr, "bench dds: %s\n", why.c_str()), 1;
+  }
   std::fflush(stdout);
   const pid_t child = fork();
   if (child < 0) return 1;
   if (child == 0) {
+    c.security.identity = "consumer";
     const int rc = receiver(c, samples);
     std::fflush(stdout);
     _exit(rc);

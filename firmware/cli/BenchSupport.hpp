@@ -21,7 +21,8 @@ double msPerCall(long n, F&& f) {
 int benchCore(long iterations);
 int benchJpeg(long repetitions);
 int benchPlayback(long captures, const std::string& dir);
-int benchDds(long samples, const std::string& configPath);
+// securityDir: empty, or DDS Security's directory (the box publishes, the consumer receives).
+int benchDds(long samples, const std::string& configPath, const std::string& securityDir = "");
 int benchIgtl(long poses);
 int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,

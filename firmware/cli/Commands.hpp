@@ -13,6 +13,7 @@ Run addSynth(CLI::App& cmd);
 Run addTrack(CLI::App& cmd);
 Run addEval(CLI::App& cmd);
 Run addEcho(CLI::App& cmd);
+Run addCommand(CLI::App& cmd);
 Run addBench(CLI::App& cmd);
 Run addCalibrate(CLI::App& cmd);
 

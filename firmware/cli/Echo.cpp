@@ -1,4 +1,5 @@
 // nasion echo [TOPIC] [--json] [--count N] [--timeout-s T] [--domain D] [--config FILE]
+//             [--security DIR [--identity NAME]]
 //             [--watch-liveliness]
 // Subscribes to the box's topics and prints the samples, like `ros2 topic echo`. Exit code 0
 // when N samples arrived, 1 on timeout, 2 on bad usage. JSON keys: comms/README.md.
@@ -168,6 +169,7 @@ struct EchoArgs {
   double timeoutS = -1;  // -1: none
   std::uint32_t domain = DdsConfig{}.domainId;
   std::string configFile;
+  std::string securityDir, identity = "consumer";
 };
 
 int runEcho(const EchoArgs& args) {
@@ -185,6 +187,9 @@ int runEcho(const EchoArgs& args) {
   if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
   if (!args.configFile.empty()) config.cycloneConfig = "file://" + args.configFile;
   config.domainId = args.domain;
+  config.security.enabled = !args.securityDir.empty();
+  config.security.dir = args.securityDir;
+  config.security.identity = args.identity;
   if (topics.empty()) topics.push_back(Topic::HeadPose);
   auto sub = Subscriber::create(config, topics);
   if (!sub.ok()) {
@@ -258,6 +263,11 @@ Run addEcho(CLI::App& cmd) {
   cmd.add_option("--config", a->configFile,
                  "the Cyclone DDS profile (default: CYCLONEDDS_URI, else Cyclone's own)")
       ->type_name("FILE");
+  cmd.add_option("--security", a->securityDir,
+                 "DDS Security: the directory of toolchain/make-dds-security.sh")
+      ->type_name("DIR");
+  cmd.add_option("--identity", a->identity, "with --security: whose certificate (DIR/NAME.pem)")
+      ->type_name("NAME");
   cmd.add_flag("--watch-liveliness", a->watch,
                "print {\"event\":\"writer_lost\",...} when a publisher dies");
   return [a] { return runEcho(*a); };

@@ -41,6 +41,8 @@ constexpr Command kCommands[] = {
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",
      nasion::cli::addEval},
     {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::addEcho},
+    {"command", "send the operator's confirm or release to the box (nasion/command)",
+     nasion::cli::addCommand},
     {"bench", "benchmarks: core, jpeg, playback, dds, igtl, synth, accuracy, pipeline, speed",
      nasion::cli::addBench},
 };

@@ -6,6 +6,8 @@
 #include <dds/dds.h>
 #include <time.h>
 
+#include <sys/stat.h>
+
 #include <cstring>
 
 #include "Nasion.h"
@@ -19,7 +21,7 @@ using core::Status;
 
 namespace {
 
-constexpr std::size_t kTopicCount = 7;
+constexpr std::size_t kTopicCount = 8;
 std::size_t idx(Topic t) {
   return static_cast<std::size_t>(t);
 }
@@ -50,6 +52,8 @@ const dds_topic_descriptor_t* descriptor(Topic t) {
       return &tf2_msgs_msg_dds__TFMessage__desc;
     case Topic::RosPulsePose:
       return &geometry_msgs_msg_dds__PoseStamped__desc;
+    case Topic::Command:
+      return &nasion_msg_Command_desc;
   }
   return nullptr;
 }
@@ -95,7 +99,41 @@ dds_qos_t* topicQos(Topic t, int fps) {
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       break;
+    case Topic::Command:  // volatile: a confirmation never applies to a later session
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 8);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
   }
+  return q;
+}
+
+bool isFile(const std::string& p) {
+  struct stat st{};
+  return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+// The participant QoS of DDS Security: the three builtin plugins and this identity's files
+// (the property names of the DDS Security specification, as Cyclone 0.10 reads them).
+dds_qos_t* securityQos(const DdsSecurity& sec) {
+  const std::string lib = sec.pluginDir.empty() ? defaultSecurityPluginDir() : sec.pluginDir;
+  const std::string file = "file:" + sec.dir + "/";
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_prop(q, "dds.sec.auth.library.path", (lib + "/libdds_security_auth.so").c_str());
+  dds_qset_prop(q, "dds.sec.auth.library.init", "init_authentication");
+  dds_qset_prop(q, "dds.sec.auth.library.finalize", "finalize_authentication");
+  dds_qset_prop(q, "dds.sec.crypto.library.path", (lib + "/libdds_security_crypto.so").c_str());
+  dds_qset_prop(q, "dds.sec.crypto.library.init", "init_crypto");
+  dds_qset_prop(q, "dds.sec.crypto.library.finalize", "finalize_crypto");
+  dds_qset_prop(q, "dds.sec.access.library.path", (lib + "/libdds_security_ac.so").c_str());
+  dds_qset_prop(q, "dds.sec.access.library.init", "init_access_control");
+  dds_qset_prop(q, "dds.sec.access.library.finalize", "finalize_access_control");
+  dds_qset_prop(q, "dds.sec.auth.identity_ca", (file + "ca.pem").c_str());
+  dds_qset_prop(q, "dds.sec.auth.identity_certificate", (file + sec.identity + ".pem").c_str());
+  dds_qset_prop(q, "dds.sec.auth.private_key", (file + sec.identity + ".key").c_str());
+  dds_qset_prop(q, "dds.sec.access.permissions_ca", (file + "ca.pem").c_str());
+  dds_qset_prop(q, "dds.sec.access.governance", (file + "governance.p7s").c_str());
+  dds_qset_prop(q, "dds.sec.access.permissions", (file + "permissions.p7s").c_str());
   return q;
 }
 
@@ -103,6 +141,7 @@ struct Participant {
   dds_entity_t domain = 0;
   dds_entity_t participant = 0;
   dds_entity_t topics[kTopicCount] = {};
+  bool secure = false;
 
   ~Participant() {
     if (participant > 0) dds_delete(participant);
@@ -117,6 +156,23 @@ struct Participant {
       } else if (domain < 0) {
         return makeError(ddsError("create domain (check the Cyclone configuration)", domain));
       }
+    }
+    if (c.security.enabled) {
+      if (std::string why = checkSecurity(c.security); !why.empty())
+        return makeError("dds.security: " + why);
+      dds_qos_t* q = securityQos(c.security);
+      participant = dds_create_participant(c.domainId, q, nullptr);
+      dds_delete_qos(q);
+      if (participant < 0) {
+        return makeError(ddsError(("create a secure participant as '" + c.security.identity +
+                                   "' from " + c.security.dir +
+                                   " (are the certificate, its key and the signed documents of one "
+                                   "CA, and is the identity in permissions.p7s?)")
+                                      .c_str(),
+                                  participant));
+      }
+      secure = true;
+      return Ok{};
     }
     participant = dds_create_participant(c.domainId, nullptr, nullptr);
     if (participant < 0) return makeError(ddsError("create participant", participant));
@@ -153,6 +209,36 @@ void copyText(char (&dst)[N], const char (&src)[M]) {
 
 }  // namespace
 
+const char* defaultSecurityPluginDir() noexcept {
+#ifdef NASION_DDS_SECURITY_PLUGIN_DIR
+  return NASION_DDS_SECURITY_PLUGIN_DIR;
+#else
+  return "";
+#endif
+}
+
+std::string checkSecurity(const DdsSecurity& s) {
+  const std::string lib = s.pluginDir.empty() ? defaultSecurityPluginDir() : s.pluginDir;
+  for (const char* p : {"auth", "ac", "crypto"}) {
+    const std::string f = lib + "/libdds_security_" + p + ".so";
+    if (!isFile(f)) {
+      return "the DDS Security plugin " + f +
+             " is not there (Debian: libddsc0debian; else set dds.security.plugin_dir)";
+    }
+  }
+  if (s.dir.empty()) return "dds.security.dir is empty (toolchain/make-dds-security.sh OUT_DIR)";
+  if (s.identity.empty()) return "dds.security.identity is empty";
+  for (const std::string f : {"ca.pem", "governance.p7s", "permissions.p7s"}) {
+    if (!isFile(s.dir + "/" + f))
+      return s.dir + "/" + f + ": not found (toolchain/make-dds-security.sh makes it)";
+  }
+  for (const char* ext : {".pem", ".key"}) {
+    const std::string f = s.dir + "/" + s.identity + ext;
+    if (!isFile(f)) return f + ": not found (is dds.security.identity right?)";
+  }
+  return "";
+}
+
 namespace {
 // A ROS point (or vector) and quaternion into a received sample.
 template <class P, class Q>
@@ -183,6 +269,8 @@ const char* topicName(Topic t) noexcept {
       return "rt/tf";
     case Topic::RosPulsePose:
       return "rt/nasion/pulse_pose";
+    case Topic::Command:
+      return "nasion/command";
   }
   return "?";
 }
@@ -203,6 +291,8 @@ const char* topicKey(Topic t) noexcept {
       return "ros_tf";
     case Topic::RosPulsePose:
       return "ros_pulse_pose";
+    case Topic::Command:
+      return "command";
   }
   return "?";
 }
@@ -213,6 +303,7 @@ struct Publisher::Impl {
   DdsConfig config;
   Participant dds;
   dds_entity_t writers[kTopicCount] = {};
+  dds_entity_t commandReader = 0;
   std::uint64_t seq[4] = {};
   std::uint64_t failures = 0;
   // Preallocated samples.
@@ -255,6 +346,15 @@ core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& co
       return makeError(ddsError((std::string("create writer ") + topicName(t)).c_str(), w));
     impl->writers[idx(t)] = w;
   }
+  if (config.readCommands) {
+    auto topic = impl->dds.topic(Topic::Command, config.fps);
+    if (!topic.ok()) return topic.error();
+    dds_qos_t* q = topicQos(Topic::Command, config.fps);
+    impl->commandReader = dds_create_reader(impl->dds.participant, *topic, q, nullptr);
+    dds_delete_qos(q);
+    if (impl->commandReader < 0)
+      return makeError(ddsError("create reader nasion/command", impl->commandReader));
+  }
   // The ROS samples' strings point at the configured frame names; the TF sequence at one entry.
   impl->rosPose.header.frame_id = impl->config.rosFrameId.data();
   impl->rosPulse.header.frame_id = impl->config.rosFrameId.data();
@@ -278,6 +378,42 @@ int Publisher::matchedReaders(Topic t) const noexcept {
     return 0;
   }
   return static_cast<int>(st.current_count);
+}
+
+bool Publisher::secure() const noexcept {
+  return m_impl->dds.secure;
+}
+
+namespace {
+void fromDds(const nasion_msg_Command& s, CommandMsg& m) {
+  m.seq = s.seq;
+  m.publishMonotonicNs = s.publish_monotonic_ns;
+  m.kind = s.kind == nasion_msg_COMMAND_RELEASE ? CommandKind::Release : CommandKind::Confirm;
+  m.hasTarget = s.has_target;
+  m.targetInHeadMm =
+      core::Vec3(s.target_in_head_mm[0], s.target_in_head_mm[1], s.target_in_head_mm[2]);
+  m.hasLimits = s.has_limits;
+  m.maxMotionMm = s.max_motion_mm;
+  m.maxMotionDeg = s.max_motion_deg;
+  setText(m.operatorName, s.operator_name);
+}
+}  // namespace
+
+std::size_t Publisher::takeCommands(std::span<CommandMsg> out) noexcept {
+  Impl& p = *m_impl;
+  if (p.commandReader <= 0 || out.empty()) return 0;
+  constexpr std::uint32_t kBatch = 8;
+  void* buffers[kBatch] = {};
+  dds_sample_info_t infos[kBatch];
+  const auto want = static_cast<std::uint32_t>(std::min<std::size_t>(kBatch, out.size()));
+  const dds_return_t k = dds_take(p.commandReader, buffers, infos, want, want);  // loans
+  if (k <= 0) return 0;
+  std::size_t got = 0;
+  for (dds_return_t j = 0; j < k; ++j) {
+    if (infos[j].valid_data) fromDds(*static_cast<nasion_msg_Command*>(buffers[j]), out[got++]);
+  }
+  dds_return_loan(p.commandReader, buffers, k);
+  return got;
 }
 
 Status Publisher::publish(HeadPoseMsg& m) noexcept {
@@ -581,6 +717,9 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
           rosPose(p.pose.position, p.pose.orientation, o.ros);
           break;
         }
+        case Topic::Command:
+          fromDds(*static_cast<nasion_msg_Command*>(buffers[j]), o.command);
+          break;
         case Topic::RosTf: {
           const auto& m = *static_cast<tf2_msgs_msg_dds__TFMessage_*>(buffers[j]);
           if (m.transforms._length == 0) {
@@ -598,6 +737,64 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
     if (k > 0) dds_return_loan(s.readers[i], buffers, k);
   }
   return got;
+}
+
+// ---- CommandWriter ------------------------------------------------------------------------
+
+struct CommandWriter::Impl {
+  Participant dds;
+  dds_entity_t writer = 0;
+  nasion_msg_Command sample{};
+};
+
+CommandWriter::CommandWriter(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
+CommandWriter::~CommandWriter() = default;
+
+core::Expected<std::unique_ptr<CommandWriter>> CommandWriter::create(const DdsConfig& config) {
+  auto impl = std::make_unique<Impl>();
+  if (Status s = impl->dds.open(config); !s.ok()) return s.error();
+  auto topic = impl->dds.topic(Topic::Command, config.fps);
+  if (!topic.ok()) return topic.error();
+  dds_qos_t* q = topicQos(Topic::Command, config.fps);
+  impl->writer = dds_create_writer(impl->dds.participant, *topic, q, nullptr);
+  dds_delete_qos(q);
+  if (impl->writer < 0) {
+    return makeError(ddsError(impl->writer == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY
+                                  ? "create writer nasion/command (this identity's permissions do "
+                                    "not allow publishing it)"
+                                  : "create writer nasion/command",
+                              impl->writer));
+  }
+  return std::unique_ptr<CommandWriter>(new CommandWriter(std::move(impl)));
+}
+
+Status CommandWriter::send(CommandMsg& m) noexcept {
+  nasion_msg_Command& s = m_impl->sample;
+  m.publishMonotonicNs = nowNs(CLOCK_MONOTONIC);
+  s.seq = m.seq;
+  s.publish_monotonic_ns = m.publishMonotonicNs;
+  s.kind = m.kind == CommandKind::Release ? nasion_msg_COMMAND_RELEASE : nasion_msg_COMMAND_CONFIRM;
+  s.has_target = m.hasTarget;
+  for (int i = 0; i < 3; ++i) s.target_in_head_mm[i] = m.targetInHeadMm(i);
+  s.has_limits = m.hasLimits;
+  s.max_motion_mm = m.maxMotionMm;
+  s.max_motion_deg = m.maxMotionDeg;
+  copyText(s.operator_name, m.operatorName);
+  const dds_return_t rc = dds_write(m_impl->writer, &s);
+  if (rc != DDS_RETCODE_OK) return makeError(ddsError("write nasion/command", rc));
+  return Ok{};
+}
+
+int CommandWriter::matchedReaders() const noexcept {
+  dds_publication_matched_status_t st{};
+  if (dds_get_publication_matched_status(m_impl->writer, &st) != DDS_RETCODE_OK) return 0;
+  return static_cast<int>(st.current_count);
+}
+
+Status CommandWriter::waitForAcks(std::int64_t timeoutNs) noexcept {
+  const dds_return_t rc = dds_wait_for_acks(m_impl->writer, timeoutNs);
+  if (rc != DDS_RETCODE_OK) return makeError(ddsError("wait for acknowledgements", rc));
+  return Ok{};
 }
 
 }  // namespace nasion::comms

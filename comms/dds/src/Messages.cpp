@@ -80,6 +80,16 @@ const char* toString(SyncState s) noexcept {
   return "?";
 }
 
+const char* toString(CommandKind k) noexcept {
+  switch (k) {
+    case CommandKind::Confirm:
+      return "CONFIRM";
+    case CommandKind::Release:
+      return "RELEASE";
+  }
+  return "?";
+}
+
 std::array<double, 36> rosCovariance(const core::Se3& T, const core::Mat6& sigma) noexcept {
   core::Mat6 A = core::Mat6::Identity();
   A.topRightCorner<3, 3>() = -core::hat(T.translation());

@@ -188,6 +188,11 @@ core::Status openPublisher(const ApplianceConfig& cfg, Parts& p) {
   dc.cycloneConfig = "file://" + orDefault(cfg.ddsProfile, std::string(NASION_BOARD_DIR "/") +
                                                                std::string(p.board->ddsProfile));
   dc.fps = p.sources[0]->info().config.fps;
+  dc.security.enabled = cfg.ddsSecurity.enabled;
+  dc.security.dir = cfg.ddsSecurity.dir;
+  dc.security.identity = orDefault(cfg.ddsSecurity.identity, "box");
+  dc.security.pluginDir = cfg.ddsSecurity.pluginDir;
+  dc.readCommands = true;  // nasion/command: taken or refused by the pulse.io stage's policy
   auto pub = comms::Publisher::create(dc);
   if (!pub.ok()) return pub.error();
   p.publisher = std::move(pub.value());
@@ -353,6 +358,8 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   t.gpio.holdNs = p.framePeriodUs() * 1000 + 100'000'000;  // a frame period + the worst latency
   t.stallNs = static_cast<std::int64_t>(cfg.stallS * 1e9);
   t.onPose = hooks.onPose;
+  // With DDS Security on, only a permitted participant can have written a command that arrives.
+  t.commands.accept = p.publisher->secure() || cfg.allowUnauthenticatedCommands;
   return t;
 }
 
@@ -442,6 +449,10 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   const GpioStageCounters gc = top.gpio.counters();
   r.interlockRises = gc.interlockRises;
   r.interlockHighS = gc.interlockHighS;
+  r.confirms = gc.confirms;
+  r.commandsAccepted = top.pulseIo.counters().commandsAccepted;
+  r.commandsRefused = top.pulseIo.counters().commandsRefused;
+  r.ddsSecure = p.publisher->secure();
   r.interlockLowAtExit = top.gpio.interlockLow();
   r.finalState = sm.state();
   if (p.igtl) {
@@ -526,6 +537,12 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       r.interlockHighS, u(r.interlockRises), r.interlockLowAtExit ? "low" : "HIGH",
       comms::toString(r.finalState), r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
+  n = std::snprintf(buf, sizeof buf,
+                    "nasion run: DDS Security %s; %llu confirmations; nasion/command: %llu "
+                    "accepted, %llu refused\n",
+                    r.ddsSecure ? "on" : "off", u(r.confirms), u(r.commandsAccepted),
+                    u(r.commandsRefused));
+  s.append(buf, static_cast<std::size_t>(std::max(0, n)));
   if (r.igtlPort != 0) {
     n = std::snprintf(buf, sizeof buf,
                       "nasion run: OpenIGTLink on port %u: %llu clients (%llu refused), %llu "

@@ -241,6 +241,23 @@ const Key kKeys[] = {
     integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
     text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
                          "the Cyclone DDS XML profile"),
+    flag<&A::ddsSecurity, &DdsSecuritySettings::enabled>(
+        "dds.security.enabled",
+        "DDS Security: authenticated participants, encrypted topics, signed permissions "
+        "(`comms/README.md`, \"DDS Security\")"),
+    text<&A::ddsSecurity, &DdsSecuritySettings::dir>(
+        "dds.security.dir", "a directory", "—",
+        "the CA, governance, permissions and identities (`toolchain/make-dds-security.sh`)"),
+    text<&A::ddsSecurity, &DdsSecuritySettings::identity>(
+        "dds.security.identity", "a name", "`box`",
+        "this participant's certificate and key: `<dir>/<identity>.pem`, `.key`"),
+    text<&A::ddsSecurity, &DdsSecuritySettings::pluginDir>(
+        "dds.security.plugin_dir", "a directory", "where the build found them",
+        "Cyclone's `libdds_security_{auth,ac,crypto}.so` (Debian: libddsc0debian's)"),
+    flag<&A::allowUnauthenticatedCommands>(
+        "dds.allow_unauthenticated_commands",
+        "with security off, accept `nasion/command` from any participant (benches, demos; "
+        "never on a clinical network)"),
     flag<&A::igtl, &IgtlSettings::enabled>(
         "igtl.enabled", "the OpenIGTLink server for 3D Slicer and PLUS (`comms/igtl/README.md`)"),
     integer<&A::igtl, &IgtlSettings::port>("igtl.port", 1, 65535,
@@ -585,6 +602,14 @@ core::Status validate(const ApplianceConfig& c) {
   }
   if (!replay && c.input.fast)
     return core::makeError(n + ": key 'source.fast': only a replay can run faster than real time");
+  if (c.ddsSecurity.enabled && c.ddsSecurity.dir.empty())
+    return core::makeError(n +
+                           ": key 'dds.security.dir': DDS Security is enabled but no directory is "
+                           "given (toolchain/make-dds-security.sh OUT_DIR makes one)");
+  if (c.ddsSecurity.enabled && c.allowUnauthenticatedCommands)
+    return core::makeError(n +
+                           ": key 'dds.allow_unauthenticated_commands': with DDS Security on, "
+                           "commands come from permitted participants only; remove it");
   if (c.gpio.backend == GpioBackendKind::Libgpiod && b->name == "loopback")
     return core::makeError(n +
                            ": key 'gpio.backend': the loopback board has no GPIO chip; use "

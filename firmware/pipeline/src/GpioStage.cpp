@@ -24,7 +24,7 @@ hal::gpio::LedState ledFor(PipelineState s) noexcept {
 }
 
 GpioStage::GpioStage(GpioQueue& in, TriggerStage& triggers, const GpioLines& lines,
-                     const GpioStageConfig& config, const PulseIoStage* io)
+                     const GpioStageConfig& config, PulseIoStage* io)
     : m_in(in),
       m_triggers(triggers),
       m_lines(lines),
@@ -45,11 +45,31 @@ void GpioStage::readConfirm() noexcept {
     for (std::size_t i = 0; i < n; ++i) {
       if (!edges[i].rising || edges[i].kernelNs - m_lastConfirmNs < kDebounceNs) continue;
       m_lastConfirmNs = edges[i].kernelNs;
-      m_confirms.fetch_add(1);
-      m_triggers.logConfirm(edges[i].kernelNs);
-      // On target with the head where it is now; only with a valid pose (else it stays low).
-      if (m_config.targetCheck == TargetCheck::Operator) m_interlock.targetCheck();
+      confirm(edges[i].kernelNs, hal::gpio::PulseLog::Record::Confirm);
     }
+  }
+}
+
+void GpioStage::confirm(std::int64_t atNs, hal::gpio::PulseLog::Record kind) noexcept {
+  m_confirms.fetch_add(1);
+  m_triggers.logConfirm(atNs, kind);
+  // On target with the head where it is now; only with a valid pose (else it stays low).
+  if (m_config.targetCheck == TargetCheck::Operator) m_interlock.targetCheck();
+}
+
+void GpioStage::readCommands(std::int64_t nowNs) noexcept {
+  if (m_io == nullptr) return;
+  comms::CommandMsg c;
+  while (m_io->commands().pop(c)) {
+    if (c.kind == comms::CommandKind::Release) {
+      m_releases.fetch_add(1);
+      m_triggers.logConfirm(nowNs, hal::gpio::PulseLog::Record::CommandRelease);
+      m_interlock.release();
+      continue;
+    }
+    if (c.hasTarget) m_interlock.setTarget(c.targetInHeadMm);
+    if (c.hasLimits) m_interlock.setMotionLimits(c.maxMotionMm, c.maxMotionDeg);
+    confirm(nowNs, hal::gpio::PulseLog::Record::CommandConfirm);
   }
 }
 
@@ -119,6 +139,7 @@ void GpioStage::drive(std::int64_t nowNs) noexcept {
 void GpioStage::step(std::int64_t nowNs) noexcept {
   takePoses();
   readConfirm();
+  readCommands(nowNs);
   if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);
   checkFaults();
   if (faultReason() != nullptr) {
@@ -138,7 +159,8 @@ void GpioStage::finish() noexcept {
 }
 
 GpioStageCounters GpioStage::counters() const noexcept {
-  return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9, m_confirms.load()};
+  return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9, m_confirms.load(),
+          m_releases.load()};
 }
 
 }  // namespace nasion::firmware

@@ -1,6 +1,7 @@
 #include "nasion/firmware/PulseIoStage.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 namespace nasion::firmware {
@@ -8,6 +9,7 @@ namespace nasion::firmware {
 void PulseIoStage::run(const std::atomic<bool>& producerDone) noexcept {
   while (true) {
     m_heartbeat.beat();
+    (void)takeCommands();
     if (drain() > 0) continue;
     if (producerDone.load() && m_in.size() == 0) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -59,8 +61,42 @@ void PulseIoStage::publish(const hal::gpio::PulsePose& p) noexcept {
   }
 }
 
+const char* commandProblem(const comms::CommandMsg& c) noexcept {
+  if (c.kind != comms::CommandKind::Confirm) return nullptr;
+  if (c.hasTarget) {
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(c.targetInHeadMm(i)) || std::abs(c.targetInHeadMm(i)) > 500)
+        return "target_in_head_mm outside [-500, 500] mm";
+    }
+  }
+  if (c.hasLimits) {
+    // gpio.interlock.max_motion_mm / _deg's ranges (NaN fails both comparisons).
+    if (!(c.maxMotionMm >= 0.1 && c.maxMotionMm <= 50)) return "max_motion_mm outside [0.1, 50]";
+    if (!(c.maxMotionDeg >= 0.1 && c.maxMotionDeg <= 45)) return "max_motion_deg outside [0.1, 45]";
+  }
+  return nullptr;
+}
+
+std::size_t PulseIoStage::takeCommands() noexcept {
+  if (m_publisher == nullptr) return 0;
+  std::size_t accepted = 0;
+  for (std::size_t n; (n = m_publisher->takeCommands(m_received)) > 0;) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!m_policy.accept || commandProblem(m_received[i]) != nullptr ||
+          !m_commands.tryPush(m_received[i])) {
+        m_commandsRefused.fetch_add(1);
+        continue;
+      }
+      m_commandsAccepted.fetch_add(1);
+      ++accepted;
+    }
+  }
+  return accepted;
+}
+
 PulseIoCounters PulseIoStage::counters() const noexcept {
-  return {m_logged.load(), m_logFailures.load(), m_published.load(), m_publishFailures.load()};
+  return {m_logged.load(),           m_logFailures.load(),      m_published.load(),
+          m_publishFailures.load(),  m_commandsAccepted.load(), m_commandsRefused.load()};
 }
 
 }  // namespace nasion::firmware

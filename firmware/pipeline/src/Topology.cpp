@@ -23,7 +23,7 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
                &pulseIo,
                p.usb != nullptr ? &usb : nullptr},
               withIgtl(c.publish, &igtl), c.onPose),
-      pulseIo(*p.pulses, p.publisher, p.pulseLog),
+      pulseIo(*p.pulses, p.publisher, p.pulseLog, c.commands),
       gpio(gpioPoses, *p.triggers, p.lines, c.gpio, &pulseIo),
       usb(p.serials[0], p.serials[1]),
       watchdog(c.stallNs),

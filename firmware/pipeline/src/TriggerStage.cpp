@@ -51,11 +51,11 @@ bool TriggerStage::resolveOldest(const hal::ClockMapper& clock,
   return true;
 }
 
-void TriggerStage::logConfirm(std::int64_t kernelNs) noexcept {
+void TriggerStage::logConfirm(std::int64_t kernelNs, hal::gpio::PulseLog::Record kind) noexcept {
   hal::gpio::PulsePose raw;
   raw.seq = ++m_confirms;
   raw.kernelNs = kernelNs;
-  (void)hand(hal::gpio::PulseLog::Record::Confirm, raw,
+  (void)hand(kind, raw,
              kernelNs + hal::gpio::wallClockNs() - monotonicNs());
 }
 

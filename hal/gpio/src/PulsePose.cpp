@@ -163,11 +163,14 @@ bool PulseLog::append(Record kind, const PulsePose& p, std::int64_t wallNs, bool
                       static_cast<long long>(p.deviceUs), p.valid ? 1 : 0, kindName(p.kind),
                       p.ageMs, t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z());
   } else {
-    n = std::snprintf(line, sizeof line, "%s,%lld,%lld,%lld,,,,,,,,,,,\n",
-                      kind == Record::Edge    ? "EDGE"
-                      : kind == Record::Storm ? "STORM"
-                                              : "CONFIRM",
-                      seq, static_cast<long long>(p.kernelNs), static_cast<long long>(wallNs));
+    const bool command = kind == Record::CommandConfirm || kind == Record::CommandRelease;
+    n = std::snprintf(line, sizeof line, "%s,%lld,%lld,%lld,,,%s,,,,,,,,\n",
+                      kind == Record::Edge             ? "EDGE"
+                      : kind == Record::Storm          ? "STORM"
+                      : kind == Record::CommandRelease ? "RELEASE"
+                                                       : "CONFIRM",
+                      seq, static_cast<long long>(p.kernelNs), static_cast<long long>(wallNs),
+                      command ? "dds" : "");
   }
   if (n <= 0 || static_cast<std::size_t>(n) >= sizeof line ||
       ::write(m_fd, line, static_cast<std::size_t>(n)) != n || (sync && ::fdatasync(m_fd) != 0)) {

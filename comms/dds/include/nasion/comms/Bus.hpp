@@ -13,6 +13,22 @@
 
 namespace nasion::comms {
 
+// DDS Security (the OMG specification's builtin plugins, Cyclone's as Debian ships them in
+// libddsc0debian): every participant authenticated by the CA, governance and permissions signed
+// by it. The files are toolchain/make-dds-security.sh's: DIR/ca.pem, DIR/governance.p7s,
+// DIR/permissions.p7s, DIR/<identity>.pem and DIR/<identity>.key. comms/README.md, "DDS Security".
+struct DdsSecurity {
+  bool enabled = false;
+  std::string dir;
+  std::string identity = "box";
+  std::string pluginDir;  // libdds_security_{auth,ac,crypto}.so; empty: the one found at build time
+};
+
+// Where the build found Cyclone's security plugins ("" if it did not).
+const char* defaultSecurityPluginDir() noexcept;
+// The reason this configuration cannot be used (a file missing, the plugins absent), or "".
+std::string checkSecurity(const DdsSecurity& s);
+
 struct DdsConfig {
   std::uint32_t domainId = 0;
   // Cyclone DDS configuration: XML text, or file://PATH (e.g. board/loopback/cyclonedds.xml).
@@ -22,6 +38,8 @@ struct DdsConfig {
   bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf and rt/nasion/pulse_pose
   std::string rosFrameId = "nasion_ref";
   std::string rosChildFrameId = "nasion_head";
+  DdsSecurity security;
+  bool readCommands = false;  // Publisher: also a reader of nasion/command (the appliance's)
 };
 
 enum class Topic : std::uint8_t {
@@ -31,11 +49,13 @@ enum class Topic : std::uint8_t {
   HeadModel,
   RosHeadPose,
   RosTf,
-  RosPulsePose  // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
+  RosPulsePose,  // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
+  Command        // the operator's: confirm target, release (the box reads it; nobody else)
 };
 inline constexpr Topic kAllTopics[] = {Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus,
                                        Topic::HeadModel,   Topic::RosHeadPose,  Topic::RosTf,
                                        Topic::RosPulsePose};
+// The box's own topics (it writes these). Topic::Command is the one it reads.
 const char* topicName(Topic t) noexcept;  // the DDS topic name, e.g. "nasion/head_pose", "rt/tf"
 const char* topicKey(Topic t) noexcept;   // the short name `nasion echo` takes: "head_pose", ...
 
@@ -56,6 +76,12 @@ class Publisher {
   std::uint64_t writeFailures() const noexcept;
   // Number of readers matched on a topic (for tests and the status page).
   int matchedReaders(Topic t) const noexcept;
+  // With readCommands: the commands received since the last call, without waiting (at most
+  // out.size()). Each is what a matched writer sent; with security on, only a participant whose
+  // signed permissions allow publishing nasion/command can have matched. No heap allocation of
+  // ours (Cyclone lends the samples).
+  std::size_t takeCommands(std::span<CommandMsg> out) noexcept;
+  bool secure() const noexcept;
 
   struct Impl;
 
@@ -81,6 +107,7 @@ struct Sample {
   DeviceStatusMsg status;
   HeadModelMsg model;
   RosPoseSample ros;
+  CommandMsg command;
 };
 
 class Subscriber {
@@ -103,6 +130,27 @@ class Subscriber {
 
  private:
   explicit Subscriber(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+// A writer of nasion/command (`nasion command`, an operator console, tests). With security on,
+// its identity's permissions must allow publishing nasion/command, or create() fails.
+class CommandWriter {
+ public:
+  static core::Expected<std::unique_ptr<CommandWriter>> create(const DdsConfig& config);
+  ~CommandWriter();
+  CommandWriter(const CommandWriter&) = delete;
+  CommandWriter& operator=(const CommandWriter&) = delete;
+  // Sets the publish time and writes (reliable); seq is the caller's.
+  core::Status send(CommandMsg& m) noexcept;
+  int matchedReaders() const noexcept;
+  // Waits until every matched reader acknowledged what was sent (at most timeoutNs).
+  core::Status waitForAcks(std::int64_t timeoutNs) noexcept;
+
+  struct Impl;
+
+ private:
+  explicit CommandWriter(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> m_impl;
 };
 

@@ -103,6 +103,23 @@ struct HeadModelMsg {
   NamedPointMsg points[kMaxPoints];
 };
 
+// The operator's command (nasion/command): confirm the coil on target with the head where it is
+// now (optionally with the target point and the motion limits that hold from then on), or
+// release (the interlock goes low until the next confirmation).
+enum class CommandKind : std::uint8_t { Confirm, Release };
+const char* toString(CommandKind k) noexcept;  // "CONFIRM", "RELEASE"
+
+struct CommandMsg {
+  std::uint64_t seq = 0;  // the sender's
+  std::int64_t publishMonotonicNs = 0;  // set by the writer
+  CommandKind kind = CommandKind::Confirm;
+  bool hasTarget = false;
+  core::Vec3 targetInHeadMm = core::Vec3::Zero();  // S_head
+  bool hasLimits = false;
+  double maxMotionMm = 0, maxMotionDeg = 0;
+  char operatorName[33] = {};  // who, for the record (as the console says; not authenticated)
+};
+
 // Copies a C string into a fixed field, truncating; always NUL-terminated.
 template <std::size_t N>
 void setText(char (&dst)[N], const char* src) noexcept {

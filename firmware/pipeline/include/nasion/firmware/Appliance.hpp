@@ -43,6 +43,9 @@ struct ApplianceReport {
   std::uint64_t stormEdges = 0;  // trigger edges a storm swallowed (each logged as STORM)
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
+  std::uint64_t confirms = 0;  // the confirm input's presses and nasion/command CONFIRMs
+  std::uint64_t commandsAccepted = 0, commandsRefused = 0;  // nasion/command
+  bool ddsSecure = false;                                   // DDS Security was on
   bool interlockLowAtExit = true;
   comms::PipelineState finalState = comms::PipelineState::Boot;
   std::string faultReason;

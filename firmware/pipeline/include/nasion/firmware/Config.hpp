@@ -52,6 +52,17 @@ struct GpioConfig {
                          // replaced by the session id; empty: none
 };
 
+// DDS Security (comms/README.md, "DDS Security"): the box's identity in a directory made by
+// toolchain/make-dds-security.sh. With it on, only participants the CA signed take part, and the
+// box reads nasion/command from those whose permissions allow it; with it off, commands are
+// refused unless allowUnauthenticatedCommands.
+struct DdsSecuritySettings {
+  bool enabled = false;
+  std::string dir;        // ca.pem, governance.p7s, permissions.p7s, <identity>.pem/.key
+  std::string identity;   // empty: "box"
+  std::string pluginDir;  // empty: where the build found Cyclone's plugins
+};
+
 // The OpenIGTLink server (comms/igtl): off unless enabled (a board's nasion.yaml or
 // `nasion run --igtl-port`), so that replays and tests do not compete for port 18944.
 struct IgtlSettings {
@@ -81,6 +92,9 @@ struct ApplianceConfig {
   StateConfig state;
   std::uint32_t ddsDomain = 0;
   std::string ddsProfile;  // Cyclone XML file; empty: the board's
+  DdsSecuritySettings ddsSecurity;
+  // With security off: take nasion/command from anyone on the network (a bench, a demo).
+  bool allowUnauthenticatedCommands = false;
   IgtlSettings igtl;
   GpioConfig gpio;
   std::string posesCsv;  // every published pose; empty: none

@@ -43,16 +43,18 @@ struct GpioStageConfig {
 struct GpioStageCounters {
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
-  std::uint64_t confirms = 0;  // operator confirmations (debounced presses)
+  std::uint64_t confirms = 0;  // operator confirmations (debounced presses and commands)
+  std::uint64_t releases = 0;  // nasion/command RELEASEs
 };
 
 hal::gpio::LedState ledFor(PipelineState s) noexcept;
 
 class GpioStage {
  public:
-  // `io`, if given, is the pulse I/O thread whose failures are this stage's faults.
+  // `io`, if given, is the pulse I/O thread whose failures are this stage's faults, and whose
+  // accepted nasion/command samples this stage applies (as presses of the confirm input).
   GpioStage(GpioQueue& in, TriggerStage& triggers, const GpioLines& lines,
-            const GpioStageConfig& config, const PulseIoStage* io = nullptr);
+            const GpioStageConfig& config, PulseIoStage* io = nullptr);
 
   // Until the producer is done and the queue is empty.
   void run(const std::atomic<bool>& producerDone) noexcept;
@@ -77,6 +79,8 @@ class GpioStage {
   void drive(std::int64_t nowNs) noexcept;
   void checkFaults() noexcept;
   void readConfirm() noexcept;
+  void readCommands(std::int64_t nowNs) noexcept;
+  void confirm(std::int64_t atNs, hal::gpio::PulseLog::Record kind) noexcept;
 
   GpioQueue& m_in;
   TriggerStage& m_triggers;
@@ -88,11 +92,11 @@ class GpioStage {
   PipelineState m_state = PipelineState::Acquire;
   bool m_checked = false;
   std::int64_t m_lastNs = 0;
-  const PulseIoStage* m_io;
+  PulseIoStage* m_io;
   std::atomic<const char*> m_faultReason{nullptr};
   std::int64_t m_lastToggleNs = 0;
   std::int64_t m_lastConfirmNs = std::numeric_limits<std::int64_t>::min() / 2;
-  std::atomic<std::uint64_t> m_confirms{0};
+  std::atomic<std::uint64_t> m_confirms{0}, m_releases{0};
   bool m_heartbeatLevel = false;
   Heartbeat m_heartbeat;
   std::atomic<std::uint64_t> m_rises{0};

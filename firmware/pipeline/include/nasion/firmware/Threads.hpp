@@ -30,7 +30,7 @@ inline constexpr std::array<ThreadSpec, board::kThreadCount> kThreads = {{
     {ThreadId::Gpio, "gpio", "GpioStage (trigger, interlock, LED)"},
     {ThreadId::SyncOut, "sync.out", "SyncOutput (30 Hz sync pulses to the master's Sync In)"},
     {ThreadId::Usb, "usb", "UsbMonitorStage (Kinect hotplug)"},
-    {ThreadId::PulseIo, "pulse.io", "PulseIoStage (pulse log to disk, TriggerEvent to DDS)"},
+    {ThreadId::PulseIo, "pulse.io", "PulseIoStage (pulse log, TriggerEvent, nasion/command)"},
     {ThreadId::Igtl, "igtl", "IgtlStage (OpenIGTLink server, where igtl.enabled)"},
 }};
 

@@ -9,7 +9,8 @@
 //                        │ GpioQueue
 //   gpio            GpioStage (TMS trigger ◄ master's EdgeSink on a replay, interlock, LED,
 //                        │ PulseQueue     heartbeat line)
-//   pulse.io        PulseIoStage (the pulse log on disk, TriggerEvent on DDS)
+//   pulse.io        PulseIoStage (the pulse log on disk, TriggerEvent on DDS; nasion/command
+//                        │ CommandQueue  read without waiting, accepted ones to the gpio stage)
 //   igtl            IgtlStage ◄ IgtlQueue ◄ PublishStage (OpenIGTLink, where enabled)
 //   sync.out        SyncOutput (live, where the board has a sync line)
 //   usb             UsbMonitorStage (live: Kinect hotplug)
@@ -61,6 +62,7 @@ struct TopologyConfig {
   GpioStageConfig gpio;
   std::int64_t stallNs = 2'000'000'000;
   PublishStage::PoseHook onPose;
+  CommandPolicy commands;  // which nasion/command samples the pulse.io stage takes
 };
 
 class Topology {

@@ -45,7 +45,9 @@ class TriggerStage {
                   const core::PoseHistory& history, std::int64_t nowNs,
                   std::int64_t holdNs) noexcept;
   // The operator's confirmation at kernelNs, for the log (a CONFIRM row).
-  void logConfirm(std::int64_t kernelNs) noexcept;
+  // `kind`: Confirm (the input's edge), CommandConfirm or CommandRelease (nasion/command).
+  void logConfirm(std::int64_t kernelNs,
+                  hal::gpio::PulseLog::Record kind = hal::gpio::PulseLog::Record::Confirm) noexcept;
   // Resolves every waiting pulse with what the history holds (at shutdown).
   void flush(const hal::ClockMapper& clock, const core::PoseHistory& history) noexcept;
   std::size_t pending() const noexcept { return m_pendingCount; }

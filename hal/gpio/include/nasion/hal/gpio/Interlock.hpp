@@ -44,6 +44,18 @@ class Interlock {
   void onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool valid) noexcept;
   // The operator confirmed the coil on target with the head at the current pose.
   void targetCheck() noexcept;
+  // The operator released the target (a `release` command): low until the next confirmation.
+  void release() noexcept {
+    m_haveCheck = false;
+    m_movedAway = false;
+  }
+  // A confirmation's own target point and motion limits (they hold from then on).
+  void setTarget(const core::Vec3& targetInHeadMm) noexcept { m_c.targetInHeadMm = targetInHeadMm; }
+  void setMotionLimits(double mm, double deg) noexcept {
+    m_c.maxMotionMm = mm;
+    m_c.maxMotionDeg = deg;
+  }
+  const InterlockConfig& config() const noexcept { return m_c; }
   void fault() noexcept { m_fault = true; }
   void clearFault() noexcept { m_fault = false; }
 

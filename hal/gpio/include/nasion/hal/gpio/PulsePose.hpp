@@ -42,12 +42,14 @@ struct PulseLogHeader {
 //   EDGE,...   the raw edge of a pulse, written at once (kernel and wall clock; no pose yet)
 //   POSE,...   the same pulse's head pose, when it is known (one frame + latency later)
 //   STORM,...  an edge the storm filter did not accept as a pulse
-//   CONFIRM,.. the operator confirmed the coil on target (the confirm input's edge)
+//   CONFIRM,.. the operator confirmed the coil on target: the confirm input's edge (kind empty),
+//              or a nasion/command CONFIRM (kind `dds`; kernel_ns = when the box took it)
+//   RELEASE,.. a nasion/command RELEASE (kind `dds`): low until the next confirmation
 // Writing may block on the disk: the appliance does it on its own thread (firmware's
 // PulseIoStage), never on the gpio thread.
 class PulseLog {
  public:
-  enum class Record : std::uint8_t { Edge, Pose, Storm, Confirm };
+  enum class Record : std::uint8_t { Edge, Pose, Storm, Confirm, CommandConfirm, CommandRelease };
   // Creates the log with its header, or opens an existing log of the same session to append.
   static core::Expected<std::unique_ptr<PulseLog>> open(const std::string& path,
                                                         const PulseLogHeader& header);
