@@ -37,6 +37,7 @@ mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 umask 077
 
+# Domains 0..230: the highest Cyclone 0.10's access control parser accepts.
 # The topics as comms/dds names them (Bus.cpp topicName): the box's own and their ROS 2 mirrors.
 box_topics=(nasion/head_pose nasion/trigger_event nasion/device_status nasion/head_model
             rt/nasion/head_pose rt/nasion/pulse_pose rt/tf)
@@ -74,12 +75,11 @@ sign() {  # DIR FILE.xml -> FILE.p7s (S/MIME, as the DDS Security specification 
 write_governance() {  # DIR
   cat >"$1/governance.xml" <<EOF
 <?xml version="1.0" encoding="utf-8"?>
-<!-- nasion: every participant authenticated, discovery, liveliness and data encrypted. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
   <domain_access_rules>
     <domain_rule>
-      <domains><id_range><min>0</min><max>232</max></id_range></domains>
+      <domains><id_range><min>0</min><max>230</max></id_range></domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
@@ -115,7 +115,7 @@ grant() {  # DIR NAME "publish topics" "subscribe topics"
         <not_after>$(date -u +%Y-%m-%dT%H:%M:%S -d "+$days days")</not_after>
       </validity>
       <allow_rule>
-        <domains><id_range><min>0</min><max>232</max></id_range></domains>
+        <domains><id_range><min>0</min><max>230</max></id_range></domains>
 EOF
   if [[ ${#pub[@]} -gt 0 ]]; then
     printf '        <publish>\n          <topics>\n'

@@ -13,6 +13,11 @@ phm: /var/lib/nasion/subject.phm      # this patient's head model
 
 dds:
   domain: 0                           # the profile: board/jetson-orin-nano/cyclonedds.xml
+  security:                           # DDS Security: the clinical default (comms/README.md)
+    enabled: true                     # only participants the CA signed; encrypted topics
+    dir: /etc/nasion/dds-security     # toolchain/make-dds-security.sh /etc/nasion/dds-security
+    identity: box                     # box.pem / box.key: the only publisher of the box's topics
+  allow_unauthenticated_commands: false  # commands only from permitted participants
 
 gpio:
   backend: libgpiod                   # lines by name from board/jetson-orin-nano/Board.hpp

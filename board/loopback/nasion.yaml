@@ -36,6 +36,11 @@ state:
 dds:
   domain: 0
   profile: ""                   # Cyclone DDS XML; empty: board/<board>/cyclonedds.xml
+  security:
+    enabled: false              # true: DDS Security (toolchain/make-dds-security.sh DIR)
+    dir: ""
+    identity: ""                # empty: box
+  allow_unauthenticated_commands: false  # security off: refuse nasion/command (count it)
 
 gpio:
   backend: sim                  # sim (the replay's TMS_TRIGGER track drives the trigger) | libgpiod | none

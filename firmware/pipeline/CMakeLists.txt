@@ -21,7 +21,7 @@ nasion_add_unit_test(firmware.stages
   SOURCES test/CaptureStageTest.cpp test/PairingStageTest.cpp test/PublishStageTest.cpp
           test/GpioStageTest.cpp test/PoseStageTest.cpp test/UsbMonitorStageTest.cpp
           test/WatchdogTest.cpp test/RunStatsTest.cpp test/ThreadsTest.cpp test/FailSafeTest.cpp
-          test/IgtlStageTest.cpp
+          test/IgtlStageTest.cpp test/CommandTest.cpp
   LIBS nasion::firmware_pipeline nasion::hal_camera_sources nasion::hal_gpio_sim nasion_test_alloc)
 if(TARGET test_firmware.stages)
   target_compile_definitions(test_firmware.stages PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -37,3 +37,9 @@ nasion_add_unit_test(calibrate SOURCES CalibrateTest.cpp LABEL hil TIMEOUT 300
 add_executable(calibration_figures CalibrationFigures.cpp)
 target_link_libraries(calibration_figures PRIVATE nasion::firmware_session nasion::sim_session)
 target_compile_options(calibration_figures PRIVATE ${NASION_WARNINGS})
+# DDS Security with Debian's Cyclone plugins; the certificates are made at test time.
+nasion_add_unit_test(dds_security SOURCES DdsSecurityTest.cpp LABEL hil TIMEOUT 120
+  LIBS nasion::comms_dds)
+if(TARGET test_dds_security)
+  target_compile_definitions(test_dds_security PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
