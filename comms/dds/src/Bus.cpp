@@ -228,7 +228,7 @@ std::string checkSecurity(const DdsSecurity& s) {
   }
   if (s.dir.empty()) return "dds.security.dir is empty (toolchain/make-dds-security.sh OUT_DIR)";
   if (s.identity.empty()) return "dds.security.identity is empty";
-  for (const std::string f : {"ca.pem", "governance.p7s", "permissions.p7s"}) {
+  for (const char* f : {"ca.pem", "governance.p7s", "permissions.p7s"}) {
     if (!isFile(s.dir + "/" + f))
       return s.dir + "/" + f + ": not found (toolchain/make-dds-security.sh makes it)";
   }
