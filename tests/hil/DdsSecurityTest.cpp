@@ -139,8 +139,8 @@ class SecureDds : public ::testing::Test {
     g_domain = 200 + static_cast<std::uint32_t>(::getpid() % 30);
     const std::string cmd = NASION_SOURCE_DIR "/toolchain/make-dds-security.sh --test " + g_dir +
                             " > " + g_dir + "/make.log 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << "make-dds-security.sh failed: see " << g_dir
-                                           << "/make.log";
+    ASSERT_EQ(std::system(cmd.c_str()), 0)
+        << "make-dds-security.sh failed: see " << g_dir << "/make.log";
   }
   void SetUp() override {
     DdsSecurity s;
@@ -156,7 +156,8 @@ class SecureDds : public ::testing::Test {
 TEST_F(SecureDds, AnAuthenticatedConsumerReceivesAndAnIntruderNeitherReceivesNorPublishes) {
   const std::string rogue = g_dir + "/rogue";
   const pid_t box = spawn("box", [] { return publisher(config(g_dir, "box"), 1, 4000, false); });
-  const pid_t consumer = spawn("consumer", [] { return receiver(config(g_dir, "consumer"), 4000); });
+  const pid_t consumer =
+      spawn("consumer", [] { return receiver(config(g_dir, "consumer"), 4000); });
   // A complete identity of its own that the box's CA never signed, and a plain participant.
   const pid_t intruderOut =
       spawn("intruder_pub", [&] { return publisher(config(rogue, "intruder"), 666, 4000, false); });
@@ -180,16 +181,18 @@ TEST_F(SecureDds, AnAuthenticatedConsumerReceivesAndAnIntruderNeitherReceivesNor
   EXPECT_EQ(is["created"], 1);
   EXPECT_EQ(is["box"], 0) << "a participant the CA never signed read the box's poses";
   EXPECT_EQ(ps["box"], 0) << "an unauthenticated participant read the box's poses";
-  std::printf("box published %ld, consumer received %ld; intruders published %ld + %ld, "
-              "received %ld + %ld of the box's\n",
-              b["published"], c["box"], ip["published"], pp["published"], is["box"], ps["box"]);
+  std::printf(
+      "box published %ld, consumer received %ld; intruders published %ld + %ld, "
+      "received %ld + %ld of the box's\n",
+      b["published"], c["box"], ip["published"], pp["published"], is["box"], ps["box"]);
 }
 
 TEST_F(SecureDds, APermittedConsumerCannotPublishTheBoxsTopics) {
   // Publisher::create makes a writer on every box topic: the consumer's permissions refuse it.
   const pid_t asConsumer =
       spawn("consumer_pub", [] { return publisher(config(g_dir, "consumer"), 666, 100, false); });
-  const pid_t asBox = spawn("box_pub", [] { return publisher(config(g_dir, "box"), 1, 100, false); });
+  const pid_t asBox =
+      spawn("box_pub", [] { return publisher(config(g_dir, "box"), 1, 100, false); });
   EXPECT_EQ(collect("consumer_pub", asConsumer)["created"], 0)
       << "the consumer could create writers on the box's topics";
   EXPECT_EQ(collect("box_pub", asBox)["created"], 1) << "the positive control: the box can";

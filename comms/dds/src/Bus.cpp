@@ -109,7 +109,7 @@ dds_qos_t* topicQos(Topic t, int fps) {
 }
 
 bool isFile(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
@@ -164,12 +164,12 @@ struct Participant {
       participant = dds_create_participant(c.domainId, q, nullptr);
       dds_delete_qos(q);
       if (participant < 0) {
-        return makeError(ddsError(("create a secure participant as '" + c.security.identity +
-                                   "' from " + c.security.dir +
-                                   " (are the certificate, its key and the signed documents of one "
-                                   "CA, and is the identity in permissions.p7s?)")
-                                      .c_str(),
-                                  participant));
+        return makeError(ddsError(
+            ("create a secure participant as '" + c.security.identity + "' from " + c.security.dir +
+             " (are the certificate, its key and the signed documents of one "
+             "CA, and is the identity in permissions.p7s?)")
+                .c_str(),
+            participant));
       }
       secure = true;
       return Ok{};

@@ -95,8 +95,8 @@ std::size_t PulseIoStage::takeCommands() noexcept {
 }
 
 PulseIoCounters PulseIoStage::counters() const noexcept {
-  return {m_logged.load(),           m_logFailures.load(),      m_published.load(),
-          m_publishFailures.load(),  m_commandsAccepted.load(), m_commandsRefused.load()};
+  return {m_logged.load(),          m_logFailures.load(),      m_published.load(),
+          m_publishFailures.load(), m_commandsAccepted.load(), m_commandsRefused.load()};
 }
 
 }  // namespace nasion::firmware

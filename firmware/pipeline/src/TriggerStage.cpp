@@ -55,8 +55,7 @@ void TriggerStage::logConfirm(std::int64_t kernelNs, hal::gpio::PulseLog::Record
   hal::gpio::PulsePose raw;
   raw.seq = ++m_confirms;
   raw.kernelNs = kernelNs;
-  (void)hand(kind, raw,
-             kernelNs + hal::gpio::wallClockNs() - monotonicNs());
+  (void)hand(kind, raw, kernelNs + hal::gpio::wallClockNs() - monotonicNs());
 }
 
 void TriggerStage::accept(const hal::gpio::EdgeEvent& e, std::int64_t wallOffsetNs,

@@ -43,8 +43,8 @@ struct Rig {
     c.interlock.maxPoseAgeNs = kPeriodNs * 3 / 2;
     c.interlock.maxMotionMm = 3.0;
     c.targetCheck = TargetCheck::Operator;
-    stage = std::make_unique<GpioStage>(q, triggers, GpioLines{nullptr, interlock.get()}, c,
-                                        io.get());
+    stage =
+        std::make_unique<GpioStage>(q, triggers, GpioLines{nullptr, interlock.get()}, c, io.get());
     for (int i = 0; i < 300 && writer->matchedReaders() == 0; ++i)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -65,9 +65,9 @@ struct Rig {
     FAIL() << "the command never arrived";
   }
   void pose(std::int64_t hostNs, double xMm) {
-    GpioPose g{hostNs / 1000, hostNs, hostNs,
-               core::Se3(core::Mat3::Identity(), core::Vec3(xMm, 0, 700)), true,
-               PipelineState::Tracking};
+    GpioPose g{hostNs / 1000, hostNs,
+               hostNs,        core::Se3(core::Mat3::Identity(), core::Vec3(xMm, 0, 700)),
+               true,          PipelineState::Tracking};
     ASSERT_TRUE(q.tryPush(g));
   }
   bool high() { return sim.output("INTERLOCK")->level(); }

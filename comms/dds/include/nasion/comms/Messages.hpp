@@ -110,7 +110,7 @@ enum class CommandKind : std::uint8_t { Confirm, Release };
 const char* toString(CommandKind k) noexcept;  // "CONFIRM", "RELEASE"
 
 struct CommandMsg {
-  std::uint64_t seq = 0;  // the sender's
+  std::uint64_t seq = 0;                // the sender's
   std::int64_t publishMonotonicNs = 0;  // set by the writer
   CommandKind kind = CommandKind::Confirm;
   bool hasTarget = false;
