@@ -128,6 +128,10 @@ void printJson(const Sample& s, std::int64_t receiveNs) {
       std::printf("}\n");
       break;
     }
+    case Topic::Command:  // echo does not subscribe to it (not a box topic); for completeness
+      std::printf("\"seq\":%llu,\"kind\":\"%s\"}\n", static_cast<unsigned long long>(s.command.seq),
+                  toString(s.command.kind));
+      break;
   }
 }
 
