@@ -66,7 +66,7 @@ struct BenchArgs {
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   int subjects = 10, from = 0;
   double durationS = 24;
-  bool reuse = false, discard = false;
+  bool reuse = false, discard = false, live = false;
   std::vector<std::string> phms;
   double priorWeight = 50.0;
 };
@@ -162,12 +162,16 @@ Run addBench(CLI::App& cmd) {
   bench(
       "pipeline",
       "the appliance on a cached 1080p protocol session: paced (latency p50/p99, drops, CPU) "
-      "and as fast as possible (pairs/s)",
+      "and as fast as possible (pairs/s); --live: through libk4a (the double) instead",
       [](CLI::App& b, BenchArgs& a) {
         durationOption(b, a, 24);
         dirOption(b, a, "/tmp/nasion-bench");
+        b.add_flag("--live", a.live,
+                   "run a live configuration (the session's serials and modes) through libk4a "
+                   "(NASION_K4A_LIBRARY; K4A_DOUBLE_DEVICES defaults to the session): cold "
+                   "start and latency from each capture's arrival");
       },
-      [](const BenchArgs& a) { return benchPipeline(a.durationS, a.dir); });
+      [](const BenchArgs& a) { return benchPipeline(a.durationS, a.dir, a.live); });
   bench(
       "speed",
       "per-stage time per capture pair on one core (decode, detect, landmarks, triangulate, "

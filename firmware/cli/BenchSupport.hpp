@@ -26,7 +26,7 @@ int benchIgtl(long poses);
 int benchSynth(long pairs, const std::string& dir);
 int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
                   bool discardRecordings = false);
-int benchPipeline(double durationS, const std::string& dir);
+int benchPipeline(double durationS, const std::string& dir, bool live);
 int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir,
                    double priorWeight);
 int benchSpeed(double durationS, const std::string& dir);

@@ -1,12 +1,12 @@
 # One command-line parser for every subcommand: CLI11 (Debian libcli11-dev, header-only).
 find_package(CLI11 2.1 CONFIG REQUIRED)
 nasion_find_opencv(core imgcodecs)  # calibrate: the image pairs
-add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp BenchIgtl.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchEnrollFit.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp Calibrate.cpp)
+add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp BenchIgtl.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchEnrollFit.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp Calibrate.cpp Devices.cpp Record.cpp)
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                           NASION_VERSION="${PROJECT_VERSION}")
 target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_recorded nasion::hal_camera_sources nasion::hal_camera_jpeg nasion::comms_dds
-  nasion::tracking_landmarks nasion::sim_session nasion::firmware_session nasion::firmware_pipeline nasion::tracking_eval nasion::tracking_enroll nasion::tracking_calib OpenCV::imgcodecs
+  nasion::tracking_landmarks nasion::sim_session nasion::firmware_session nasion::firmware_pipeline nasion::tracking_eval nasion::tracking_enroll nasion::tracking_calib nasion::hal_usb nasion::hal_camera_mkv OpenCV::imgcodecs
   nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 

@@ -15,5 +15,7 @@ Run addEval(CLI::App& cmd);
 Run addEcho(CLI::App& cmd);
 Run addBench(CLI::App& cmd);
 Run addCalibrate(CLI::App& cmd);
+Run addDevices(CLI::App& cmd);
+Run addRecord(CLI::App& cmd);
 
 }  // namespace nasion::cli

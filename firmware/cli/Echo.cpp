@@ -4,6 +4,7 @@
 // when N samples arrived, 1 on timeout, 2 on bad usage. JSON keys: comms/README.md.
 #include <time.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iterator>
@@ -31,6 +32,14 @@ void printPose(const char* prefix, const core::Se3& T) {
   const core::Vec3& t = T.translation();
   std::printf("%s\"q_wxyz\":[%.9f,%.9f,%.9f,%.9f],\"t_mm\":[%.4f,%.4f,%.4f]", prefix, q.w(), q.x(),
               q.y(), q.z(), t.x(), t.y(), t.z());
+}
+
+// A temperature for JSON: null when unknown (NaN is not JSON).
+const char* temperature(float c) {
+  static thread_local char buf[24];
+  if (std::isnan(c)) return "null";
+  std::snprintf(buf, sizeof buf, "%.2f", static_cast<double>(c));
+  return buf;
 }
 
 void printJson(const Sample& s, std::int64_t receiveNs) {
@@ -87,10 +96,14 @@ void printJson(const Sample& s, std::int64_t receiveNs) {
         const CameraStatusMsg& c = m.cameras[i];
         std::printf(
             "%s{\"serial\":\"%s\",\"role\":\"%s\",\"connected\":%s,\"usb_speed_mbps\":%u,\"fps\":%."
-            "2f,\"drops\":%llu}",
+            "2f,\"drops\":%llu,\"color_firmware\":\"%s\",\"depth_firmware\":\"%s\","
+            "\"sync_jacks_known\":%s,\"sync_in_cable\":%s,\"sync_out_cable\":%s,\"losses\":%u,"
+            "\"reopens\":%u,\"temperature_c\":%s}",
             i ? "," : "", c.serial, c.role == CameraRole::Master ? "MASTER" : "SUBORDINATE",
             c.connected ? "true" : "false", c.usbSpeedMbps, c.fps,
-            static_cast<unsigned long long>(c.drops));
+            static_cast<unsigned long long>(c.drops), c.colorFirmware, c.depthFirmware,
+            c.syncJacksKnown ? "true" : "false", c.syncInCable ? "true" : "false",
+            c.syncOutCable ? "true" : "false", c.losses, c.reopens, temperature(c.temperatureC));
       }
       std::printf("]}\n");
       break;
@@ -105,6 +118,22 @@ void printJson(const Sample& s, std::int64_t receiveNs) {
       for (std::uint32_t i = 0; i < m.pointCount; ++i) {
         std::printf("%s{\"name\":\"%s\",\"p_mm\":[%.4f,%.4f,%.4f]}", i ? "," : "", m.points[i].name,
                     m.points[i].pMm.x(), m.points[i].pMm.y(), m.points[i].pMm.z());
+      }
+      std::printf("]}\n");
+      break;
+    }
+    case Topic::RosDiagnostics: {
+      const RosDiagnosticsSample& d = s.diagnostics;
+      std::printf("\"stamp\":{\"sec\":%d,\"nanosec\":%u},\"status\":[", d.sec, d.nanosec);
+      for (std::size_t i = 0; i < d.statusCount; ++i) {
+        const RosDiagnosticsSample::Status& st = d.status[i];
+        std::printf(
+            "%s{\"level\":%u,\"name\":\"%s\",\"message\":\"%s\",\"hardware_id\":\"%s\","
+            "\"values\":{",
+            i ? "," : "", static_cast<unsigned>(st.level), st.name, st.message, st.hardwareId);
+        for (std::size_t k = 0; k < st.valueCount; ++k)
+          std::printf("%s\"%s\":\"%s\"", k ? "," : "", st.values[k].key, st.values[k].value);
+        std::printf("}}");
       }
       std::printf("]}\n");
       break;

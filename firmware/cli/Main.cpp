@@ -26,6 +26,10 @@ constexpr Command kCommands[] = {
      "the appliance: a recorded session (--replay) or a configuration through the tracker "
      "to DDS",
      nasion::cli::addRun},
+    {"devices", "the Azure Kinects attached: serials, firmware, sync jacks (for the configuration)",
+     nasion::cli::addDevices},
+    {"record", "record both live devices to a session directory (the Azure Kinect format)",
+     nasion::cli::addRecord},
     {"inspect", "describe a recording (.mkv) or a device calibration (calibration.json)",
      nasion::cli::addInspect},
     {"landmarks", "68-point face landmarks (dlib) in images: boxes and points, text or JSON",

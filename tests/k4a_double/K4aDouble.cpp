@@ -6,8 +6,9 @@
 //   K4A_DOUBLE_DEVICES=SESSION_DIR   master.mkv and subordinate.mkv are the devices (index 0, 1)
 //   K4A_DOUBLE_FAULTS=F[,F...]       unplug:DEV:START_S:DURATION_S  stall:DEV:START_S:DURATION_S
 //                                    jump:DEV:START_S:OFFSET_US     drop:DEV:PROBABILITY
-//                                    (DEV: master, subordinate or a serial; times from the first
-//                                    k4a_device_start_cameras)
+//                                    (DEV: master, subordinate or a serial; times from time 0, the
+//                                    first read once a master runs: the recordings' device time
+//                                    since their first capture)
 //   K4A_DOUBLE_LOG=FILE              appends one line per open/start/stop/close/unplug, for tests
 #include <k4a/k4a.h>
 #include <time.h>
@@ -77,7 +78,10 @@ struct Image {
 
 // One capture the application holds: a buffer of the recording's pool and its three images. The
 // slot is free again when the capture and every image taken from it are released.
+struct Device;
+
 struct Slot {
+  const Device* owner = nullptr;
   PooledCapture pc;
   Image color, depth, ir;
   std::atomic<int> refs{0};
@@ -225,9 +229,10 @@ Double& state() {
   return d;
 }
 
-// Seconds since the first start_cameras (negative before).
+// Seconds since time 0, the first read once a master runs (negative before): the faults' clock,
+// which is also the recordings' device time since their first capture.
 double sessionS(const Double& d) {
-  return d.sessionStartNs == 0 ? -1.0 : static_cast<double>(nowNs() - d.sessionStartNs) * 1e-9;
+  return d.masterStartNs == 0 ? -1.0 : static_cast<double>(nowNs() - d.masterStartNs) * 1e-9;
 }
 
 bool names(const Fault& f, const Device& d) {
@@ -584,7 +589,7 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
       }
     }
     // A stall: the device delivers nothing while it lasts; what it would have delivered is lost.
-    const double t = static_cast<double>(std::min(due, deadline) - s.sessionStartNs) * 1e-9;
+    const double t = static_cast<double>(std::min(due, deadline) - s.masterStartNs) * 1e-9;
     bool stalled = false;
     for (const Fault& f : s.faults)
       stalled = stalled || (f.kind == FaultKind::Stall && names(f, d) && t >= f.startS &&
@@ -620,6 +625,7 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
     d.havePending = false;
     return K4A_WAIT_RESULT_TIMEOUT;
   }
+  slot->owner = &d;
   slot->pc = std::move(d.pending);
   d.havePending = false;
   const nasion::hal::Capture& c = slot->pc.capture;
@@ -639,6 +645,16 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
 
 K4A_EXPORT void k4a_capture_release(k4a_capture_t c) {
   if (c != nullptr) reinterpret_cast<Slot*>(c)->unref();
+}
+
+// Recordings carry no temperature: K4A_DOUBLE_TEMPERATURE_C gives one (the master's; the
+// subordinate reads 1 degree warmer, so that tests tell them apart), else NAN as the SDK returns
+// when the temperature is unavailable.
+K4A_EXPORT float k4a_capture_get_temperature_c(k4a_capture_t c) {
+  const char* t = std::getenv("K4A_DOUBLE_TEMPERATURE_C");
+  if (c == nullptr || t == nullptr || *t == '\0') return NAN;
+  const Device* d = reinterpret_cast<Slot*>(c)->owner;
+  return std::strtof(t, nullptr) + (d != nullptr && d->role == "subordinate" ? 1.0f : 0.0f);
 }
 
 static k4a_image_t takeImage(Image& img) {

@@ -96,12 +96,14 @@ TEST(K4aSource, ASubordinateWithoutItsMasterTimesOut) {
   ASSERT_TRUE(sub.ok()) << sub.error().message;
   PooledCapture c;
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ((*sub)->next(c), ReadStatus::Failed);
+  EXPECT_EQ((*sub)->next(c), ReadStatus::NotReady);
   const double waitedMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(waitedMs, 190.0);
   EXPECT_LT(waitedMs, 1000.0);
   EXPECT_NE((*sub)->lastError().find("timeout"), std::string::npos);
+  EXPECT_EQ((*sub)->health().timeouts, 1u);
+  EXPECT_TRUE((*sub)->health().connected) << "a timeout is not a loss";
 }
 
 TEST(K4aSource, TheSyncPairDeliversTheRecordingsTimestampsAtRealTimePace) {

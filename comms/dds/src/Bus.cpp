@@ -6,6 +6,9 @@
 #include <dds/dds.h>
 #include <time.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "Nasion.h"
@@ -19,7 +22,7 @@ using core::Status;
 
 namespace {
 
-constexpr std::size_t kTopicCount = 7;
+constexpr std::size_t kTopicCount = 8;
 std::size_t idx(Topic t) {
   return static_cast<std::size_t>(t);
 }
@@ -50,6 +53,8 @@ const dds_topic_descriptor_t* descriptor(Topic t) {
       return &tf2_msgs_msg_dds__TFMessage__desc;
     case Topic::RosPulsePose:
       return &geometry_msgs_msg_dds__PoseStamped__desc;
+    case Topic::RosDiagnostics:
+      return &diagnostic_msgs_msg_dds__DiagnosticArray__desc;
   }
   return nullptr;
 }
@@ -88,6 +93,11 @@ dds_qos_t* topicQos(Topic t, int fps) {
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
       dds_qset_resource_limits(q, 8192, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      break;
+    case Topic::RosDiagnostics:  // ROS 2's default profile: reliable, volatile, keep last 10
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       break;
     case Topic::RosTf:  // tf2's listener QoS: reliable, volatile, keep last 100
@@ -183,6 +193,8 @@ const char* topicName(Topic t) noexcept {
       return "rt/tf";
     case Topic::RosPulsePose:
       return "rt/nasion/pulse_pose";
+    case Topic::RosDiagnostics:
+      return "rt/diagnostics";
   }
   return "?";
 }
@@ -203,9 +215,130 @@ const char* topicKey(Topic t) noexcept {
       return "ros_tf";
     case Topic::RosPulsePose:
       return "ros_pulse_pose";
+    case Topic::RosDiagnostics:
+      return "ros_diagnostics";
   }
   return "?";
 }
+
+// ---- rt/diagnostics ------------------------------------------------------------------------
+
+// The DiagnosticArray mirror of DeviceStatus: one status for the pipeline and one per camera,
+// in preallocated samples whose strings point at fixed buffers (no allocation per status).
+struct Diagnostics {
+  static constexpr std::size_t kStatus = 3, kValues = 12, kText = 72;
+  struct Text {
+    char key[24] = {};
+    char value[kText] = {};
+  };
+  diagnostic_msgs_msg_dds__DiagnosticArray_ array{};
+  diagnostic_msgs_msg_dds__DiagnosticStatus_ status[kStatus]{};
+  diagnostic_msgs_msg_dds__KeyValue_ values[kStatus][kValues]{};
+  Text text[kStatus][kValues];
+  char name[kStatus][40] = {};
+  char message[kStatus][kText] = {};
+  char hardwareId[kStatus][24] = {};
+  char frameId[1] = {};
+
+  void prepare() noexcept {
+    array.header.frame_id = frameId;
+    array.status._buffer = status;
+    array.status._length = kStatus;
+    array.status._maximum = kStatus;
+    array.status._release = false;
+    for (std::size_t i = 0; i < kStatus; ++i) {
+      status[i].name = name[i];
+      status[i].message = message[i];
+      status[i].hardware_id = hardwareId[i];
+      status[i].values._buffer = values[i];
+      status[i].values._maximum = kValues;
+      status[i].values._release = false;
+      for (std::size_t k = 0; k < kValues; ++k) {
+        values[i][k].key = text[i][k].key;
+        values[i][k].value = text[i][k].value;
+      }
+    }
+  }
+
+  template <class... A>
+  void add(std::size_t i, const char* key, const char* fmt, A... args) noexcept {
+    auto& seq = status[i].values;
+    if (seq._length == kValues) return;
+    Text& t = text[i][seq._length++];
+    std::snprintf(t.key, sizeof t.key, "%s", key);
+    std::snprintf(t.value, sizeof t.value, fmt, args...);
+  }
+
+  // ROS levels: OK 0, WARN 1, ERROR 2, STALE 3. The pipeline: OK while TRACKING, WARN while it
+  // acquires or runs degraded or coasting, ERROR when LOST or in FAULT, STALE before it runs.
+  static std::uint8_t pipelineLevel(PipelineState s) noexcept {
+    switch (s) {
+      case PipelineState::Tracking:
+        return 0;
+      case PipelineState::Acquire:
+      case PipelineState::Coasting:
+      case PipelineState::Degraded:
+        return 1;
+      case PipelineState::Lost:
+      case PipelineState::Fault:
+        return 2;
+      case PipelineState::Boot:
+      case PipelineState::Discover:
+        break;
+    }
+    return 3;
+  }
+
+  void fillCamera(std::size_t i, const CameraStatusMsg& c) noexcept {
+    // A camera: ERROR when not connected; STALE while connected with no frame rate measured
+    // (the first second, or frames stopped); WARN when its jacks lack its role's sync cable (the
+    // master's Sync Out, the subordinate's Sync In); OK otherwise.
+    const bool master = c.role == CameraRole::Master;
+    const bool cableMissing = c.syncJacksKnown && !(master ? c.syncOutCable : c.syncInCable);
+    status[i].level = !c.connected ? 2 : c.fps <= 0 ? 3 : cableMissing ? 1 : 0;
+    std::snprintf(name[i], sizeof name[i], "nasion: camera %s", master ? "master" : "subordinate");
+    std::snprintf(hardwareId[i], sizeof hardwareId[i], "%s", c.serial);
+    std::snprintf(message[i], sizeof message[i], "%s, %.1f fps", c.connected ? "connected" : "lost",
+                  static_cast<double>(c.fps));
+    status[i].values._length = 0;
+    add(i, "serial", "%s", c.serial);
+    add(i, "connected", "%s", c.connected ? "true" : "false");
+    add(i, "fps", "%.2f", static_cast<double>(c.fps));
+    add(i, "drops", "%llu", static_cast<unsigned long long>(c.drops));
+    add(i, "usb_speed_mbps", "%u", static_cast<unsigned>(c.usbSpeedMbps));
+    add(i, "color_firmware", "%s", c.colorFirmware);
+    add(i, "depth_firmware", "%s", c.depthFirmware);
+    add(i, "sync_in_cable", "%s", !c.syncJacksKnown ? "unknown" : c.syncInCable ? "true" : "false");
+    add(i, "sync_out_cable", "%s",
+        !c.syncJacksKnown ? "unknown"
+        : c.syncOutCable  ? "true"
+                          : "false");
+    add(i, "losses", "%u", c.losses);
+    add(i, "reopens", "%u", c.reopens);
+    if (!std::isnan(c.temperatureC))
+      add(i, "temperature_c", "%.1f", static_cast<double>(c.temperatureC));
+  }
+
+  void fill(const DeviceStatusMsg& m, std::int64_t wallNs) noexcept {
+    array.header.stamp.sec = static_cast<std::int32_t>(wallNs / 1'000'000'000);
+    array.header.stamp.nanosec = static_cast<std::uint32_t>(wallNs % 1'000'000'000);
+    status[0].level = pipelineLevel(m.state);
+    std::snprintf(name[0], sizeof name[0], "nasion: pipeline");
+    std::snprintf(hardwareId[0], sizeof hardwareId[0], "%s", "nasion");
+    std::snprintf(message[0], sizeof message[0], "%s%s%s", toString(m.state),
+                  m.reason[0] ? ": " : "", m.reason);
+    status[0].values._length = 0;
+    add(0, "state", "%s", toString(m.state));
+    add(0, "reason", "%s", m.reason);
+    add(0, "sync", "%s", toString(m.sync));
+    add(0, "cpu_percent", "%.1f", static_cast<double>(m.cpuPercent));
+    add(0, "latency_p50_ms", "%.2f", static_cast<double>(m.latencyP50Ms));
+    add(0, "latency_p99_ms", "%.2f", static_cast<double>(m.latencyP99Ms));
+    add(0, "poses_published", "%llu", static_cast<unsigned long long>(m.posesPublished));
+    add(0, "triggers_published", "%llu", static_cast<unsigned long long>(m.triggersPublished));
+    for (std::size_t i = 0; i < 2; ++i) fillCamera(i + 1, m.cameras[i]);
+  }
+};
 
 // ---- Publisher ----------------------------------------------------------------------------
 
@@ -224,6 +357,7 @@ struct Publisher::Impl {
   tf2_msgs_msg_dds__TFMessage_ tf{};
   geometry_msgs_msg_dds__TransformStamped_ tfEntry{};
   geometry_msgs_msg_dds__PoseStamped_ rosPulse{};
+  Diagnostics diagnostics;
 
   Status write(Topic t, const void* sample) noexcept {
     const dds_return_t rc = dds_write(writers[idx(t)], sample);
@@ -243,8 +377,8 @@ core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& co
   impl->config = config;
   if (Status s = impl->dds.open(config); !s.ok()) return s.error();
   for (Topic t : kAllTopics) {
-    if (!config.rosMirror &&
-        (t == Topic::RosHeadPose || t == Topic::RosTf || t == Topic::RosPulsePose))
+    if (!config.rosMirror && (t == Topic::RosHeadPose || t == Topic::RosTf ||
+                              t == Topic::RosPulsePose || t == Topic::RosDiagnostics))
       continue;
     auto topic = impl->dds.topic(t, config.fps);
     if (!topic.ok()) return topic.error();
@@ -264,6 +398,7 @@ core::Expected<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& co
   impl->tf.transforms._length = 1;
   impl->tf.transforms._maximum = 1;
   impl->tf.transforms._release = false;
+  impl->diagnostics.prepare();
   return std::unique_ptr<Publisher>(new Publisher(std::move(impl)));
 }
 
@@ -368,6 +503,14 @@ Status Publisher::publish(DeviceStatusMsg& m) noexcept {
     d.usb_speed_mbps = c.usbSpeedMbps;
     d.fps = c.fps;
     d.drops = c.drops;
+    copyText(d.color_firmware, c.colorFirmware);
+    copyText(d.depth_firmware, c.depthFirmware);
+    d.sync_jacks_known = c.syncJacksKnown;
+    d.sync_in_cable = c.syncInCable;
+    d.sync_out_cable = c.syncOutCable;
+    d.losses = c.losses;
+    d.reopens = c.reopens;
+    d.temperature_c = c.temperatureC;
   }
   s.sync = static_cast<nasion_msg_SyncState>(m.sync);
   s.state = static_cast<nasion_msg_PipelineState>(m.state);
@@ -377,7 +520,11 @@ Status Publisher::publish(DeviceStatusMsg& m) noexcept {
   s.latency_p99_ms = m.latencyP99Ms;
   s.poses_published = m.posesPublished;
   s.triggers_published = m.triggersPublished;
-  return p.write(Topic::DeviceStatus, &s);
+  Status st = p.write(Topic::DeviceStatus, &s);
+  if (!p.config.rosMirror) return st;
+  p.diagnostics.fill(m, nowNs(CLOCK_REALTIME));
+  Status ds = p.write(Topic::RosDiagnostics, &p.diagnostics.array);
+  return st.ok() ? ds : st;
 }
 
 Status Publisher::publish(HeadModelMsg& m) noexcept {
@@ -503,6 +650,14 @@ void fromDds(const nasion_msg_DeviceStatus& s, DeviceStatusMsg& m) {
     m.cameras[i].usbSpeedMbps = s.cameras[i].usb_speed_mbps;
     m.cameras[i].fps = s.cameras[i].fps;
     m.cameras[i].drops = s.cameras[i].drops;
+    copyText(m.cameras[i].colorFirmware, s.cameras[i].color_firmware);
+    copyText(m.cameras[i].depthFirmware, s.cameras[i].depth_firmware);
+    m.cameras[i].syncJacksKnown = s.cameras[i].sync_jacks_known;
+    m.cameras[i].syncInCable = s.cameras[i].sync_in_cable;
+    m.cameras[i].syncOutCable = s.cameras[i].sync_out_cable;
+    m.cameras[i].losses = s.cameras[i].losses;
+    m.cameras[i].reopens = s.cameras[i].reopens;
+    m.cameras[i].temperatureC = s.cameras[i].temperature_c;
   }
   m.sync = static_cast<SyncState>(s.sync);
   m.state = static_cast<PipelineState>(s.state);
@@ -523,6 +678,25 @@ void fromDds(const nasion_msg_HeadModel& s, HeadModelMsg& m) {
   for (std::uint32_t i = 0; i < m.pointCount; ++i) {
     copyText(m.points[i].name, s.points[i].name);
     m.points[i].pMm = core::Vec3(s.points[i].p_mm[0], s.points[i].p_mm[1], s.points[i].p_mm[2]);
+  }
+}
+
+void fromDds(const diagnostic_msgs_msg_dds__DiagnosticArray_& a, RosDiagnosticsSample& o) {
+  o.sec = a.header.stamp.sec;
+  o.nanosec = a.header.stamp.nanosec;
+  o.statusCount = std::min<std::size_t>(a.status._length, RosDiagnosticsSample::kMaxStatus);
+  for (std::size_t i = 0; i < o.statusCount; ++i) {
+    const auto& s = a.status._buffer[i];
+    RosDiagnosticsSample::Status& d = o.status[i];
+    d.level = s.level;
+    setText(d.name, s.name ? s.name : "");
+    setText(d.message, s.message ? s.message : "");
+    setText(d.hardwareId, s.hardware_id ? s.hardware_id : "");
+    d.valueCount = std::min<std::size_t>(s.values._length, RosDiagnosticsSample::kMaxValues);
+    for (std::size_t k = 0; k < d.valueCount; ++k) {
+      setText(d.values[k].key, s.values._buffer[k].key ? s.values._buffer[k].key : "");
+      setText(d.values[k].value, s.values._buffer[k].value ? s.values._buffer[k].value : "");
+    }
   }
 }
 
@@ -581,6 +755,10 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
           rosPose(p.pose.position, p.pose.orientation, o.ros);
           break;
         }
+        case Topic::RosDiagnostics:
+          fromDds(*static_cast<diagnostic_msgs_msg_dds__DiagnosticArray_*>(buffers[j]),
+                  o.diagnostics);
+          break;
         case Topic::RosTf: {
           const auto& m = *static_cast<tf2_msgs_msg_dds__TFMessage_*>(buffers[j]);
           if (m.transforms._length == 0) {

@@ -68,22 +68,12 @@ struct Parts {
   std::unique_ptr<hal::usb::KinectMonitor> usb;  // live only
   std::unique_ptr<hal::gpio::OutputLine> sync;   // live only, where the board has a sync line
   std::FILE* csv = nullptr;
+  double bootS[3] = {0, 0, 0};  // devices, tracker, the rest
   ~Parts() {
     if (csv) std::fclose(csv);
   }
   std::int64_t framePeriodUs() const { return hal::framePeriodUs(sources[0]->info().config.fps); }
 };
-
-// The modes a live device is started in: the configuration's, in its role on the sync cable.
-hal::DeviceConfig liveConfig(const SourceConfig& in, int role) {
-  hal::DeviceConfig c;
-  c.colorResolution = in.colorResolution;
-  c.depthMode = in.depthMode;
-  c.fps = in.fps;
-  c.syncMode = role == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
-  c.subordinateDelayOffMasterUs = role == 0 ? 0 : in.subordinateDelayUs;
-  return c;
-}
 
 core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks, Parts& p) {
   const std::string& dir = cfg.input.replayDir;
@@ -96,7 +86,7 @@ core::Status openSources(const ApplianceConfig& cfg, const ApplianceHooks& hooks
     spec.kind = dir.empty() ? hal::SourceKind::Live : hal::SourceKind::Recorded;
     spec.path = paths[d];
     spec.serial = d == 0 ? cfg.input.masterSerial : cfg.input.subordinateSerial;
-    if (dir.empty()) spec.config = liveConfig(cfg.input, d);
+    if (dir.empty()) spec.config = liveDeviceConfig(cfg.input, d);
     spec.poolDepth = kPoolDepth;
     auto s = hal::openCaptureSource(spec);
     if (!s.ok()) return core::makeError(cfg.source + ": " + s.error().message);
@@ -294,20 +284,26 @@ core::Status openLive(const ApplianceConfig& cfg, Parts& p) {
 
 core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, StateMachine& sm,
                   Parts& p) {
+  const std::int64_t t0 = monotonicNs();
   // A stop asked for during BOOT (SIGTERM while the models load) ends it after the current step.
   const auto stopped = [&] { return hooks.stop != nullptr && hooks.stop->load(); };
   if (core::Status s = validate(cfg); !s.ok()) return s;
   p.board = board::findBoard(cfg.board);
   if (core::Status s = openSources(cfg, hooks, p); !s.ok() || stopped()) return s;
+  const std::int64_t t1 = monotonicNs();
   sm.setTiming(static_cast<double>(p.framePeriodUs()) * 1e-6, cfg.stallS);
   sm.devicesFound();
   if (core::Status s = openTracker(cfg, p); !s.ok() || stopped()) return s;
+  const std::int64_t t2 = monotonicNs();
   if (core::Status s = openPublisher(cfg, p); !s.ok() || stopped()) return s;
   if (core::Status s = openIgtl(cfg, p); !s.ok() || stopped()) return s;
   if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok() || stopped()) return s;
   if (core::Status s = openOutputs(cfg, p); !s.ok() || stopped()) return s;
   if (core::Status s = openLive(cfg, p); !s.ok() || stopped()) return s;
   sm.devicesReady();
+  p.bootS[0] = static_cast<double>(t1 - t0) * 1e-9;
+  p.bootS[1] = static_cast<double>(t2 - t1) * 1e-9;
+  p.bootS[2] = static_cast<double>(monotonicNs() - t2) * 1e-9;
   return core::Ok{};
 }
 
@@ -425,7 +421,13 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   for (int d = 0; d < 2; ++d) {
     r.captureDrops[d] = top.capture[d].drops();
     r.corruptBlocks[d] = p.sources[d]->counters().corruptBlocks;
+    const hal::SourceHealth h = p.sources[d]->health();
+    r.deviceLosses[d] = h.losses;
+    r.deviceReopens[d] = h.reopens;
   }
+  r.bootDevicesS = p.bootS[0];
+  r.bootTrackerS = p.bootS[1];
+  r.bootRestS = p.bootS[2];
   const PoseStageCounters pc = top.pose.counters();
   r.skippedAcquiring = pc.skippedAcquiring;
   r.skippedTracking = pc.skippedTracking;
@@ -461,10 +463,21 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
 
 }  // namespace
 
+hal::DeviceConfig liveDeviceConfig(const SourceConfig& in, int role) {
+  hal::DeviceConfig c;
+  c.colorResolution = in.colorResolution;
+  c.depthMode = in.depthMode;
+  c.fps = in.fps;
+  c.syncMode = role == 0 ? hal::WiredSyncMode::Master : hal::WiredSyncMode::Subordinate;
+  c.subordinateDelayOffMasterUs = role == 0 ? 0 : in.subordinateDelayUs;
+  return c;
+}
+
 core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
                                              const ApplianceHooks& hooks) {
   std::atomic<bool> localStop{false};
   std::atomic<bool>& stop = hooks.stop != nullptr ? *hooks.stop : localStop;
+  const std::int64_t calledNs = monotonicNs();
   StateMachine sm(cfg.state);
   Parts parts;
   if (core::Status s = boot(cfg, hooks, sm, parts); !s.ok()) return s.error();
@@ -499,6 +512,8 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& cfg,
   report.wallS = static_cast<double>(monotonicNs() - startNs) * 1e-9;
   report.cpuCores = (cpuSeconds() - cpu0) / std::max(1e-9, report.wallS);
   fillReport(cfg, parts, *top, sm, report);
+  if (const std::int64_t first = top->publish.firstValidNs(); first != 0)
+    report.firstValidS = static_cast<double>(first - calledNs) * 1e-9;
   return report;
 }
 
@@ -516,7 +531,8 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       "nasion run: %llu TMS pulses (%llu without a valid pose, %llu lost, %llu pulse-log "
       "failures, %llu storm edges); interlock high %.1f s, %llu rises, %s at exit; final state "
       "%s%s%s\n",
-      cfg.input.replayDir.c_str(), r.poses, r.wallS, static_cast<double>(r.poses) / r.wallS,
+      cfg.input.replayDir.empty() ? cfg.source.c_str() : cfg.input.replayDir.c_str(), r.poses,
+      r.wallS, static_cast<double>(r.poses) / r.wallS,
       r.poses ? 100.0 * static_cast<double>(r.valid) / static_cast<double>(r.poses) : 0.0,
       r.latencyP50Ms, r.latencyP99Ms, r.latencyMaxMs, r.cpuCores, r.stageP50Ms[0], r.stageP99Ms[0],
       r.stageP50Ms[1], r.stageP99Ms[1], r.stageP50Ms[2], r.stageP99Ms[2], u(r.captureDrops[0]),
@@ -534,6 +550,19 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
                       r.igtlPort, u(r.igtl.accepted), u(r.igtl.rejected), u(r.igtl.transforms),
                       u(r.igtl.statuses), u(r.igtl.slowDropped), u(r.igtl.protocolErrors),
                       u(r.igtlQueueDrops));
+    s.append(buf, static_cast<std::size_t>(std::max(0, n)));
+  }
+  n = std::snprintf(
+      buf, sizeof buf,
+      "nasion run: cold start: first valid pose %.2f s after the start (BOOT: devices "
+      "%.2f s, models %.2f s, the rest %.2f s; then acquisition)\n",
+      r.firstValidS, r.bootDevicesS, r.bootTrackerS, r.bootRestS);
+  s.append(buf, static_cast<std::size_t>(std::max(0, n)));
+  if (r.deviceLosses[0] + r.deviceLosses[1] > 0) {
+    n = std::snprintf(
+        buf, sizeof buf,
+        "nasion run: devices lost/reopened: master %llu/%llu, subordinate %llu/%llu\n",
+        u(r.deviceLosses[0]), u(r.deviceReopens[0]), u(r.deviceLosses[1]), u(r.deviceReopens[1]));
     s.append(buf, static_cast<std::size_t>(std::max(0, n)));
   }
   if (r.haveTruth) {

@@ -24,7 +24,9 @@ void CaptureStage::run(const std::atomic<bool>& stop) noexcept {
   while (!stop.load()) {
     m_heartbeat.beat();
     const hal::ReadStatus st = m_source.next(pc);
-    if (st == hal::ReadStatus::Corrupt) continue;  // skipped and counted by the source
+    // Skipped and counted by the source; or nothing yet (a live device that timed out, or is
+    // away and being reopened: its health says so to DeviceStatus).
+    if (st == hal::ReadStatus::Corrupt || st == hal::ReadStatus::NotReady) continue;
     if (st == hal::ReadStatus::PoolExhausted) {
       m_drops.fetch_add(1);
       continue;

@@ -20,6 +20,22 @@
 
 namespace nasion::firmware {
 
+namespace {
+// The sync cable from the jacks where the devices report them (live): the master needs a cable
+// in Sync Out, the subordinate in Sync In; then frames from both mean the pair runs on the
+// master's pulses; a cable elsewhere (e.g. the two swapped) is ROLES_WRONG. A recording has no
+// jacks: delivery alone says it.
+comms::SyncState syncState(const comms::CameraStatusMsg (&cams)[2], const bool (&delivering)[2]) {
+  if (cams[0].syncJacksKnown && cams[1].syncJacksKnown) {
+    const bool any =
+        cams[0].syncInCable || cams[0].syncOutCable || cams[1].syncInCable || cams[1].syncOutCable;
+    if (!any) return comms::SyncState::NoCable;
+    if (!cams[0].syncOutCable || !cams[1].syncInCable) return comms::SyncState::RolesWrong;
+  }
+  return delivering[0] && delivering[1] ? comms::SyncState::Ok : comms::SyncState::Unknown;
+}
+}  // namespace
+
 void PublishStage::run(const std::atomic<bool>& producerDone) noexcept {
   PoseOut p;
   while (true) {
@@ -52,6 +68,7 @@ void PublishStage::publish(PoseOut& p) noexcept {
   p.pose.latencyMs = static_cast<float>(monotonicNs() - p.captureNs) * 1e-6f;
   (void)m_publisher.publish(p.pose);
   const std::int64_t now = monotonicNs();
+  if (p.pose.valid && m_firstValidNs.load() == 0) m_firstValidNs.store(now);
   const float lat = static_cast<float>(now - p.captureNs) * 1e-6f;
   const std::size_t n =
       m_stats.recordPublished(lat, {p.pose.deviceTimeUs, p.pose.valid, p.pose.ref_T_head, {}});
@@ -117,32 +134,54 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
     m_window = {now, {captures[0], captures[1]}, cpu, m_latencies};
   }
   bool delivering[2] = {false, false};
+  const char* lostRole = nullptr;
+  const char* lostSerial = "";
   for (int d = 0; d < 2; ++d) {
     const hal::CaptureSource* src = m_status.sources[d];
     if (src == nullptr) continue;
-    comms::setText(s.cameras[d].serial, src->info().device.serial.c_str());
-    s.cameras[d].role = d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
-    // Connected: it delivered in the last window (or, before the first, at all); live, or it
-    // is on USB. The link speed comes from USB (none for a replay).
+    comms::CameraStatusMsg& cam = s.cameras[d];
+    const hal::SourceInfo& info = src->info();
+    comms::setText(cam.serial, info.device.serial.c_str());
+    comms::setText(cam.colorFirmware, info.device.colorFirmware.c_str());
+    comms::setText(cam.depthFirmware, info.device.depthFirmware.c_str());
+    cam.syncJacksKnown = info.syncJacks.known;
+    cam.syncInCable = info.syncJacks.in;
+    cam.syncOutCable = info.syncJacks.out;
+    cam.role = d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
+    const hal::SourceHealth h = src->health();
+    cam.losses = static_cast<std::uint32_t>(h.losses);
+    cam.reopens = static_cast<std::uint32_t>(h.reopens);
+    cam.temperatureC = h.temperatureC;
+    // Connected: the source has its device (a live one lost is not, until reopened) and it
+    // delivered in the last window (or, before the first, at all), or it is on USB. The link
+    // speed comes from USB (none for a replay).
     delivering[d] = m_fps[d] > 0.0f ||
                     (first ? captures[d] > 0 : !closes && captures[d] > m_window.captures[d]);
     bool connected = delivering[d];
-    s.cameras[d].usbSpeedMbps = 0;
+    cam.usbSpeedMbps = 0;
     if (m_status.usb != nullptr) {
       const UsbLink l = m_status.usb->link(d);
       connected = connected || l.connected;
-      s.cameras[d].usbSpeedMbps =
-          static_cast<std::uint16_t>(l.connected ? (l.superSpeed ? 5000 : 480) : 0);
+      cam.usbSpeedMbps = static_cast<std::uint16_t>(l.connected ? (l.superSpeed ? 5000 : 480) : 0);
     }
-    s.cameras[d].connected = connected;
-    s.cameras[d].fps = m_fps[d];
+    cam.connected = connected && h.connected;
+    if (!h.connected && lostRole == nullptr) {
+      lostRole = d == 0 ? "master" : "subordinate";
+      lostSerial = cam.serial;
+    }
+    cam.fps = m_fps[d];
     const hal::SourceCounters c = src->counters();
-    s.cameras[d].drops =
+    cam.drops =
         (m_status.captures[d] ? m_status.captures[d]->drops() : 0) + c.dropped + c.timestampGaps;
   }
-  // From delivery: both devices' frames arriving means the pair runs on the master's pulses.
-  // (The sync jacks are read at open by hal/camera/k4a but not carried here yet.)
-  s.sync = delivering[0] && delivering[1] ? comms::SyncState::Ok : comms::SyncState::Unknown;
+  s.sync = syncState(s.cameras, delivering);
+  // Which camera is away says more than the state's reason.
+  if (lostRole != nullptr) {
+    char why[sizeof s.reason];
+    std::snprintf(why, sizeof why, "%s %s lost (unplugged or failing); reopening", lostRole,
+                  lostSerial);
+    comms::setText(s.reason, why);
+  }
   (void)m_publisher.publish(s);
 }
 

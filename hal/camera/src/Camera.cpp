@@ -81,6 +81,8 @@ const char* toString(ReadStatus s) noexcept {
       return "pool exhausted";
     case ReadStatus::Corrupt:
       return "corrupt data skipped";
+    case ReadStatus::NotReady:
+      return "not ready";
     case ReadStatus::Failed:
       return "failed";
   }

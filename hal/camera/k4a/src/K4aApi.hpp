@@ -24,6 +24,7 @@ namespace nasion::hal::k4a {
   X(device_stop_cameras)             \
   X(device_get_capture)              \
   X(capture_release)                 \
+  X(capture_get_temperature_c)       \
   X(capture_get_color_image)         \
   X(capture_get_depth_image)         \
   X(capture_get_ir_image)            \

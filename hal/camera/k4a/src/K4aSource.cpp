@@ -1,6 +1,9 @@
 // Live Azure Kinect capture through libk4a, resolved at run time (K4aApi.hpp).
 #include "nasion/hal/camera/k4a/K4aSource.hpp"
 
+#include <time.h>
+
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -79,7 +82,77 @@ std::string version(const k4a_version_t& v) {
          std::to_string(v.iteration);
 }
 
+std::int64_t monotonicNs() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// Opens the device with `serial` (empty: the first that opens); the serials of the others seen
+// go to `seen`. nullptr when none matches.
+k4a_device_t openBySerial(const k4a::Api& api, const std::string& serial, uint32_t& count,
+                          std::string& seen) {
+  count = api.device_get_installed_count();
+  for (uint32_t i = 0; i < count; ++i) {
+    k4a_device_t d = nullptr;
+    if (api.device_open(i, &d) != K4A_RESULT_SUCCEEDED) continue;  // e.g. open in another process
+    const std::string s = serialOf(api, d);
+    if (serial.empty() || s == serial) return d;
+    seen += (seen.empty() ? "" : ", ") + s;
+    api.device_close(d);
+  }
+  return nullptr;
+}
+
+// Serial, firmware versions and sync jacks of an open device.
+void readFacts(const k4a::Api& api, k4a_device_t d, DeviceInfo& info, SyncJacks& jacks) {
+  info.serial = serialOf(api, d);
+  k4a_hardware_version_t v{};
+  if (api.device_get_version(d, &v) == K4A_RESULT_SUCCEEDED) {
+    info.colorFirmware = version(v.rgb);
+    info.depthFirmware = version(v.depth);
+  }
+  jacks.known = api.device_get_sync_jack(d, &jacks.in, &jacks.out) == K4A_RESULT_SUCCEEDED;
+}
+
+k4a_device_configuration_t sdkConfiguration(const DeviceConfig& c) {
+  k4a_device_configuration_t cfg = K4A_DEVICE_CONFIG_INIT_DISABLE_ALL;
+  if (c.colorEnabled) {
+    cfg.color_format = toK4a(c.colorFormat);
+    cfg.color_resolution = toK4a(c.colorResolution);
+  }
+  if (c.depthEnabled || c.irEnabled) cfg.depth_mode = toK4a(c.depthMode);
+  cfg.camera_fps = toK4aFps(c.fps);
+  cfg.synchronized_images_only = c.colorEnabled && c.depthEnabled;
+  cfg.depth_delay_off_color_usec = static_cast<int32_t>(c.depthDelayOffColorUs);
+  cfg.wired_sync_mode = toK4a(c.syncMode);
+  cfg.subordinate_delay_off_master_usec = c.syncMode == WiredSyncMode::Subordinate
+                                              ? static_cast<uint32_t>(c.subordinateDelayOffMasterUs)
+                                              : 0;
+  return cfg;
+}
+
 }  // namespace
+
+core::Expected<std::vector<AttachedDevice>> listK4aDevices() {
+  auto loaded = k4a::api();
+  if (!loaded.ok()) return loaded.error();
+  const k4a::Api& api = **loaded;
+  std::vector<AttachedDevice> out;
+  const uint32_t count = api.device_get_installed_count();
+  for (uint32_t i = 0; i < count; ++i) {
+    AttachedDevice s;
+    s.index = i;
+    k4a_device_t d = nullptr;
+    s.openable = api.device_open(i, &d) == K4A_RESULT_SUCCEEDED;
+    if (s.openable) {
+      readFacts(api, d, s.device, s.syncJacks);
+      api.device_close(d);
+    }
+    out.push_back(s);
+  }
+  return out;
+}
 
 core::Status K4aSource::probeLibrary(const std::string& path) {
   auto a = k4a::load(path);
@@ -101,19 +174,9 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
   s->m_options = o;
   s->m_device = std::make_unique<Device>();
   s->m_device->api = &api;
-  const uint32_t count = api.device_get_installed_count();
+  uint32_t count = 0;
   std::string seen;
-  for (uint32_t i = 0; i < count && s->m_device->handle == nullptr; ++i) {
-    k4a_device_t d = nullptr;
-    if (api.device_open(i, &d) != K4A_RESULT_SUCCEEDED) continue;  // e.g. open in another process
-    const std::string serial = serialOf(api, d);
-    if (o.serial.empty() || serial == o.serial) {
-      s->m_device->handle = d;
-    } else {
-      seen += (seen.empty() ? "" : ", ") + serial;
-      api.device_close(d);
-    }
-  }
+  s->m_device->handle = openBySerial(api, o.serial, count, seen);
   if (s->m_device->handle == nullptr) {
     return makeError("k4a: no Azure Kinect" +
                      (o.serial.empty() ? std::string() : " with serial " + o.serial) + " (" +
@@ -122,13 +185,8 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
   }
   k4a_device_t d = s->m_device->handle;
   s->m_info.config = o.config;
-  s->m_info.device.serial = serialOf(api, d);
+  readFacts(api, d, s->m_info.device, s->m_info.syncJacks);
   const std::string& name = s->m_info.device.serial;
-  k4a_hardware_version_t v{};
-  if (api.device_get_version(d, &v) == K4A_RESULT_SUCCEEDED) {
-    s->m_info.device.colorFirmware = version(v.rgb);
-    s->m_info.device.depthFirmware = version(v.depth);
-  }
   size_t calSize = 0;
   std::vector<uint8_t> cal;
   if (api.device_get_raw_calibration(d, nullptr, &calSize) == K4A_BUFFER_RESULT_TOO_SMALL) {
@@ -143,27 +201,13 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
     s->m_info.calibrationJson.pop_back();
   }
   const DeviceConfig& c = o.config;
-  if (api.device_get_sync_jack(d, &s->m_syncIn, &s->m_syncOut) != K4A_RESULT_SUCCEEDED)
-    return makeError("k4a: " + name + ": cannot read the sync jacks");
+  if (!s->m_info.syncJacks.known) return makeError("k4a: " + name + ": cannot read the sync jacks");
   // The SDK refuses these too, without saying why to the caller; say it.
-  if (c.syncMode == WiredSyncMode::Master && !s->m_syncOut)
+  if (c.syncMode == WiredSyncMode::Master && !s->m_info.syncJacks.out)
     return makeError("k4a: " + name + ": the master needs a cable in its Sync Out jack");
-  if (c.syncMode == WiredSyncMode::Subordinate && !s->m_syncIn)
+  if (c.syncMode == WiredSyncMode::Subordinate && !s->m_info.syncJacks.in)
     return makeError("k4a: " + name + ": the subordinate needs a cable in its Sync In jack");
-
-  k4a_device_configuration_t cfg = K4A_DEVICE_CONFIG_INIT_DISABLE_ALL;
-  if (c.colorEnabled) {
-    cfg.color_format = toK4a(c.colorFormat);
-    cfg.color_resolution = toK4a(c.colorResolution);
-  }
-  if (c.depthEnabled || c.irEnabled) cfg.depth_mode = toK4a(c.depthMode);
-  cfg.camera_fps = toK4aFps(c.fps);
-  cfg.synchronized_images_only = c.colorEnabled && c.depthEnabled;
-  cfg.depth_delay_off_color_usec = static_cast<int32_t>(c.depthDelayOffColorUs);
-  cfg.wired_sync_mode = toK4a(c.syncMode);
-  cfg.subordinate_delay_off_master_usec = c.syncMode == WiredSyncMode::Subordinate
-                                              ? static_cast<uint32_t>(c.subordinateDelayOffMasterUs)
-                                              : 0;
+  const k4a_device_configuration_t cfg = sdkConfiguration(c);
   if (api.device_start_cameras(d, &cfg) != K4A_RESULT_SUCCEEDED) {
     return makeError("k4a: " + name + ": the SDK refused to start the cameras as " +
                      toString(c.syncMode) + " in " + toString(c.colorFormat) + " " +
@@ -181,18 +225,81 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
 
 K4aSource::~K4aSource() = default;
 
+SourceHealth K4aSource::health() const noexcept {
+  SourceHealth h;
+  h.connected = m_connected.load();
+  h.losses = m_losses.load();
+  h.reopens = m_reopens.load();
+  h.timeouts = m_timeouts.load();
+  h.lostAtNs = m_lostAtNs.load();
+  h.reopenedAtNs = m_reopenedAtNs.load();
+  h.temperatureC = m_temperatureC.load();
+  return h;
+}
+
+// The device failed a read: closed (its handle is dead; the SDK's handle of an unplugged device
+// never works again), to be looked for again from the next read on.
+ReadStatus K4aSource::lost(const char* why) noexcept {
+  Device& dev = *m_device;
+  if (dev.started) dev.api->device_stop_cameras(dev.handle);
+  dev.api->device_close(dev.handle);
+  dev.handle = nullptr;
+  dev.started = false;
+  m_error = why;
+  m_lostAtNs.store(monotonicNs());
+  m_losses.fetch_add(1);
+  m_connected.store(false);
+  m_nextReopenNs = 0;
+  return ReadStatus::NotReady;
+}
+
+// A lost device: at most every reopenIntervalMs, look for its serial and restart it in the same
+// modes. Sleeps out the interval otherwise, so that the capture thread does not spin.
+ReadStatus K4aSource::reopen() noexcept {
+  const std::int64_t now = monotonicNs();
+  if (now < m_nextReopenNs) {
+    const std::int64_t waitNs = m_nextReopenNs - now;
+    const timespec ts{0, static_cast<long>(std::min<std::int64_t>(waitNs, 999'999'999))};
+    nanosleep(&ts, nullptr);
+    return ReadStatus::NotReady;
+  }
+  m_nextReopenNs = now + static_cast<std::int64_t>(m_options.reopenIntervalMs) * 1'000'000;
+  Device& dev = *m_device;
+  try {  // a reopen allocates (serials); it is not the steady state
+    uint32_t count = 0;
+    std::string seen;
+    k4a_device_t d = openBySerial(*dev.api, m_info.device.serial, count, seen);
+    if (d == nullptr) return ReadStatus::NotReady;
+    const k4a_device_configuration_t cfg = sdkConfiguration(m_info.config);
+    if (dev.api->device_start_cameras(d, &cfg) != K4A_RESULT_SUCCEEDED) {
+      dev.api->device_close(d);
+      m_error = "k4a: " + m_info.device.serial + ": found again, but the SDK refused to restart it";
+      return ReadStatus::NotReady;
+    }
+    dev.handle = d;
+    dev.started = true;
+  } catch (...) {
+    return ReadStatus::NotReady;
+  }
+  m_reopenedAtNs.store(monotonicNs());
+  m_reopens.fetch_add(1);
+  m_connected.store(true);
+  return ReadStatus::NotReady;  // the next read waits for its first capture
+}
+
 ReadStatus K4aSource::next(PooledCapture& out) noexcept {
   const k4a::Api& api = *m_device->api;
+  if (m_device->handle == nullptr) return reopen();
   k4a_capture_t cap = nullptr;
   switch (api.device_get_capture(m_device->handle, &cap, m_options.captureTimeoutMs)) {
     case K4A_WAIT_RESULT_SUCCEEDED:
       break;
     case K4A_WAIT_RESULT_TIMEOUT:
       m_error = "k4a: no capture within the timeout";
-      return ReadStatus::Failed;
+      m_timeouts.fetch_add(1);
+      return ReadStatus::NotReady;
     case K4A_WAIT_RESULT_FAILED:
-      m_error = "k4a: device lost";
-      return ReadStatus::Failed;
+      return lost("k4a: device lost (K4A_WAIT_RESULT_FAILED)");
   }
   FrameHandle frame = m_pool->acquire();
   if (!frame) {
@@ -227,6 +334,8 @@ ReadStatus K4aSource::next(PooledCapture& out) noexcept {
     }
     api.image_release(img);
   };
+  // The SDK's device temperature at the capture (k4a_capture_get_temperature_c; NAN if unknown).
+  m_temperatureC.store(api.capture_get_temperature_c(cap));
   FrameBuffer& fb = frame.buffer();
   copy(api.capture_get_color_image(cap), fb.color, c.color);
   copy(api.capture_get_depth_image(cap), fb.depth, c.depth);

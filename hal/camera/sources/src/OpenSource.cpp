@@ -41,6 +41,14 @@ core::Status liveCapturesStatus() {
 #endif
 }
 
+core::Expected<std::vector<AttachedDevice>> listLiveDevices() {
+#if NASION_HAVE_K4A
+  return listK4aDevices();
+#else
+  return liveCapturesStatus().error();
+#endif
+}
+
 bool liveCapturesAvailable() noexcept {
   try {
     return liveCapturesStatus().ok();

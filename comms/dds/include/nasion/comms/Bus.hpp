@@ -19,7 +19,8 @@ struct DdsConfig {
   // Empty: Cyclone's defaults (and CYCLONEDDS_URI).
   std::string cycloneConfig;
   int fps = 30;           // HeadPose deadline = 2 frame periods
-  bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf and rt/nasion/pulse_pose
+  bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf, rt/nasion/pulse_pose and
+                          // rt/diagnostics
   std::string rosFrameId = "nasion_ref";
   std::string rosChildFrameId = "nasion_head";
 };
@@ -31,11 +32,12 @@ enum class Topic : std::uint8_t {
   HeadModel,
   RosHeadPose,
   RosTf,
-  RosPulsePose  // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
+  RosPulsePose,   // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
+  RosDiagnostics  // each DeviceStatus as diagnostic_msgs/DiagnosticArray
 };
-inline constexpr Topic kAllTopics[] = {Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus,
-                                       Topic::HeadModel,   Topic::RosHeadPose,  Topic::RosTf,
-                                       Topic::RosPulsePose};
+inline constexpr Topic kAllTopics[] = {
+    Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus, Topic::HeadModel,
+    Topic::RosHeadPose, Topic::RosTf,        Topic::RosPulsePose, Topic::RosDiagnostics};
 const char* topicName(Topic t) noexcept;  // the DDS topic name, e.g. "nasion/head_pose", "rt/tf"
 const char* topicKey(Topic t) noexcept;   // the short name `nasion echo` takes: "head_pose", ...
 
@@ -74,6 +76,28 @@ struct RosPoseSample {
   double covariance[36] = {};  // PoseWithCovarianceStamped only
 };
 
+// A received DiagnosticArray (rt/diagnostics), truncated to what nasion sends: three statuses
+// (the pipeline, the master camera, the subordinate camera) of up to 16 key/values each.
+struct RosDiagnosticsSample {
+  static constexpr std::size_t kMaxStatus = 4, kMaxValues = 16;
+  struct KeyValue {
+    char key[24] = {};
+    char value[72] = {};
+  };
+  struct Status {
+    std::uint8_t level = 0;  // OK 0, WARN 1, ERROR 2, STALE 3
+    char name[40] = {};
+    char message[80] = {};
+    char hardwareId[24] = {};
+    std::size_t valueCount = 0;
+    KeyValue values[kMaxValues];
+  };
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  std::size_t statusCount = 0;
+  Status status[kMaxStatus];
+};
+
 struct Sample {
   Topic topic = Topic::HeadPose;
   HeadPoseMsg pose;
@@ -81,6 +105,7 @@ struct Sample {
   DeviceStatusMsg status;
   HeadModelMsg model;
   RosPoseSample ros;
+  RosDiagnosticsSample diagnostics;
 };
 
 class Subscriber {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "nasion/tracking/core/Lie.hpp"
@@ -74,6 +75,11 @@ struct CameraStatusMsg {
   std::uint16_t usbSpeedMbps = 0;
   float fps = 0;
   std::uint64_t drops = 0;
+  char colorFirmware[17] = {};
+  char depthFirmware[17] = {};
+  bool syncJacksKnown = false, syncInCable = false, syncOutCable = false;
+  std::uint32_t losses = 0, reopens = 0;
+  float temperatureC = NAN;  // Celsius, the device's at its last capture; NAN unknown
 };
 
 struct DeviceStatusMsg {

@@ -49,6 +49,10 @@ struct ApplianceReport {
   bool haveTruth = false;
   double rmsdMm = 0, rmsdDeg = 0, failurePct = 0;
   int exitCode = 0;  // 0, or 3 when a stage stalled
+  // Cold start, from runAppliance's call: BOOT's steps (the devices or recordings opened, the
+  // tracker's models loaded, the rest: DDS, GPIO, outputs), then the first valid pose (-1: none).
+  double bootDevicesS = 0, bootTrackerS = 0, bootRestS = 0, firstValidS = -1;
+  std::uint64_t deviceLosses[2] = {0, 0}, deviceReopens[2] = {0, 0};  // live: hotplug
   // OpenIGTLink (igtl.enabled): its port, the server's counters, poses its queue dropped.
   std::uint16_t igtlPort = 0;
   comms::IgtlCounters igtl;
@@ -79,5 +83,9 @@ core::Expected<ApplianceReport> runAppliance(const ApplianceConfig& config,
 
 // The summary lines `nasion run` prints.
 std::string formatReport(const ApplianceConfig& config, const ApplianceReport& r);
+
+// The modes a live device is started in: the configuration's, in its role on the sync cable
+// (0 master, 1 subordinate). `nasion run` and `nasion record` start the devices alike.
+hal::DeviceConfig liveDeviceConfig(const SourceConfig& in, int role);
 
 }  // namespace nasion::firmware

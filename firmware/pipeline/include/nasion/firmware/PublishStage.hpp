@@ -59,6 +59,8 @@ class PublishStage {
 
   Heartbeat& heartbeat() noexcept { return m_heartbeat; }
   bool done() const noexcept { return m_heartbeat.finished(); }
+  // CLOCK_MONOTONIC when the first valid pose was published (0: none yet). From any thread.
+  std::int64_t firstValidNs() const noexcept { return m_firstValidNs.load(); }
 
  private:
   void sendStatus(const PoseOut& p) noexcept;
@@ -87,6 +89,7 @@ class PublishStage {
   float m_fps[2] = {0, 0};
   std::array<float, 64> m_latencyMs{};  // the latest poses' latencies, a ring (2 s at 30 Hz)
   std::size_t m_latencies = 0;          // poses ever put in the ring
+  std::atomic<std::int64_t> m_firstValidNs{0};
 };
 
 }  // namespace nasion::firmware

@@ -4,6 +4,7 @@
 // the tests replay goes through the same reader as a clinic's files.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -18,16 +19,47 @@ enum class ReadStatus : std::uint8_t {
   EndOfStream,    // no more captures (the recording ended)
   PoolExhausted,  // every pooled buffer is held downstream; the capture was dropped and counted
   Corrupt,        // damaged data was skipped and counted; call again
-  Failed,         // unrecoverable (I/O error, device lost); see lastError()
+  NotReady,       // nothing yet (a live read timed out, or the device is away and being
+                  // reopened: see health()); call again
+  Failed,         // unrecoverable (I/O error); see lastError()
 };
 
 const char* toString(ReadStatus s) noexcept;
+
+// The cables in a device's sync jacks (k4a_device_get_sync_jack), where the source can tell.
+struct SyncJacks {
+  bool known = false;  // false: a recording, which does not say
+  bool in = false;     // a cable in Sync In (a subordinate's, from the master or a generator)
+  bool out = false;    // a cable in Sync Out (a master's, to the subordinate)
+};
+
+// A live device as the camera library lists it (`nasion devices`). One open in another process
+// cannot be read: `openable` false, and nothing else known.
+struct AttachedDevice {
+  std::uint32_t index = 0;  // the library's device index
+  bool openable = false;
+  DeviceInfo device;
+  SyncJacks syncJacks;
+};
 
 // What a source knows about its device.
 struct SourceInfo {
   DeviceConfig config;
   DeviceInfo device;
   std::string calibrationJson;  // the device's factory calibration (empty if unknown)
+  SyncJacks syncJacks;          // as read at open
+};
+
+// Whether the device is there now. A recording always is; a live device lost (unplugged, or its
+// reads failing) is not, until it is found again and restarted. Read from any thread.
+struct SourceHealth {
+  bool connected = true;
+  std::uint64_t losses = 0;       // times the device was lost
+  std::uint64_t reopens = 0;      // times it was found again and restarted
+  std::uint64_t timeouts = 0;     // reads that timed out with the device there
+  std::int64_t lostAtNs = 0;      // CLOCK_MONOTONIC of the last loss (0: never)
+  std::int64_t reopenedAtNs = 0;  // CLOCK_MONOTONIC of the last reopen (0: never)
+  float temperatureC = NAN;       // the device's, at its last capture (NAN: unknown)
 };
 
 // Failure counters; each shows up in DeviceStatus.
@@ -61,6 +93,8 @@ class CaptureSource {
   virtual std::size_t drainEvents(std::span<DataEvent> out) noexcept = 0;
   virtual SourceCounters counters() const noexcept = 0;
   virtual std::string lastError() const = 0;
+  // Whether the device is there (thread-safe; no heap allocation).
+  virtual SourceHealth health() const noexcept { return {}; }
 };
 
 }  // namespace nasion::hal

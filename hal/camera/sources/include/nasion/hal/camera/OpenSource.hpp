@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/tracking/core/Expected.hpp"
@@ -28,6 +29,9 @@ core::Expected<std::unique_ptr<CaptureSource>> openCaptureSource(const SourceSpe
 // Whether live devices can be opened: the build has the k4a backend and libk4a loads (the SDK's
 // soname, or NASION_K4A_LIBRARY) with every function it needs. The error says why not.
 core::Status liveCapturesStatus();
+// The live devices attached now, read through libk4a (each opened, read and closed; one in use
+// by another process is listed as not openable). An error when libk4a does not load.
+core::Expected<std::vector<AttachedDevice>> listLiveDevices();
 bool liveCapturesAvailable() noexcept;
 
 }  // namespace nasion::hal
