@@ -4,6 +4,7 @@
 // possible (capture pairs per second). With --live, once on a live configuration of the session's
 // devices through libk4a (the libk4a double serves the session): latency and the cold start's
 // breakdown. Prints the figures beside the targets; never asserts on time.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -52,7 +53,9 @@ int benchLive(const std::string& session, double durationS) {
     std::fprintf(stderr, "nasion bench pipeline: %s\n", c.error().message.c_str());
     return 1;
   }
-  c->input.durationS = durationS;
+  // A device never ends: stop half a second before the session does (the double's recording then
+  // goes quiet, which the appliance would take for a lost rig and, after watchdog.stall_s, FAULT).
+  c->input.durationS = std::max(1.0, durationS - 0.5);
   c->liveView = false;
   c->ddsDomain = 79;
   auto r = firmware::runAppliance(*c);
