@@ -188,7 +188,7 @@ TEST(PublishStage, DeviceStatusCarriesTheDevicesFactsAndNamesALostCamera) {
   EXPECT_EQ(diag.status[0].level, 1) << "DEGRADED is WARN";
   EXPECT_STREQ(diag.status[2].hardwareId, "000222");
   EXPECT_EQ(diag.status[2].level, 2) << "a lost camera is ERROR";
-  EXPECT_EQ(diag.status[1].level, 3) << "connected, nothing measured yet: STALE";
+  EXPECT_EQ(diag.status[1].level, 2) << "a camera that never delivered is not connected either";
   bool sawTemperature = false;
   for (std::size_t k = 0; k < diag.status[1].valueCount; ++k) {
     if (std::string(diag.status[1].values[k].key) == "temperature_c") {
