@@ -40,7 +40,7 @@ umask 077
 # Domains 0..230: the highest Cyclone 0.10's access control parser accepts.
 # The topics as comms/dds names them (Bus.cpp topicName): the box's own and their ROS 2 mirrors.
 box_topics=(nasion/head_pose nasion/trigger_event nasion/device_status nasion/head_model
-            rt/nasion/head_pose rt/nasion/pulse_pose rt/tf)
+            rt/nasion/head_pose rt/nasion/pulse_pose rt/tf rt/diagnostics)
 command_topic=nasion/command
 org="/C=NL/O=nasion"
 

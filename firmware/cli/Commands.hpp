@@ -16,5 +16,7 @@ Run addEcho(CLI::App& cmd);
 Run addCommand(CLI::App& cmd);
 Run addBench(CLI::App& cmd);
 Run addCalibrate(CLI::App& cmd);
+Run addDevices(CLI::App& cmd);
+Run addRecord(CLI::App& cmd);
 
 }  // namespace nasion::cli

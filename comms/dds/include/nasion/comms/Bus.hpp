@@ -35,7 +35,8 @@ struct DdsConfig {
   // Empty: Cyclone's defaults (and CYCLONEDDS_URI).
   std::string cycloneConfig;
   int fps = 30;           // HeadPose deadline = 2 frame periods
-  bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf and rt/nasion/pulse_pose
+  bool rosMirror = true;  // also publish rt/nasion/head_pose, rt/tf, rt/nasion/pulse_pose and
+                          // rt/diagnostics
   std::string rosFrameId = "nasion_ref";
   std::string rosChildFrameId = "nasion_head";
   DdsSecurity security;
@@ -49,12 +50,13 @@ enum class Topic : std::uint8_t {
   HeadModel,
   RosHeadPose,
   RosTf,
-  RosPulsePose,  // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
-  Command        // the operator's: confirm target, release (the box reads it; nobody else)
+  RosPulsePose,    // each TMS pulse's head pose (valid ones), geometry_msgs/PoseStamped
+  RosDiagnostics,  // each DeviceStatus as diagnostic_msgs/DiagnosticArray
+  Command          // the operator's: confirm target, release (the box reads it; nobody else)
 };
-inline constexpr Topic kAllTopics[] = {Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus,
-                                       Topic::HeadModel,   Topic::RosHeadPose,  Topic::RosTf,
-                                       Topic::RosPulsePose};
+inline constexpr Topic kAllTopics[] = {
+    Topic::HeadPose,    Topic::TriggerEvent, Topic::DeviceStatus, Topic::HeadModel,
+    Topic::RosHeadPose, Topic::RosTf,        Topic::RosPulsePose, Topic::RosDiagnostics};
 // The box's own topics (it writes these). Topic::Command is the one it reads.
 const char* topicName(Topic t) noexcept;  // the DDS topic name, e.g. "nasion/head_pose", "rt/tf"
 const char* topicKey(Topic t) noexcept;   // the short name `nasion echo` takes: "head_pose", ...
@@ -100,6 +102,28 @@ struct RosPoseSample {
   double covariance[36] = {};  // PoseWithCovarianceStamped only
 };
 
+// A received DiagnosticArray (rt/diagnostics), truncated to what nasion sends: three statuses
+// (the pipeline, the master camera, the subordinate camera) of up to 16 key/values each.
+struct RosDiagnosticsSample {
+  static constexpr std::size_t kMaxStatus = 4, kMaxValues = 16;
+  struct KeyValue {
+    char key[24] = {};
+    char value[72] = {};
+  };
+  struct Status {
+    std::uint8_t level = 0;  // OK 0, WARN 1, ERROR 2, STALE 3
+    char name[40] = {};
+    char message[80] = {};
+    char hardwareId[24] = {};
+    std::size_t valueCount = 0;
+    KeyValue values[kMaxValues];
+  };
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  std::size_t statusCount = 0;
+  Status status[kMaxStatus];
+};
+
 struct Sample {
   Topic topic = Topic::HeadPose;
   HeadPoseMsg pose;
@@ -108,6 +132,7 @@ struct Sample {
   HeadModelMsg model;
   RosPoseSample ros;
   CommandMsg command;
+  RosDiagnosticsSample diagnostics;
 };
 
 class Subscriber {
