@@ -66,7 +66,7 @@ struct BenchArgs {
   std::string config = NASION_SOURCE_DIR "/board/loopback/cyclonedds.xml";
   int subjects = 10, from = 0;
   double durationS = 24;
-  bool reuse = false, discard = false;
+  bool reuse = false, discard = false, fusedOnly = false, calibratedRig = false;
   std::vector<std::string> phms;
   double priorWeight = 50.0;
 };
@@ -100,6 +100,10 @@ void accuracyOptions(CLI::App& b, BenchArgs& a) {
       ->check(within(0, 10000));
   b.add_flag("--discard-recordings", a.discard,
              "delete a subject's .mkv files once every method has tracked it");
+  b.add_flag("--fused-only", a.fusedOnly, "the fused method only (not the study's methods)");
+  b.add_flag("--calibrated-rig", a.calibratedRig,
+             "also track the fused rows with a rig.json calibrated from a synthetic calibration "
+             "session of the same rig (cached in --dir) instead of the true one");
 }
 
 }  // namespace
@@ -157,7 +161,16 @@ Run addBench(CLI::App& cmd) {
         "every method on --subjects protocol sessions cached in --dir, exact and perturbed PHM: "
         "the study's Table II, JSON and a per-DoF plot",
         accuracyOptions, [](const BenchArgs& a) {
-          return benchAccuracy(a.subjects, a.durationS, a.dir, a.reuse, a.from, a.discard);
+          AccuracyOptions o;
+          o.subjects = a.subjects;
+          o.durationS = a.durationS;
+          o.dir = a.dir;
+          o.reuse = a.reuse;
+          o.from = a.from;
+          o.discardRecordings = a.discard;
+          o.fusedOnly = a.fusedOnly;
+          o.calibratedRig = a.calibratedRig;
+          return benchAccuracy(o);
         });
   bench(
       "pipeline",

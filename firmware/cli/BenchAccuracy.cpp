@@ -17,7 +17,9 @@
 #include "BenchSupport.hpp"
 #include "TargetFigures.hpp"
 #include "TrackSession.hpp"
+#include "nasion/firmware/session/Calibrate.hpp"
 #include "nasion/firmware/session/Session.hpp"
+#include "nasion/sim/session/CalibrationSession.hpp"
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/Rig.hpp"
@@ -223,14 +225,22 @@ bool usesPhm(track::Method m) {
 // per-subject figures, the per-DoF errors, and the JSON's items.
 class AccuracyRun {
  public:
-  AccuracyRun(int subjects, double durationS, const std::string& dir, bool reuse)
-      : m_subjects(subjects), m_durationS(durationS), m_dir(dir), m_reuse(reuse) {}
+  // calibratedRig: a rig.json to track the fused rows with again (empty: none).
+  AccuracyRun(const AccuracyOptions& o, std::string calibratedRig)
+      : m_subjects(o.subjects),
+        m_durationS(o.durationS),
+        m_dir(o.dir),
+        m_reuse(o.reuse),
+        m_fusedOnly(o.fusedOnly),
+        m_calibratedRig(std::move(calibratedRig)) {}
 
   // Tracks subject `id`'s cached session with every method (exact and perturbed PHM) and adds
   // the results; errors are printed.
   bool subject(int id, landmarks::Detector& det, bool discardRecordings);
   void writeJson() const;
   void printTable() const;
+  // The fused rows with the calibrated rig against the true rig's, subject by subject.
+  void printCalibratedRigChange() const;
 
  private:
   struct Acc {
@@ -239,13 +249,16 @@ class AccuracyRun {
   };
   void record(int id, const std::string& key, const char* method, const char* phmKind,
               const eval::Report& r, const eval::Report& ra, const TargetFigures* target);
+  // rigPath: the rig to track with (empty: the session's own, the truth).
   bool method(int id, const std::string& session, track::Method m, const phm::HeadModel& exact,
-              const phm::HeadModel* perturbed, const std::vector<eval::Sample>& truth);
+              const phm::HeadModel* perturbed, const std::vector<eval::Sample>& truth,
+              const std::string& rigPath = {});
 
   int m_subjects;
   double m_durationS;
   std::string m_dir;
-  bool m_reuse;
+  bool m_reuse, m_fusedOnly;
+  std::string m_calibratedRig;
   std::map<std::string, Acc> m_acc;  // "method/phm"
   DofTable m_dof;
   std::string m_runs, m_rigid;  // the JSON's "runs" and "perturbed_phm" items
@@ -274,14 +287,17 @@ void AccuracyRun::record(int id, const std::string& key, const char* method, con
 
 bool AccuracyRun::method(int id, const std::string& session, track::Method m,
                          const phm::HeadModel& exact, const phm::HeadModel* perturbedModel,
-                         const std::vector<eval::Sample>& truth) {
+                         const std::vector<eval::Sample>& truth, const std::string& rigPath) {
   const bool perturbed = perturbedModel != nullptr;
+  const bool calibrated = !rigPath.empty();
   TrackSessionOptions to;
   to.sessionDir = session;
   to.phmPath = perturbed ? session + "/perturbed.phm" : std::string();
+  to.rigPath = rigPath;
   to.config.method = m;
-  const std::string out =
-      session + "/poses-" + track::toString(m) + (perturbed ? "-perturbed" : "") + ".csv";
+  const std::string out = session + "/poses-" + track::toString(m) +
+                          (perturbed ? "-perturbed" : "") + (calibrated ? "-calibrated-rig" : "") +
+                          ".csv";
   if (!m_reuse || !std::filesystem::exists(out)) {
     std::string csv;
     if (auto s = trackSession(to, csv, nullptr); !s.ok()) {
@@ -306,8 +322,9 @@ bool AccuracyRun::method(int id, const std::string& session, track::Method m,
   }
   const eval::Report& ra = *aligned;
   const bool phm = usesPhm(m);
-  const std::string key =
-      std::string(track::toString(m)) + (phm ? (perturbed ? "/perturbed" : "/exact") : "/-");
+  const std::string key = std::string(track::toString(m)) +
+                          (phm ? (perturbed ? "/perturbed" : "/exact") : "/-") +
+                          (calibrated ? "/calibrated-rig" : "");
   for (const eval::DofErrors& d : ra.perDof) {
     if (d.errors.valid == 0) continue;
     m_dof[key][d.segment][0].push_back(d.errors.translationRmsdMm);
@@ -383,9 +400,14 @@ bool AccuracyRun::subject(int id, landmarks::Detector& det, bool discardRecordin
     record(id, key, "oracle-depth", "perturbed", r, ra, &*target);
   }
   for (const track::Method m : track::kAllMethods) {
+    if (m_fusedOnly && m != track::Method::Fused) continue;
     for (const bool pert : {false, true}) {
       if (pert && !usesPhm(m)) continue;
-      if (!method(id, session, m, exact, pert ? &pertModel : nullptr, truth)) return false;
+      const phm::HeadModel* model = pert ? &pertModel : nullptr;
+      if (!method(id, session, m, exact, model, truth)) return false;
+      if (m == track::Method::Fused && !m_calibratedRig.empty() &&
+          !method(id, session, m, exact, model, truth, m_calibratedRig))
+        return false;
     }
   }
   if (discardRecordings) {
@@ -455,21 +477,87 @@ void AccuracyRun::printTable() const {
               m_dir.c_str(), m_dir.c_str());
 }
 
+void AccuracyRun::printCalibratedRigChange() const {
+  if (m_calibratedRig.empty()) return;
+  std::printf(
+      "\nthe fused rows tracked with the calibrated rig (%s) instead of the true one: change per "
+      "subject, calibrated minus true (target: |change| <= 0.1 mm / 0.05 deg)\n",
+      m_calibratedRig.c_str());
+  for (const char* phmKind : {"exact", "perturbed"}) {
+    const std::string base = std::string("fused/") + phmKind;
+    const auto a = m_acc.find(base), b = m_acc.find(base + "/calibrated-rig");
+    if (a == m_acc.end() || b == m_acc.end()) continue;
+    double maxT = 0, maxR = 0, maxTarget = 0;
+    for (std::size_t i = 0; i < std::min(a->second.t.size(), b->second.t.size()); ++i) {
+      const double dt = b->second.t[i] - a->second.t[i], dr = b->second.r[i] - a->second.r[i];
+      const double dg = b->second.targetMedian[i] - a->second.targetMedian[i];
+      std::printf("  %-16s subject %zu: translation RMSD %+.4f mm, rotation RMSD %+.4f deg, "
+                  "target median %+.4f mm, failures %+.3f %%\n",
+                  base.c_str(), i, dt, dr, dg, b->second.f[i] - a->second.f[i]);
+      maxT = std::max(maxT, std::abs(dt));
+      maxR = std::max(maxR, std::abs(dr));
+      maxTarget = std::max(maxTarget, std::abs(dg));
+    }
+    std::printf("  %-16s largest |change|: %.4f mm, %.4f deg, target median %.4f mm\n",
+                base.c_str(), maxT, maxR, maxTarget);
+  }
+}
+
+// The rig calibrated from a synthetic calibration session of the benchmark's (default) rig,
+// cached in DIR/calibration-default-rig: what `nasion calibrate` makes of it, and its error.
+core::Expected<std::string> calibratedRig(const std::string& dir) {
+  sim::CalibrationSessionOptions co;
+  co.session.outDir = dir + "/calibration-default-rig";
+  co.session.seed = 7;
+  co.board = calib::parseBoardSpec(calib::kDefaultBoard).value();
+  const std::string out = co.session.outDir + "/rig-calibrated.json";
+  if (!std::filesystem::exists(out)) {
+    std::fprintf(stderr, "nasion bench: generating %s\n", co.session.outDir.c_str());
+    if (auto s = sim::writeCalibrationSession(co); !s.ok()) return s.error();
+    auto c = firmware::calibrateSession(co.session.outDir, co.board);
+    if (!c.ok()) return c.error();
+    if (!c->ok()) return core::makeError("the benchmark's calibration: " + c->refusal);
+    if (auto s = firmware::writeFileAtomically(out, core::serializeRig(c->rig)); !s.ok())
+      return s.error();
+  }
+  auto cal = core::loadRig(out);
+  if (!cal.ok()) return cal.error();
+  auto truth = core::loadRig(co.session.outDir + "/rig.json");
+  if (!truth.ok()) return truth.error();
+  const core::Se3 d = cal->ref_T_sub * truth->ref_T_sub.inverse();
+  std::fprintf(stderr,
+               "  calibrated rig %s: ref_T_sub off the truth by %.4f mm, %.5f deg (baseline "
+               "%.3f vs %.3f mm)\n",
+               out.c_str(), (cal->ref_T_sub.translation() - truth->ref_T_sub.translation()).norm(),
+               core::logSo3(d.rotation()).norm() * 180.0 / std::numbers::pi,
+               cal->ref_T_sub.translation().norm(), truth->ref_T_sub.translation().norm());
+  return out;
+}
+
 }  // namespace
 
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from,
-                  bool discardRecordings) {
+int benchAccuracy(const AccuracyOptions& o) {
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
     std::fprintf(stderr, "nasion bench accuracy: %s\n", det.error().message.c_str());
     return 1;
   }
-  AccuracyRun run(subjects, durationS, dir, reuse);
-  for (int id = from; id < subjects; ++id) {
-    if (!run.subject(id, *det.value(), discardRecordings)) return 1;
+  std::string rig;
+  if (o.calibratedRig) {
+    auto r = calibratedRig(o.dir);
+    if (!r.ok()) {
+      std::fprintf(stderr, "nasion bench accuracy: %s\n", r.error().message.c_str());
+      return 1;
+    }
+    rig = r.value();
+  }
+  AccuracyRun run(o, rig);
+  for (int id = o.from; id < o.subjects; ++id) {
+    if (!run.subject(id, *det.value(), o.discardRecordings)) return 1;
   }
   run.writeJson();
   run.printTable();
+  run.printCalibratedRigChange();
   return 0;
 }
 

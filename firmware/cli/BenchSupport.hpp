@@ -24,8 +24,19 @@ int benchPlayback(long captures, const std::string& dir);
 int benchDds(long samples, const std::string& configPath);
 int benchIgtl(long poses);
 int benchSynth(long pairs, const std::string& dir);
-int benchAccuracy(int subjects, double durationS, const std::string& dir, bool reuse, int from = 0,
-                  bool discardRecordings = false);
+struct AccuracyOptions {
+  int subjects = 10;
+  double durationS = 61;
+  std::string dir = "/tmp/nasion-bench";
+  bool reuse = false;  // evaluate the poses already tracked
+  int from = 0;        // only subjects from..subjects-1
+  bool discardRecordings = false;
+  bool fusedOnly = false;  // the fused method only (not the study's methods)
+  // Also track the fused rows with a rig.json calibrated (`nasion calibrate`) from a synthetic
+  // calibration session of the same rig, instead of the true one.
+  bool calibratedRig = false;
+};
+int benchAccuracy(const AccuracyOptions& o);
 int benchPipeline(double durationS, const std::string& dir);
 int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir,
                    double priorWeight);

@@ -53,6 +53,8 @@ int runSession(const CalibrateArgs& a, const calib::BoardSpec& board) {
       return fail(s.error().message);
   }
   if (!c->ok()) return fail(c->refusal);
+  if (c->scale.warn || c->scale.views == 0)
+    std::fprintf(stderr, "nasion calibrate: warning: %s\n", c->scale.message.c_str());
   if (auto s = firmware::writeFileAtomically(a.out, core::serializeRig(c->rig)); !s.ok())
     return fail(s.error().message);
   if (!a.quiet) {

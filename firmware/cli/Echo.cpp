@@ -77,12 +77,15 @@ void printJson(const Sample& s, std::int64_t receiveNs) {
           "\"seq\":%llu,\"device_time_us\":%lld,\"publish_monotonic_ns\":%lld,\"state\":\"%s\","
           "\"sync\":\"%s\","
           "\"reason\":\"%s\",\"cpu_percent\":%.2f,\"latency_p50_ms\":%.3f,\"latency_p99_ms\":%.3f,"
-          "\"poses_published\":%llu,\"triggers_published\":%llu,\"cameras\":[",
+          "\"poses_published\":%llu,\"triggers_published\":%llu,\"rig_disagreement_mm\":%.3f,"
+          "\"rig_disagreement_deg\":%.4f,\"calibration_suspect\":%s,\"cameras\":[",
           static_cast<unsigned long long>(m.seq), static_cast<long long>(m.deviceTimeUs),
           static_cast<long long>(m.publishMonotonicNs), toString(m.state), toString(m.sync),
           m.reason, m.cpuPercent, m.latencyP50Ms, m.latencyP99Ms,
           static_cast<unsigned long long>(m.posesPublished),
-          static_cast<unsigned long long>(m.triggersPublished));
+          static_cast<unsigned long long>(m.triggersPublished),
+          static_cast<double>(m.rigDisagreementMm), static_cast<double>(m.rigDisagreementDeg),
+          m.calibrationSuspect ? "true" : "false");
       for (int i = 0; i < 2; ++i) {
         const CameraStatusMsg& c = m.cameras[i];
         std::printf(

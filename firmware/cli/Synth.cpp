@@ -109,6 +109,7 @@ struct SynthArgs {
   CLI::Option* triggersOption = nullptr;
   std::string board = calib::kDefaultBoard;  // --preset calibration
   std::string subordinatePose;
+  std::string rigBump;
 };
 
 // TX,TY,TZ,RX,RY,RZ: mm, and a rotation vector in degrees.
@@ -121,6 +122,28 @@ bool parsePose(const std::string& v, core::Se3& pose) {
   }
   constexpr double kDeg = 3.14159265358979323846 / 180.0;
   pose = core::Se3(core::expSo3(core::Vec3(x[3], x[4], x[5]) * kDeg), core::Vec3(x[0], x[1], x[2]));
+  return true;
+}
+
+// S:DEG:MM (DEG about the subordinate's vertical axis y, a turn on its mount; MM along its x
+// axis) or S:RX,RY,RZ:TX,TY,TZ (a rotation vector in degrees, a shift in mm), in the
+// subordinate's color frame.
+bool parseRigBump(const std::string& v, SessionOptions::RigBump& b) {
+  const auto parts = split(v, ':');
+  if (parts.size() != 3 || !parseNumber(parts[0], b.atS)) return false;
+  const auto rot = split(parts[1], ','), shift = split(parts[2], ',');
+  if ((rot.size() != 1 && rot.size() != 3) || (shift.size() != 1 && shift.size() != 3))
+    return false;
+  double r[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < rot.size(); ++i) {
+    if (!parseNumber(rot[i], r[rot.size() == 1 ? 1 : i])) return false;
+  }
+  for (std::size_t i = 0; i < shift.size(); ++i) {
+    if (!parseNumber(shift[i], t[i])) return false;
+  }
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  b.sub_T_bumped =
+      core::Se3(core::expSo3(core::Vec3(r[0], r[1], r[2]) * kDeg), core::Vec3(t[0], t[1], t[2]));
   return true;
 }
 
@@ -146,6 +169,13 @@ void addSessionOptions(CLI::App& cmd, SynthArgs& a) {
                  "study's rig, 355 mm baseline)")
       ->type_name("TX,TY,TZ,RX,RY,RZ")
       ->check(parsedBy(parsePose, "TX,TY,TZ,RX,RY,RZ (mm, deg)"));
+  cmd.add_option("--rig-bump", a.rigBump,
+                 "the cart bumped: from S seconds on the subordinate is turned by DEG about its "
+                 "vertical axis and shifted by MM along its x axis (or by a rotation vector "
+                 "RX,RY,RZ deg and TX,TY,TZ mm in its color frame); rig.json keeps the rig as "
+                 "calibrated")
+      ->type_name("S:DEG:MM")
+      ->check(parsedBy(parseRigBump, "S:DEG:MM or S:RX,RY,RZ:TX,TY,TZ (s, deg, mm)"));
   cmd.add_option("--subject", o.subject, "synthetic subject id (0: the scan's own proportions)")
       ->type_name("N");
   cmd.add_option("--seed", o.seed, "random seed of noise, drops and the random preset")
@@ -235,7 +265,9 @@ void addReferenceOptions(CLI::App& cmd, SynthArgs& a) {
 core::Status resolve(SynthArgs& a) {
   SessionOptions& o = a.o;
   if (!a.subordinatePose.empty()) parsePose(a.subordinatePose, o.ref_T_sub.emplace());
+  if (!a.rigBump.empty()) parseRigBump(a.rigBump, o.rigBump.emplace());
   if (a.preset == "calibration") {
+    if (o.rigBump) return core::makeError("--rig-bump: not with the calibration preset");
     for (const auto& [name, res] : kColors) {
       if (a.color == name) o.color = res;
     }

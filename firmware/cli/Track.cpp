@@ -69,12 +69,14 @@ Run addTrack(CLI::App& cmd) {
       "Tracks a recorded session (master.mkv, subordinate.mkv, rig.json, subject.phm) and\n"
       "writes one row per capture pair: Pose CSV (t_us,seq,valid,status,tx_mm,...,qz), then\n"
       "outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms,\n"
-      "depth_bias_mm (firmware/cli/README.md).");
+      "depth_bias_mm,rig_mm,rig_deg,rig_suspect (firmware/cli/README.md).");
   cmd.add_option("SESSION_DIR", a->o.sessionDir, "the session directory")->required();
   cmd.add_option("--out", a->out, "the poses")->required()->type_name("POSES.csv");
   cmd.add_option("--method", a->method, "the study's method (tracking/track/README.md)")
       ->type_name("M")
       ->check(CLI::IsMember(methodNames()));
+  cmd.add_option("--rig", a->o.rigPath, "the rig calibration (default SESSION_DIR/rig.json)")
+      ->type_name("RIG.json");
   cmd.add_option("--phm", a->o.phmPath, "the head model (default SESSION_DIR/subject.phm)")
       ->type_name("FILE");
   cmd.add_option("--subset", a->subset, "the landmarks used")

@@ -15,6 +15,7 @@ namespace nasion::cli {
 core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackSummary* summary) {
   firmware::SessionOptions so;
   so.phmPath = o.phmPath;
+  so.rigPath = o.rigPath;
   so.poolDepth = 8;
   so.truth = firmware::Load::Skip;
   auto opened = firmware::Session::open(o.sessionDir, so);
@@ -35,7 +36,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   hal::CapturePairer pairer(pc);
   csv = std::string(core::kPoseCsvHeader) +
         ",outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms,depth_bias_"
-        "mm\n";
+        "mm,rig_mm,rig_deg,rig_suspect\n";
   std::vector<double> trackMs, decodeMs, totalMs;
   std::uint64_t seq = 0, valid = 0;
   char row[512];
@@ -58,10 +59,12 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
     std::size_t n = core::formatPoseRow(pr, row, sizeof row);
     const double sigma = track::positionSigmaMm(r.covariance, r.ref_T_head);
     n += static_cast<std::size_t>(
-        std::snprintf(row + n, sizeof row - n, ",%s,%s,%.3f,%.3f,%.3f,%.3f,%u,%.3f,%.3f,%.3f\n",
+        std::snprintf(row + n, sizeof row - n,
+                      ",%s,%s,%.3f,%.3f,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%.3f,%.4f,%d\n",
                       track::toString(r.outcome), r.reason[0] ? r.reason : "-",
                       r.quality.reprojRmsPx, r.quality.icpRmsMm, r.quality.inlierRatio, sigma,
-                      static_cast<unsigned>(r.degraded), t.decodeMs, t.trackMs, r.depthBiasMm));
+                      static_cast<unsigned>(r.degraded), t.decodeMs, t.trackMs, r.depthBiasMm,
+                      r.rig.displacementMm, r.rig.rotationDeg, r.rig.suspect ? 1 : 0));
     csv.append(row, n);
     if (r.valid) ++valid;
   };

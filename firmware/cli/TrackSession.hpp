@@ -13,6 +13,7 @@ namespace nasion::cli {
 struct TrackSessionOptions {
   std::string sessionDir;
   std::string phmPath;  // empty: SESSION_DIR/subject.phm
+  std::string rigPath;  // empty: SESSION_DIR/rig.json
   track::TrackerConfig config;
   bool blazeFace = true;  // acquire with BlazeFace first (as the appliance); false: dlib HOG only
   // Called after each pair (benchmarks): the result, with its stage times.

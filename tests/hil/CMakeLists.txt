@@ -33,6 +33,8 @@ else()
 endif()
 nasion_add_unit_test(calibrate SOURCES CalibrateTest.cpp LABEL hil TIMEOUT 300
   LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session)
+nasion_add_unit_test(rig_check SOURCES RigCheckTest.cpp LABEL hil TIMEOUT 300
+  LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session)
 # Not a test: the calibration's error over rigs and seeds (tests/README.md).
 add_executable(calibration_figures CalibrationFigures.cpp)
 target_link_libraries(calibration_figures PRIVATE nasion::firmware_session nasion::sim_session)

@@ -3,6 +3,7 @@
 // with that calibrated rig, through the real playback, decode and fused tracker.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -19,9 +20,14 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// Tracks every pair of a session with the rig at rigPath; RMSD (mm, deg) of the valid poses.
+// Tracks every pair of a session with the rig at rigPath; RMSD (mm, deg) of the valid poses, the
+// poses the rig check flagged and its largest disagreement (mm at the head, deg).
+struct RigCheckSeen {
+  std::size_t flagged = 0;
+  double maxMm = 0, maxDeg = 0;
+};
 void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& valid,
-               std::size_t& pairs, double& tMm, double& rDeg) {
+               std::size_t& pairs, double& tMm, double& rDeg, RigCheckSeen& rig) {
   firmware::SessionOptions so;
   so.rigPath = rigPath;
   so.truth = firmware::Load::Required;
@@ -50,6 +56,9 @@ void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& 
     while (pairer.pop(pair)) {
       const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
       ++pairs;
+      if (r.degraded & track::kCalibrationSuspect) ++rig.flagged;
+      rig.maxMm = std::max(rig.maxMm, r.rig.displacementMm);
+      rig.maxDeg = std::max(rig.maxDeg, r.rig.rotationDeg);
       if (!r.valid) continue;
       ++valid;
       const core::Se3& g = truth.at(pair.master.capture.deviceTimestampUs);
@@ -91,6 +100,26 @@ TEST(HilCalibrate, CalibrationSessionToRigJsonToTracking) {
   EXPECT_LT(dr, 0.03);
   EXPECT_LE(r.rmsPx, 0.3);
   EXPECT_GE(r.viewsUsed, 30);
+  // The board's size in SPEC against the depth cameras: right here; 5 % too large refused.
+  std::printf("[ figure ] board scale against the depth cameras: ratio %.4f over %d views (%s)\n",
+              c->scale.ratio, c->scale.views, c->scale.message.c_str());
+  EXPECT_GE(c->scale.views, 30);
+  EXPECT_FALSE(c->scale.warn || c->scale.refuse) << c->scale.message;
+  EXPECT_NEAR(c->scale.ratio, 1.0, 0.01);
+  {
+    calib::BoardSpec wrong = co.board;
+    wrong.squareMm = 42.0;
+    wrong.markerMm = 31.5;
+    firmware::CalibrateSessionOptions wo;
+    wo.every = 8;
+    auto w = firmware::calibrateSession(co.session.outDir, wrong, wo);
+    ASSERT_TRUE(w.ok()) << w.error().message;
+    std::printf("[ figure ] a 42 mm SPEC for the 40 mm board: ratio %.4f, %s\n", w->scale.ratio,
+                w->refusal.c_str());
+    EXPECT_FALSE(w->ok()) << "a wrong square size is refused";
+    EXPECT_NE(w->refusal.find("WrongBoardScale"), std::string::npos) << w->refusal;
+    EXPECT_NEAR(w->scale.measuredSquareMm, 40.0, 0.4);
+  }
   const std::string report = firmware::calibrationReport(*c, co.board, co.session.outDir);
   EXPECT_NE(report.find("\"views_used\""), std::string::npos);
   // The serials come from the recordings.
@@ -117,8 +146,15 @@ TEST(HilCalibrate, CalibrationSessionToRigJsonToTracking) {
   ASSERT_TRUE(phm::savePhm(subject->model, so.outDir + "/subject.phm").ok());
   std::size_t valid = 0, pairs = 0, validTrue = 0, pairsTrue = 0;
   double tMm = 0, rDeg = 0, tTrue = 0, rTrue = 0;
-  trackWith(so.outDir, calibrated, valid, pairs, tMm, rDeg);
-  trackWith(so.outDir, "", validTrue, pairsTrue, tTrue, rTrue);
+  RigCheckSeen rig, rigTrue;
+  trackWith(so.outDir, calibrated, valid, pairs, tMm, rDeg, rig);
+  trackWith(so.outDir, "", validTrue, pairsTrue, tTrue, rTrue, rigTrue);
+  std::printf(
+      "[ figure ] rig check with the calibrated rig: %zu flagged, disagreement at most %.3f mm "
+      "%.4f deg; with the true rig: %zu flagged, %.3f mm %.4f deg\n",
+      rig.flagged, rig.maxMm, rig.maxDeg, rigTrue.flagged, rigTrue.maxMm, rigTrue.maxDeg);
+  EXPECT_EQ(rig.flagged, 0u) << "a calibrated rig is not suspect";
+  EXPECT_EQ(rigTrue.flagged, 0u);
   std::printf(
       "[ figure ] tracking (720p random, 3 s) with the calibrated rig: %zu/%zu valid, RMSD %.3f "
       "mm %.3f deg; with the true rig: %zu/%zu valid, %.3f mm %.3f deg\n",

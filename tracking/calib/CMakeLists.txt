@@ -3,7 +3,7 @@
 # calibration of ordinary camera pairs.
 nasion_find_opencv(core imgproc calib3d aruco)
 nasion_add_library(tracking_calib SOURCES src/Board.cpp src/Detect.cpp src/RigCalib.cpp
-  src/StereoPair.cpp
+  src/StereoPair.cpp src/DepthScale.cpp
   PUBLIC_DEPS nasion::tracking_core
   PRIVATE_DEPS OpenCV::aruco OpenCV::calib3d OpenCV::imgproc OpenCV::core)
 nasion_add_unit_test(calib SOURCES test/CalibTest.cpp

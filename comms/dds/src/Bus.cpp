@@ -377,6 +377,9 @@ Status Publisher::publish(DeviceStatusMsg& m) noexcept {
   s.latency_p99_ms = m.latencyP99Ms;
   s.poses_published = m.posesPublished;
   s.triggers_published = m.triggersPublished;
+  s.rig_disagreement_mm = m.rigDisagreementMm;
+  s.rig_disagreement_deg = m.rigDisagreementDeg;
+  s.calibration_suspect = m.calibrationSuspect;
   return p.write(Topic::DeviceStatus, &s);
 }
 
@@ -512,6 +515,9 @@ void fromDds(const nasion_msg_DeviceStatus& s, DeviceStatusMsg& m) {
   m.latencyP99Ms = s.latency_p99_ms;
   m.posesPublished = s.poses_published;
   m.triggersPublished = s.triggers_published;
+  m.rigDisagreementMm = s.rig_disagreement_mm;
+  m.rigDisagreementDeg = s.rig_disagreement_deg;
+  m.calibrationSuspect = s.calibration_suspect;
 }
 
 void fromDds(const nasion_msg_HeadModel& s, HeadModelMsg& m) {

@@ -20,6 +20,8 @@ const char* toString(TrackingStatus s) noexcept {
       return "DEGRADED_MONOCULAR";
     case TrackingStatus::Fault:
       return "FAULT";
+    case TrackingStatus::CalibrationSuspect:
+      return "CALIBRATION_SUSPECT";
   }
   return "?";
 }

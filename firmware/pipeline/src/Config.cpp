@@ -137,6 +137,7 @@ constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
 constexpr const char* kEdges[] = {"rising", "falling", "both"};
 constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
 constexpr const char* kDetectors[] = {"hog", "blazeface"};  // ApplianceConfig::blazeFace
+constexpr const char* kOnSuspect[] = {"degraded", "invalid"};  // RigCheckConfig::invalidate
 // core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
 constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};
 constexpr const char* kDepthModes[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned",
@@ -231,6 +232,25 @@ const Key kKeys[] = {
                                        "translation from the prediction, mm"),
     number<&A::tracker, &T::maxJumpDeg>("tracker.gates.max_jump_deg", 0.1, 180,
                                         "rotation from the prediction, deg"),
+    flag<&A::tracker, &T::rigCheck, &track::RigCheckConfig::enabled>(
+        "tracker.rig_check.enabled",
+        "the online rig check: the head fitted to each camera alone, their disagreement over a "
+        "sliding window (`tracking/track/README.md`)"),
+    choice<&A::tracker, &T::rigCheck, &track::RigCheckConfig::invalidate>(
+        "tracker.rig_check.on_suspect", kOnSuspect,
+        "a rig that moved since calibration (CALIBRATION_SUSPECT): `invalid` poses (the "
+        "interlock goes low) or `degraded` (valid, flagged)"),
+    number<&A::tracker, &T::rigCheck, &track::RigCheckConfig::maxDisplacementMm>(
+        "tracker.rig_check.max_displacement_mm", 0.1, 50,
+        "suspect beyond this displacement of the head by the cameras' disagreement, mm"),
+    number<&A::tracker, &T::rigCheck, &track::RigCheckConfig::maxRotationDeg>(
+        "tracker.rig_check.max_rotation_deg", 0.01, 10,
+        "suspect beyond this rotation between the cameras' views of the head, deg"),
+    number<&A::tracker, &T::rigCheck, &track::RigCheckConfig::windowS>(
+        "tracker.rig_check.window_s", 0.5, 4, "the sliding window of the disagreement, s"),
+    integer<&A::tracker, &T::rigCheck, &track::RigCheckConfig::everyFrames>(
+        "tracker.rig_check.every_frames", 1, 30,
+        "one pair of single-camera fits every N tracked frames"),
     // One setting for both ends of a brief loss: the tracker searches around its prediction
     // for as long as the state machine reports COASTING.
     {"state.max_coast_s",

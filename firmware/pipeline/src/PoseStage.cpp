@@ -20,6 +20,8 @@ std::int64_t wallMinusMonotonicNs() noexcept {
 }  // namespace
 
 comms::TrackingStatus statusFor(PipelineState s, std::uint8_t degraded) noexcept {
+  if ((degraded & track::kCalibrationSuspect) && s != PipelineState::Fault)
+    return comms::TrackingStatus::CalibrationSuspect;
   switch (s) {
     case PipelineState::Tracking:
       return comms::TrackingStatus::Tracking;
@@ -115,7 +117,8 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
   // The state machine's clock of "no frames" runs from when this frame was done with (a slow
   // acquisition frame is not a silence of the cameras).
   p.transition =
-      m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, monotonicNs()});
+      m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, monotonicNs(),
+                        (r.degraded & track::kCalibrationSuspect) != 0});
   m_lastDeviceUs = m.capture.deviceTimestampUs;
   m_lastFrameNs = pairNs;
   p.pose.captureSequence = m_seq++;
@@ -134,6 +137,9 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
   p.captureNs = pairNs;
   p.state = m_states.state();
   p.reason = m_states.reason();
+  p.rigMm = static_cast<float>(r.rig.displacementMm);
+  p.rigDeg = static_cast<float>(r.rig.rotationDeg);
+  p.calibrationSuspect = r.rig.suspect;
   if (!m_out.tryPush(p)) m_publishDrops.fetch_add(1);
   m.frame.reset();
   if (s) s->frame.reset();

@@ -82,6 +82,11 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
   comms::setText(s.reason, p.reason);
   s.posesPublished = m_stats.poses();
   s.triggersPublished = m_status.pulses ? m_status.pulses->counters().published : 0;
+  if (!p.statusOnly) {  // the rig check's newest state (a status without a frame keeps it)
+    s.rigDisagreementMm = p.rigMm;
+    s.rigDisagreementDeg = p.rigDeg;
+    s.calibrationSuspect = p.calibrationSuspect;
+  }
   // A window of at least a second closes: fps, CPU and latency are measured over it. A status
   // sent on a transition inside a window repeats the last measurements.
   const std::int64_t now = monotonicNs();

@@ -30,6 +30,16 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
   if (s == PipelineState::Fault || s == PipelineState::Boot || s == PipelineState::Discover)
     return false;
   if (f.hostNs != 0) m_lastFrameNs = f.hostNs;
+  if (f.calibrationSuspect) {
+    if (f.valid) {
+      m_haveGood = true;
+      m_lastGoodUs = f.tUs;
+      m_lastGoodNs = f.hostNs;
+    }
+    const bool newReason = m_reason != kCalibrationSuspectReason;
+    m_reason = kCalibrationSuspectReason;
+    return moveTo(PipelineState::Degraded) || newReason;
+  }
   if (f.valid) {
     m_haveGood = true;
     m_lastGoodUs = f.tUs;

@@ -105,6 +105,13 @@ TEST(PoseStage, StatusNamesWhatADegradedPoseLacks) {
             comms::TrackingStatus::DegradedMonocular);
   EXPECT_EQ(statusFor(PipelineState::Degraded, 0), comms::TrackingStatus::DegradedStereoOnly);
   EXPECT_EQ(statusFor(PipelineState::Coasting, 0), comms::TrackingStatus::Coasting);
+  EXPECT_EQ(statusFor(PipelineState::Degraded, track::kCalibrationSuspect),
+            comms::TrackingStatus::CalibrationSuspect);
+  EXPECT_EQ(statusFor(PipelineState::Degraded, track::kCalibrationSuspect | track::kLandmarksUnusable),
+            comms::TrackingStatus::CalibrationSuspect);
+  EXPECT_EQ(statusFor(PipelineState::Fault, track::kCalibrationSuspect),
+            comms::TrackingStatus::Fault);
+  EXPECT_STREQ(comms::toString(comms::TrackingStatus::CalibrationSuspect), "CALIBRATION_SUSPECT");
   EXPECT_EQ(methodFor(track::Method::DepthPhm), comms::TrackingMethod::Depth);
 }
 

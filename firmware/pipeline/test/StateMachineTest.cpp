@@ -36,6 +36,26 @@ TEST(StateMachine, TrackingCoastingLostTrackingAndDegraded) {
   EXPECT_STREQ(sm.reason(), "stage stalled");
 }
 
+// The rig check's flag: DEGRADED with its reason whether the pose is valid or not (the policy),
+// the suspect state is not a loss, and agreement again goes back to TRACKING.
+TEST(StateMachine, ACalibrationSuspectRigIsDegradedWithItsReason) {
+  StateMachine sm({0.3});
+  sm.devicesFound();
+  sm.devicesReady();
+  EXPECT_TRUE(sm.onFrame({33'333, true, 0}));
+  EXPECT_TRUE(sm.onFrame({66'667, false, 32, 0, true}));  // invalidated by the policy
+  EXPECT_EQ(sm.state(), PipelineState::Degraded);
+  EXPECT_STREQ(sm.reason(), kCalibrationSuspectReason);
+  EXPECT_FALSE(sm.onFrame({1'000'000, false, 32, 0, true})) << "not COASTING, not LOST";
+  EXPECT_EQ(sm.state(), PipelineState::Degraded);
+  EXPECT_TRUE(sm.onFrame({1'033'333, true, 2}));  // another reason to be DEGRADED: a change
+  EXPECT_STRNE(sm.reason(), kCalibrationSuspectReason);
+  EXPECT_TRUE(sm.onFrame({1'066'667, true, 32, 0, true}));  // valid but flagged (degraded policy)
+  EXPECT_STREQ(sm.reason(), kCalibrationSuspectReason);
+  EXPECT_TRUE(sm.onFrame({1'100'000, true, 0}));
+  EXPECT_EQ(sm.state(), PipelineState::Tracking);
+}
+
 TEST(StateMachine, TimeAloneMovesItWhenNoFramesCome) {
   StateMachine sm({0.3, 1.0 / 30, 2.0});
   sm.devicesFound();

@@ -25,6 +25,7 @@ struct Device {
   std::unique_ptr<hal::RecordedSource> source;
   core::DeviceCalibration calibration;
   core::Intrinsics K;
+  calib::DepthView depth;  // intrinsics and extrinsic of the depth camera (mm set per capture)
   std::string serial;
 };
 
@@ -44,6 +45,11 @@ core::Expected<Device> openDevice(const std::string& path) {
   auto K = core::colorModeIntrinsics(d.calibration.color, c.colorResolution);
   if (!K.ok()) return K.error();
   d.K = K.value();
+  if (c.depthEnabled) {
+    auto Kd = core::depthModeIntrinsics(d.calibration.depth, c.depthMode);
+    if (Kd.ok()) d.depth.K = Kd.value();
+    d.depth.depth_T_color = d.calibration.color_T_depth().inverse();
+  }
   d.serial = !d.calibration.serial.empty() ? d.calibration.serial : d.source->info().device.serial;
   return d;
 }
@@ -64,6 +70,7 @@ calib::DetectResult detect(const calib::BoardSpec& board, hal::jpeg::Decoder& de
 
 struct Collected {
   std::vector<calib::RigView> views;
+  std::vector<double> depthRatios;  // measured / predicted depth at the board, per camera view
   int pairs = 0, mismatches = 0, found[2] = {0, 0};
   std::string mismatchDetail;
 };
@@ -106,6 +113,13 @@ Collected collectViews(const calib::BoardSpec& board, Device dev[2], int every) 
       if (d.status == calib::DetectStatus::Found) {
         v.cam[c] = d.corners;
         ++out.found[c];
+        calib::DepthView dv = dev[c].depth;
+        double ratio = 0;
+        if (caps[c]->depth.present() && dv.K.width > 0) {
+          dv.mm = caps[c]->depth.u16();
+          if (calib::boardDepthRatio(board, d.corners, dev[c].K, dv, ratio))
+            out.depthRatios.push_back(ratio);
+        }
       } else {
         v.missing[c] = std::string(calib::toString(d.status)) + ": " + d.detail;
         if (d.status == calib::DetectStatus::Mismatch) {
@@ -160,6 +174,13 @@ json reportJson(const std::string& dir, const calib::BoardSpec& board,
       {"coverage", {{"master", r.coverage[0]}, {"subordinate", r.coverage[1]}}},
       {"board_distance_mm", {r.depthMinMm, r.depthMaxMm}},
       {"tilt_spread_deg", r.tiltSpreadDeg},
+      {"board_scale",
+       {{"depth_ratio", col.scale.ratio},
+        {"views", col.scale.views},
+        {"measured_square_mm", col.scale.measuredSquareMm},
+        {"spec_square_mm", board.squareMm},
+        {"verdict", col.scale.refuse ? "refused" : (col.scale.warn ? "warning" : "ok")},
+        {"message", col.scale.message}}},
       {"ref_T_sub", poseJson(r.ref_T_sub)},
       {"rotation_vector_deg", {phi.x() * kRadToDeg, phi.y() * kRadToDeg, phi.z() * kRadToDeg}},
       {"sigma",
@@ -215,9 +236,14 @@ core::Expected<SessionCalibration> calibrateSession(const std::string& dir,
     return c;
   }
   const core::Intrinsics K[2] = {dev[0].K, dev[1].K};
+  c.scale = calib::judgeBoardScale(board, col.depthRatios);
   c.result = calib::calibrateRig(board, col.views, K, o.solver);
   if (!c.result.ok()) {
     c.refusal = std::string(calib::toString(c.result.status)) + ": " + c.result.message;
+    return c;
+  }
+  if (c.scale.refuse && o.checkScale) {
+    c.refusal = "WrongBoardScale: " + c.scale.message;
     return c;
   }
   c.rig.ref_T_sub = c.result.ref_T_sub;

@@ -78,7 +78,7 @@ struct DeviceRenderer::Impl {
   const Subject& subject;
   int device;
   core::Intrinsics Kc, Kd;
-  Se3 colorTref, depthTref;
+  Se3 colorTref, depthTcolor, depthTref;
   Rasterizer colorR, depthR;
   std::vector<Eigen::Vector3f> pts, nrm;  // the subject's vertices, per render
   Occluder occluders[2] = {Occluder(Occlusion::Kind::Hand), Occluder(Occlusion::Kind::Operator)};
@@ -99,7 +99,8 @@ struct DeviceRenderer::Impl {
         Kc(core::colorModeIntrinsics(rig.device[dev].color, opt.color).value()),
         Kd(core::depthModeIntrinsics(rig.device[dev].depth, core::DepthMode::NfovUnbinned).value()),
         colorTref(dev == 0 ? Se3() : rig.calibration.ref_T_sub.inverse()),
-        depthTref(rig.device[dev].color_T_depth().inverse() * colorTref),
+        depthTcolor(rig.device[dev].color_T_depth().inverse()),
+        depthTref(depthTcolor * colorTref),
         colorR(Kc.width, Kc.height, std::max<std::size_t>(s.positions.size(), 1024)),
         depthR(Kd.width, Kd.height, std::max<std::size_t>(s.positions.size(), 1024)),
         pts(s.positions.size()),
@@ -282,6 +283,13 @@ void DeviceRenderer::render(double tS, std::int64_t frame, const PoseAt& poseAt)
   core::Se3 h, t;
   poseAt(tS, h, t);
   m_impl->renderDepth(tS, frame, h, t);
+}
+void DeviceRenderer::moveTo(const core::Se3& ref_T_color) {
+  Impl& d = *m_impl;
+  d.colorTref = ref_T_color.inverse();
+  d.depthTref = d.depthTcolor * d.colorTref;
+  d.buildBackground();
+  d.buildDepthTables();
 }
 const std::uint8_t* DeviceRenderer::colorRgb() const noexcept {
   return m_impl->rgb.data();

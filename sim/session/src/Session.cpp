@@ -63,7 +63,15 @@ std::string sessionJson(const SessionOptions& o, const Rig& rig, std::int64_t fr
   s << "],\n  \"random_drop_probability\": " << o.randomDropProbability << ",\n  \"triggers_s\": [";
   for (std::size_t i = 0; i < o.triggerTimesS.size(); ++i)
     s << (i ? ", " : "") << o.triggerTimesS[i];
-  s << "],\n  \"reference\": " << (o.reference ? "true" : "false") << "\n}\n";
+  s << "],\n  \"reference\": " << (o.reference ? "true" : "false");
+  if (o.rigBump) {
+    const Se3& b = o.rigBump->sub_T_bumped;
+    s << ",\n  \"rig_bump\": {\"at_s\": " << o.rigBump->atS << ", \"sub_T_bumped\": {\"q_wxyz\": ["
+      << b.rotation().w() << ", " << b.rotation().x() << ", " << b.rotation().y() << ", "
+      << b.rotation().z() << "], \"t_mm\": [" << b.translation().x() << ", "
+      << b.translation().y() << ", " << b.translation().z() << "]}}";
+  }
+  s << "\n}\n";
   return s.str();
 }
 
@@ -197,10 +205,15 @@ core::Status writeSession(const SessionOptions& o, const Subject& subject,
   DeviceRenderer* dev[2] = {&master, &sub};
   TriggerWriter triggers(o.triggerTimesS);
   std::string truth = std::string(core::kPoseCsvHeader) + ",segment\n";
+  bool bumped = false;
   for (std::int64_t k = 0; k < frames; ++k) {
     const std::int64_t tm = frameTimestampUs(k);
     const double tS = static_cast<double>(tm - kFirstTimestampUs) * 1e-6;
     if (auto s = triggers.writeUpTo(tS, *writer[0]); !s.ok()) return s;
+    if (o.rigBump && !bumped && tS >= o.rigBump->atS) {
+      sub.moveTo(rig.calibration.ref_T_sub * o.rigBump->sub_T_bumped);
+      bumped = true;
+    }
     for (std::size_t d = 0; d < 2; ++d) {
       const std::int64_t td = tm + (d == 0 ? 0 : kSubordinateDelayUs);
       const double t = static_cast<double>(td - kFirstTimestampUs) * 1e-6;

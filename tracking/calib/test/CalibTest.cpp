@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "nasion/tracking/calib/Board.hpp"
+#include "nasion/tracking/calib/DepthScale.hpp"
 #include "nasion/tracking/calib/Detect.hpp"
 #include "nasion/tracking/calib/RigCalib.hpp"
 #include "nasion/tracking/calib/StereoPair.hpp"
@@ -255,6 +256,99 @@ TEST(RigCalib, RefusesTooFewViewsAndDegenerateCoverage) {
 }
 
 // Image-pair mode on corners of two ordinary cameras (OpenCV's model), projected by OpenCV.
+// A device's color and depth models, and the depth image of a board plane (z along the depth
+// camera's axis, mm; 2 mm of noise) as the depth camera sees it.
+struct BoardDevice {
+  core::DeviceCalibration cal;
+  core::Intrinsics color, depth;
+  BoardDevice() {
+    std::ifstream f(std::string(NASION_TEST_DATA_DIR) + "/calibration/k4a-device-a.json");
+    std::stringstream s;
+    s << f.rdbuf();
+    cal = core::parseK4aCalibration(s.str(), "k4a-device-a.json").value();
+    color = core::colorModeIntrinsics(cal.color, core::ColorResolution::R1080p).value();
+    depth = core::depthModeIntrinsics(cal.depth, core::DepthMode::NfovUnbinned).value();
+  }
+  std::vector<std::uint16_t> renderPlane(const Se3& color_T_board, std::uint64_t seed) const {
+    const Se3 depth_T_board = cal.color_T_depth().inverse() * color_T_board;
+    const Vec3 n = depth_T_board.rotationMatrix().col(2);
+    const double nt = n.dot(depth_T_board.translation());
+    std::vector<std::uint16_t> img(static_cast<std::size_t>(depth.width) * depth.height, 0);
+    core::SplitMix64 rng{seed};
+    for (int v = 0; v < depth.height; ++v) {
+      for (int u = 0; u < depth.width; ++u) {
+        Vec2 xy;
+        if (!core::unprojectNormalized(depth, Vec2(u, v), xy)) continue;
+        const Vec3 ray(xy.x(), xy.y(), 1.0);
+        const double z = nt / n.dot(ray);
+        if (z > 0)
+          img[static_cast<std::size_t>(v) * depth.width + u] =
+              static_cast<std::uint16_t>(std::lround(z + 2.0 * gauss(rng)));
+      }
+    }
+    return img;
+  }
+};
+
+// The board's corners in the color image at color_T_board (no noise).
+BoardCorners cornersAt(const BoardSpec& b, const core::Intrinsics& K, const Se3& color_T_board) {
+  BoardCorners c;
+  for (int id = 0; id < b.cornerCount(); ++id) {
+    Vec2 uv;
+    if (!core::project(K, color_T_board * b.corner(id), uv)) continue;
+    c.ids.push_back(id);
+    c.px.push_back(uv);
+  }
+  return c;
+}
+
+// A SPEC with the right square size agrees with the depth camera; one 5 % too small is refused
+// and says the size the depth measures; 2 % is a warning; too few views is no verdict.
+TEST(DepthScale, AWrongSquareSizeDisagreesWithTheDepthCamera) {
+  const BoardDevice dev;
+  const BoardSpec truth = parseBoardSpec("charuco:8x6:40:30").value();
+  DepthView dv;
+  dv.K = dev.depth;
+  dv.depth_T_color = dev.cal.color_T_depth().inverse();
+  for (const double specMm : {40.0, 38.0, 39.2}) {
+    SCOPED_TRACE(specMm);
+    BoardSpec spec = truth;
+    spec.squareMm = specMm;
+    spec.markerMm = 30.0 * specMm / 40.0;
+    std::vector<double> ratios;
+    for (int k = 0; k < 8; ++k) {
+      const Se3 color_T_board(core::expSo3(Vec3(0.2 * std::sin(k), 0.3 * std::cos(k), 0.1)),
+                              Vec3(-170 + 10 * k, -110, 600 + 40 * k));
+      const std::vector<std::uint16_t> img = dev.renderPlane(color_T_board, 11 + k);
+      dv.mm = img.data();
+      const BoardCorners c = cornersAt(truth, dev.color, color_T_board);
+      double ratio = 0;
+      ASSERT_TRUE(boardDepthRatio(spec, c, dev.color, dv, ratio)) << k;
+      EXPECT_NEAR(ratio, 40.0 / specMm, 0.004) << k;
+      ratios.push_back(ratio);
+    }
+    const ScaleVerdict v = judgeBoardScale(spec, ratios);
+    EXPECT_EQ(v.views, 8);
+    EXPECT_NEAR(v.measuredSquareMm, 40.0, 0.15);
+    EXPECT_EQ(v.refuse, specMm == 38.0) << v.message;
+    EXPECT_EQ(v.warn, specMm == 39.2) << v.message;
+    if (specMm != 40.0) {
+      EXPECT_NE(v.message.find("give that SPEC"), std::string::npos);
+    }
+    EXPECT_NE(v.message.find("squares are about"), std::string::npos) << v.message;
+  }
+  const double few[] = {1.05, 1.05};
+  const ScaleVerdict none = judgeBoardScale(truth, few);
+  EXPECT_FALSE(none.refuse || none.warn);
+  EXPECT_NE(none.message.find("not checked"), std::string::npos);
+  double ratio = 0;
+  dv.mm = nullptr;
+  EXPECT_FALSE(boardDepthRatio(truth, cornersAt(truth, dev.color, Se3(core::Quat::Identity(),
+                                                                      Vec3(-170, -110, 700))),
+                               dev.color, dv, ratio))
+      << "no depth image";
+}
+
 TEST(StereoPair, RecoversBothCamerasAndTheExtrinsic) {
   const BoardSpec b = parseBoardSpec("chessboard:9x6:25").value();
   const cv::Matx33d K(800, 0, 639.5, 0, 805, 359.5, 0, 0, 1);

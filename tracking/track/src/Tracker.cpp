@@ -117,7 +117,8 @@ Tracker::Tracker(const TrackerConfig& config, const RigViews& rig, const phm::He
       m_model(usesPhm(config.method) ? m_phmLandmarks : detail::kGenericFace),
       m_solver(fusionConfig(config), rig.color, rig.depth, m_model, phm),
       m_filter(config.filter),
-      m_faces(m_phmLandmarks) {
+      m_faces(m_phmLandmarks),
+      m_rigMonitor(config.rigCheck) {
   const auto sub = landmarks::subsetIndices(config.subset);
   m_subset.assign(sub.begin(), sub.end());
   m_obs.reserve(std::size_t{2} * 68);
@@ -249,12 +250,15 @@ TrackResult Tracker::finishFrame(const Frame& f, TrackResult& res) noexcept {
     res.outcome =
         (m_have[0] || m_have[1] || f.trackingDepthOnly) ? Outcome::Rejected : Outcome::NoFace;
     res.reason = res.outcome == Outcome::NoFace ? "no face" : "no solution";
+    res.rig = m_rigMonitor.state();
     if (!f.hasPrediction) reset();
     return res;
   }
   res.outcome = f.hasPrediction ? Outcome::Tracked : Outcome::Acquired;
   gate(f, res);
+  sampleRig(f, res);  // from the fused pose, before the filter smooths it
   commit(f, res);
+  applyRigCheck(f, res);
   return res;
 }
 
@@ -373,6 +377,49 @@ void Tracker::gate(const Frame& f, TrackResult& res) noexcept {
   if (!res.valid && m_config.method == Method::Fused && !f.hasPrediction &&
       failedOnlyLandmarkGate(m_config, res.quality, sigma))
     m_motion.setSeed(f.tUs, res.ref_T_head);
+}
+
+void Tracker::sampleRig(const Frame& f, const TrackResult& res) noexcept {
+  const RigCheckConfig& rc = m_config.rigCheck;
+  if (!rc.enabled || m_config.method != Method::Fused || !res.valid || res.degraded != 0 ||
+      !m_have[0] || !m_have[1] || f.depth.image[0] == nullptr || f.depth.image[1] == nullptr)
+    return;
+  if (++m_rigFrames < rc.everyFrames) return;
+  m_rigFrames = 0;
+  const ScopeTimer timer{m_rigCheckMs};
+  // m_obs holds the master's observations, then the subordinate's (collectObservations).
+  const auto split = static_cast<std::size_t>(
+      std::find_if(m_obs.begin(), m_obs.end(),
+                   [](const fusion::LandmarkObservation& o) { return o.camera == 1; }) -
+      m_obs.begin());
+  const std::span<const fusion::LandmarkObservation> obs[2] = {
+      std::span(m_obs).first(split), std::span(m_obs).subspan(split)};
+  Se3 alone[2];
+  for (int c = 0; c < 2; ++c) {
+    depth::DepthImages d;
+    d.image[c] = f.depth.image[c];
+    const fusion::SolveResult r =
+        m_solver.solveFused(res.ref_T_head, obs[c], d, m_depthBiasMm);
+    const Quality& q = r.quality;
+    if (!r.ok() || q.landmarks < rc.minCameraLandmarks || q.depthPoints < rc.minCameraDepthPoints ||
+        q.reprojRmsPx > rc.maxCameraReprojRmsPx || q.icpRmsMm > rc.maxCameraIcpRmsMm)
+      return;
+    alone[c] = r.ref_T_head;
+  }
+  m_rigMonitor.add(f.tUs, alone[1] * alone[0].inverse());
+}
+
+void Tracker::applyRigCheck(const Frame& f, TrackResult& res) noexcept {
+  res.times.rigCheckMs = m_rigCheckMs;
+  m_rigCheckMs = 0;
+  if (!m_config.rigCheck.enabled || m_config.method != Method::Fused) return;
+  res.rig = m_rigMonitor.update(f.tUs, res.ref_T_head.translation());
+  if (!res.rig.suspect) return;
+  res.degraded |= kCalibrationSuspect;
+  if (m_config.rigCheck.invalidate && res.valid) {
+    res.valid = false;
+    res.reason = "calibration suspect";
+  }
 }
 
 void Tracker::commit(const Frame& f, TrackResult& res) noexcept {

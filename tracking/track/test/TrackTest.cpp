@@ -41,12 +41,18 @@ struct World {
   ct::FaceMesh mesh = ct::syntheticFace();
   ct::SyntheticRig synthetic = ct::syntheticRig();
   phm::HeadModel phm = ct::headModel<phm::HeadModel>(mesh);
-  RigViews rig;
-  World() {
+  RigViews rig;   // the tracker's (the calibration)
+  RigViews seen;  // the rig the frames are rendered with (the subordinate bumped, or the same)
+  // bump: the subordinate's move since calibration, in its color frame (ref_T_sub * bump).
+  explicit World(const Se3& bump = Se3()) {
     for (int c = 0; c < 2; ++c) {
       rig.color[c] = synthetic.color[c];
       rig.depth[c] = synthetic.depth[c];
     }
+    seen = rig;
+    const Se3 depth_T_color = rig.depth[1].cam_T_ref * rig.color[1].cam_T_ref.inverse();
+    seen.color[1].cam_T_ref = bump.inverse() * rig.color[1].cam_T_ref;
+    seen.depth[1].cam_T_ref = depth_T_color * seen.color[1].cam_T_ref;
   }
 
   // The head at the k-th pose of a slow sway (0.5 mm and 0.1 deg per frame), or moved by an extra
@@ -57,17 +63,17 @@ struct World {
     Frame f;
     f.truth = ct::facingRig(Vec3(150 + 0.5 * k, -10, 650) + offsetMm, 0.1 + 0.0017 * k);
     core::SplitMix64 rng{static_cast<std::uint64_t>(k) + 101};
-    std::array<Vec3, 68> seen = mesh.landmarks;
-    for (Vec3& p : seen) p += wrongMm * Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric());
+    std::array<Vec3, 68> wrong = mesh.landmarks;
+    for (Vec3& p : wrong) p += wrongMm * Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric());
     for (int c = 0; c < 2; ++c) {
-      if (withDepth) f.depth[c] = ct::renderDepth(mesh, rig.depth[c], f.truth);
+      if (withDepth) f.depth[c] = ct::renderDepth(mesh, seen.depth[c], f.truth);
       f.in[c].color = true;
       f.in[c].depth = withDepth ? f.depth[c].data() : nullptr;
       f.landmarks.have[c] = true;
       for (std::size_t i = 0; i < 68; ++i) {
         Vec2 uv;
         EXPECT_TRUE(
-            core::project(rig.color[c].K, rig.color[c].cam_T_ref * (f.truth * seen[i]), uv));
+            core::project(seen.color[c].K, seen.color[c].cam_T_ref * (f.truth * wrong[i]), uv));
         f.landmarks.points[c][i] = {static_cast<float>(uv.x()), static_cast<float>(uv.y())};
       }
     }
@@ -285,6 +291,180 @@ TEST(Tracker, TrackingAndItsFallbackAllocateNothing) {
     if (r.degraded & kLandmarksUnusable) ++fallbacks;
   }
   EXPECT_EQ(fallbacks, 3);
+  EXPECT_EQ(allocations, 0u);
+}
+
+// --- The rig check (RigCheck.hpp) ---
+
+constexpr double kRad = M_PI / 180.0;
+
+Se3 rigDelta(double rotDeg, double shiftMm) {
+  return Se3(core::expSo3(Vec3(0, rotDeg * kRad, 0)), Vec3(shiftMm, 0, 0));
+}
+
+TEST(RigMonitor, TheMedianIgnoresOutliersAndTheDecisionNeedsAFullWindow) {
+  RigCheckConfig c;
+  c.minSamples = 8;
+  RigMonitor m(c);
+  const Vec3 head(170, -10, 650);
+  core::SplitMix64 rng{7};
+  // Agreeing cameras: noise of 0.3 mm and 0.05 deg, and one fit in five wildly wrong.
+  for (int i = 0; i < 60; ++i) {
+    const bool outlier = i % 5 == 4;
+    const Se3 d(core::expSo3(Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) *
+                             (outlier ? 3.0 : 0.05) * kRad),
+                Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * (outlier ? 20.0 : 0.3));
+    m.add(kT0 + i * 100'000, d);
+    const RigConsistency& r = m.update(kT0 + i * 100'000, head);
+    if (r.samples < c.minSamples) {
+      EXPECT_LT(r.displacementMm, 0) << "no figure before the window holds minSamples";
+    }
+    EXPECT_FALSE(r.suspect) << i << ": " << r.displacementMm << " mm " << r.rotationDeg << " deg";
+  }
+  EXPECT_LT(m.state().displacementMm, 0.8);
+  EXPECT_LT(m.state().rotationDeg, 0.15);
+  EXPECT_EQ(m.state().samples, 21) << "a 2 s window at 10 samples per second";
+}
+
+TEST(RigMonitor, ARotationOrAShiftOverItsLimitIsSuspectAndOnlyAgreementClearsIt) {
+  const Vec3 head(170, -10, 650);
+  struct Case {
+    const char* name;
+    Se3 delta;
+    bool suspect;
+  };
+  // Rotations about the head itself (no displacement there), shifts (displacement alone).
+  const auto about = [&](double deg) {
+    const core::Quat q = core::expSo3(Vec3(0, deg * kRad, 0));
+    return Se3(q, head - q * head);
+  };
+  const Case cases[] = {{"0.5 deg", about(0.5), true},
+                        {"2 mm", rigDelta(0, 2.0), true},
+                        {"0.2 deg", about(0.2), false},
+                        {"1 mm", rigDelta(0, 1.0), false}};
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.name);
+    RigMonitor m;
+    std::int64_t t = kT0;
+    for (int i = 0; i < 30; ++i, t += 100'000) {
+      m.add(t, k.delta);
+      m.update(t, head);
+    }
+    EXPECT_EQ(m.state().suspect, k.suspect);
+    EXPECT_NEAR(m.state().rotationDeg, core::logSo3(k.delta.rotation()).norm() / kRad, 1e-6);
+    // Back to agreement: the window fills with it and the flag clears; samples running out
+    // (no face) leave the decision as it was.
+    for (int i = 0; i < 30; ++i, t += 100'000) {
+      m.add(t, Se3());
+      m.update(t, head);
+    }
+    EXPECT_FALSE(m.state().suspect);
+    RigMonitor latched;
+    for (int i = 0; i < 30; ++i, t += 100'000) {
+      latched.add(t, k.delta);
+      latched.update(t, head);
+    }
+    EXPECT_EQ(latched.update(t + 10'000'000, head).suspect, k.suspect);
+    EXPECT_EQ(latched.state().samples, 0);
+  }
+}
+
+TEST(RigMonitor, KeepsItsNewestSamplesBeyondItsCapacity) {
+  RigCheckConfig c;
+  c.windowS = 1e3;
+  RigMonitor m(c);
+  for (std::size_t i = 0; i < RigMonitor::kCapacity; ++i)
+    m.add(kT0 + static_cast<std::int64_t>(i), rigDelta(0, 0));
+  for (std::size_t i = 0; i < RigMonitor::kCapacity / 2 + 1; ++i)
+    m.add(kT0 + 1000 + static_cast<std::int64_t>(i), rigDelta(1.0, 0));
+  const RigConsistency& r = m.update(kT0 + 2000, Vec3(0, 0, 700));
+  EXPECT_EQ(r.samples, static_cast<int>(RigMonitor::kCapacity));
+  EXPECT_NEAR(r.rotationDeg, 1.0, 1e-6) << "the newer half is the majority";
+}
+
+// Frames through the tracker with the subordinate where the calibration says (nominal) or turned
+// and shifted since: the single-camera fits disagree by the bump itself, the monitor flags it
+// within its window, and (invalidate) the poses are published as not valid while the tracker
+// keeps tracking.
+TEST(Tracker, TheRigCheckFlagsABumpedSubordinateAndNotANominalRig) {
+  TrackerConfig c;
+  c.rigCheck.everyFrames = 1;
+  const World& nominal = world();
+  const World bumped(rigDelta(0.5, 0.0));
+  const World shifted(Se3(core::Quat::Identity(), Vec3(0, 0, 2.0)));  // along the optical axis
+  struct Case {
+    const char* name;
+    const World* w;
+    bool suspect;
+  };
+  for (const Case& k : {Case{"nominal", &nominal, false}, Case{"0.5 deg yaw", &bumped, true},
+                        Case{"2 mm along z", &shifted, true}}) {
+    SCOPED_TRACE(k.name);
+    for (const bool invalidate : {true, false}) {
+      c.rigCheck.invalidate = invalidate;
+      Tracker t(c, k.w->rig, k.w->phm, detector());
+      int firstSuspect = -1, tracked = 0;
+      RigConsistency last;
+      for (int k2 = 0; k2 < 75; ++k2) {
+        const TrackResult r = track(t, k2, k.w->frame(k2));
+        if (r.outcome == Outcome::Tracked) ++tracked;
+        last = r.rig;
+        const bool flagged = (r.degraded & kCalibrationSuspect) != 0;
+        EXPECT_EQ(flagged, r.rig.suspect);
+        if (flagged && firstSuspect < 0) firstSuspect = k2;
+        if (flagged) {
+          EXPECT_EQ(r.valid, !invalidate);
+          if (invalidate) {
+            EXPECT_STREQ(r.reason, "calibration suspect");
+          }
+        }
+      }
+      EXPECT_EQ(tracked, 74) << "a suspect rig does not stop the tracker";
+      EXPECT_EQ(last.suspect, k.suspect);
+      if (k.suspect) {
+        EXPECT_GE(firstSuspect, 7) << "not before the window holds minSamples (frames 0..7)";
+        EXPECT_LE(firstSuspect, 40) << "within 1.3 s at 30 fps";
+      }
+      std::printf("[ figure ] rig check, %s: disagreement %.3f mm at the head, %.3f deg\n",
+                  k.name, last.displacementMm, last.rotationDeg);
+      // The single-camera fits apply the running depth bias, which the fused solve pulls away
+      // while the cameras disagree: the disagreement then reads smaller than the bump (0.33 of
+      // 0.5 deg here), still far over the limits.
+      if (k.w == &bumped) {
+        EXPECT_GT(last.rotationDeg, 0.25);
+        EXPECT_LT(last.rotationDeg, 0.6);
+        EXPECT_GT(last.displacementMm, 2.0);
+      }
+      if (k.w == &shifted) {
+        EXPECT_NEAR(last.displacementMm, 2.0, 0.4);
+      }
+      if (k.w == &nominal) {
+        EXPECT_LT(last.displacementMm, 0.3);
+        EXPECT_LT(last.rotationDeg, 0.05);
+      }
+    }
+  }
+}
+
+TEST(Tracker, TheRigCheckAllocatesNothing) {
+  const World& w = world();
+  std::vector<Frame> frames;
+  frames.reserve(12);
+  for (int k = 0; k < 12; ++k) frames.push_back(w.frame(k));
+  TrackerConfig c;
+  c.rigCheck.everyFrames = 1;
+  Tracker t(c, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(t, 0, frames[0]).valid);
+  std::uint64_t allocations = 0;
+  double rigMs = 0;
+  for (int k = 1; k < 12; ++k) {
+    const nasion::test::AllocationScope scope;
+    const TrackResult r = track(t, k, frames[static_cast<std::size_t>(k)]);
+    allocations += scope.count();
+    rigMs += r.times.rigCheckMs;
+    EXPECT_TRUE(r.valid) << k << ": " << r.reason;
+  }
+  EXPECT_GT(rigMs, 0.0) << "the single-camera fits ran";
   EXPECT_EQ(allocations, 0u);
 }
 

@@ -19,7 +19,8 @@ enum class TrackingStatus : std::uint8_t {
   DegradedStereoOnly,
   DegradedDepthOnly,
   DegradedMonocular,
-  Fault
+  Fault,
+  CalibrationSuspect
 };
 enum class TrackingMethod : std::uint8_t { None, Fused, Stereo, Depth, Monocular, Marle };
 enum class CameraRole : std::uint8_t { Master, Subordinate };
@@ -86,6 +87,8 @@ struct DeviceStatusMsg {
   char reason[65] = {};
   float cpuPercent = 0, latencyP50Ms = 0, latencyP99Ms = 0;
   std::uint64_t posesPublished = 0, triggersPublished = 0;
+  float rigDisagreementMm = -1, rigDisagreementDeg = -1;
+  bool calibrationSuspect = false;
 };
 
 struct NamedPointMsg {

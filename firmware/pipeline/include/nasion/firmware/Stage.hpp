@@ -42,6 +42,10 @@ struct PoseOut {
   bool transition = false;  // the state machine moved on this frame
   bool statusOnly = false;  // time alone moved it (no frame): a DeviceStatus, no HeadPose
   const char* reason = "";
+  // The rig check (track::RigConsistency): the disagreement at the head, mm and deg (-1: not
+  // known yet), and whether it flags the calibration.
+  float rigMm = -1, rigDeg = -1;
+  bool calibrationSuspect = false;
 };
 
 // What the gpio thread needs of each pose.

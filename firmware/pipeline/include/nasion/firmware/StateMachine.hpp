@@ -1,7 +1,8 @@
 // The appliance's state machine (issue 8): BOOT -> DISCOVER -> ACQUIRE -> TRACKING; TRACKING <->
 // COASTING on a brief loss (the pose is predicted and flagged, for at most maxCoastS), then LOST;
 // DEGRADED while one camera or one modality is missing and the box tracks with the rest; FAULT
-// with a reason (terminal). Frames move it, and so does time alone (onIdle): with no frames at
+// with a reason (terminal); DEGRADED also while the rig check finds the rig moved since its
+// calibration (CALIBRATION_SUSPECT). Frames move it, and so does time alone (onIdle): with no frames at
 // all, TRACKING becomes COASTING after two frame periods, LOST after maxCoastS, and FAULT after
 // noFramesFaultS. It belongs to the track thread; other threads ask for a FAULT with
 // requestFault(), which the owner applies (applyRequests()), so nothing races onFrame.
@@ -27,7 +28,13 @@ struct FrameOutcome {
   bool valid = false;         // the tracker's pose passed its gates
   std::uint8_t degraded = 0;  // track::DegradedBits
   std::int64_t hostNs = 0;    // when the frame was tracked (CLOCK_MONOTONIC; 0: not known)
+  // The rig check flags the calibration (track::kCalibrationSuspect): DEGRADED with its reason,
+  // whether or not the pose is valid (tracker.rig_check.on_suspect).
+  bool calibrationSuspect = false;
 };
+
+inline constexpr const char* kCalibrationSuspectReason =
+    "calibration suspect: the cameras disagree, the rig moved";
 
 class StateMachine {
  public:

@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "nasion/tracking/calib/DepthScale.hpp"
 #include "nasion/tracking/calib/RigCalib.hpp"
 #include "nasion/tracking/core/Expected.hpp"
 #include "nasion/tracking/core/Rig.hpp"
@@ -15,6 +16,9 @@ namespace nasion::firmware {
 struct CalibrateSessionOptions {
   int every = 5;  // examine every N-th synchronous pair
   calib::RigCalibOptions solver;
+  // Refuse when the depth cameras measure the board more than 3 % off SPEC's size (a wrong
+  // square size; calib/DepthScale.hpp). false: report it only.
+  bool checkScale = true;
 };
 
 struct SessionCalibration {
@@ -24,6 +28,7 @@ struct SessionCalibration {
   int examined = 0;          // of which examined (every N-th)
   int found[2] = {0, 0};     // views with the board, master and subordinate
   int mismatches = 0;        // views with a board other than SPEC
+  calib::ScaleVerdict scale;  // the board's size in SPEC against the depth cameras
   std::string refusal;       // why there is no rig (empty when ok())
   bool ok() const noexcept { return refusal.empty(); }
 };

@@ -37,6 +37,9 @@ class DeviceRenderer {
   // The color camera's G-buffer of the last render (before noise), for tests.
   const Rasterizer& colorRaster() const noexcept;
   const Rasterizer& depthRaster() const noexcept;
+  // Moves the device: its color camera to ref_T_color (its depth camera with it, by its factory
+  // color_T_depth). Rebuilds the wall's tables (a few hundred ms); the next render sees it.
+  void moveTo(const core::Se3& ref_T_color);
   // S_ref -> this device's color camera.
   const core::Se3& color_T_ref() const noexcept;
   const core::Se3& depth_T_ref() const noexcept;

@@ -41,6 +41,14 @@ struct SessionOptions {
   double referenceDropProbability = 0.00672;  // the study's NDI failure rate (0.672 %)
   // The subordinate's pose (--subordinate-pose); none: the default rig (sim/scene/Rig.hpp).
   std::optional<core::Se3> ref_T_sub;
+  // The cart bumped (--rig-bump): from session time atS on, the subordinate is where
+  // ref_T_sub * sub_T_bumped puts it (sub_T_bumped in its color frame), while rig.json keeps the
+  // rig it was calibrated as.
+  struct RigBump {
+    double atS = 0;
+    core::Se3 sub_T_bumped;
+  };
+  std::optional<RigBump> rigBump;
 };
 
 // Checks ranges; the error names the option.

@@ -38,6 +38,7 @@
 #include "nasion/tracking/track/CameraInput.hpp"
 #include "nasion/tracking/track/FaceRegions.hpp"
 #include "nasion/tracking/track/MotionModel.hpp"
+#include "nasion/tracking/track/RigCheck.hpp"
 
 namespace nasion::track {
 
@@ -58,6 +59,9 @@ inline constexpr std::uint8_t kSubordinateDepthMissing = 8;
 // The fused method's landmarks failed their gate (a face turned far from the cameras: the 68-point
 // fit degrades past about 35 deg of yaw) and the pose is the depth term's alone.
 inline constexpr std::uint8_t kLandmarksUnusable = 16;
+// The two cameras disagree about the head by more than the rig check allows: the rig has moved
+// since it was calibrated (RigCheck.hpp). With RigCheckConfig::invalidate the pose is not valid.
+inline constexpr std::uint8_t kCalibrationSuspect = 32;
 
 struct TrackerConfig {
   Method method = Method::Fused;
@@ -87,6 +91,7 @@ struct TrackerConfig {
   double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;       // prediction older than this: acquire again
   filter::FilterConfig filter;  // the optional smoothing of the published pose (off by default)
+  RigCheckConfig rigCheck;      // the online rig consistency (the fused method only)
 };
 
 // The rig as the tracker sees it: each device's color and depth camera in S_ref.
@@ -104,6 +109,7 @@ struct TrackTimes {
   double landmarksMs = 0;  // the 68-point fits, both cameras
   double initMs = 0;       // the initial pose: triangulation + alignment, or the prediction
   double solveMs = 0;      // the method's solve: fused GN, ICP, PnP or the stereo quality pass
+  double rigCheckMs = 0;   // the rig check's two single-camera fits (the frames that run them)
 };
 
 struct TrackResult {
@@ -116,6 +122,7 @@ struct TrackResult {
   Quality quality;
   std::uint8_t degraded = 0;  // k...Missing bits
   double depthBiasMm = 0;     // the fused method's running estimate of the depth bias
+  RigConsistency rig;         // the rig check's state after this frame
 };
 
 // 1-sigma of the head origin's position (mm, the largest axis) from a pose covariance.
@@ -183,6 +190,10 @@ class Tracker {
   bool landmarkQualityAt(const Se3& T, TrackResult& res) const noexcept;
   void gate(const Frame& f, TrackResult& res) noexcept;
   void commit(const Frame& f, TrackResult& res) noexcept;
+  // The rig check: a sample from this frame's two single-camera fits (every rigCheck.everyFrames
+  // tracked frames with both cameras' landmarks and depth), then the monitor's decision.
+  void sampleRig(const Frame& f, const TrackResult& res) noexcept;
+  void applyRigCheck(const Frame& f, TrackResult& res) noexcept;
   // The acquisition seed, for the fused method only.
   bool seedAt(std::int64_t tUs, Se3& out) const noexcept;
 
@@ -199,7 +210,8 @@ class Tracker {
   // The depth bias (mm along the rays) estimated by the fused method: the running value and this
   // frame's estimate.
   double m_depthBiasMm = 0.0, m_frameBiasMm = 0.0;
-  double m_initMs = 0.0;  // this frame's initialPose() time
+  double m_initMs = 0.0;      // this frame's initialPose() time
+  double m_rigCheckMs = 0.0;  // this frame's sampleRig() time
   filter::PoseFilter m_filter;
   FaceRegions m_faces;
   // An acquisition that failed only its landmark gate (the landmarks were fitted in the
@@ -207,6 +219,8 @@ class Tracker {
   // motion model: the next frame fits its landmarks in full-resolution regions around it, then
   // acquires as usual (all gates, no depth-only fallback). Used once, within maxCoastS.
   MotionModel m_motion;
+  RigMonitor m_rigMonitor;
+  int m_rigFrames = 0;  // tracked frames since the last rig sample
 };
 
 }  // namespace nasion::track

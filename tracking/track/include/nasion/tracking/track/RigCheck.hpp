@@ -1,0 +1,80 @@
+// The rig's consistency, online: does the rig still agree with its calibration (rig.json's
+// ref_T_sub)? The tracker fits the head to each camera alone (its landmarks and its depth image)
+// from the fused pose, every few frames; with a true ref_T_sub both fits are the same pose, and
+// with a subordinate that has moved by B since it was calibrated they differ by
+//   delta = ref_T_head(subordinate alone) * ref_T_head(master alone)^-1
+//         = ref_T_sub(rig.json) * ref_T_sub(true)^-1,
+// whatever the head does. RigMonitor keeps these samples over a sliding window, takes their
+// component-wise median (robust to a bad single-camera fit) and flags the rig as suspect when the
+// median disagreement displaces the head by more than maxDisplacementMm or turns it by more than
+// maxRotationDeg; it clears only once the disagreement is below clearFraction of both (a rig
+// that was bumped does not come back by itself: the evidence must). Pure; fixed capacity;
+// nothing allocates.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "nasion/tracking/core/Lie.hpp"
+
+namespace nasion::track {
+
+using core::Se3;
+using core::Vec3;
+
+struct RigCheckConfig {
+  bool enabled = true;
+  // Suspect: the poses are published as not valid (a pose that might be wrong is not valid);
+  // false: they stay valid and are flagged (kCalibrationSuspect).
+  bool invalidate = true;
+  int everyFrames = 3;    // one pair of single-camera fits every N tracked frames
+  double windowS = 2.0;   // the sliding window of samples
+  int minSamples = 8;     // fewer in the window: no new decision
+  double maxDisplacementMm = 1.5;  // of the head (its origin, the nasion) by the disagreement
+  double maxRotationDeg = 0.3;
+  double clearFraction = 0.5;
+  // A single-camera fit counts only within these (else the sample is skipped).
+  double maxCameraReprojRmsPx = 4.0;
+  double maxCameraIcpRmsMm = 2.5;
+  int minCameraLandmarks = 12;
+  int minCameraDepthPoints = 150;
+};
+
+// What the monitor says now. displacementMm and rotationDeg are of the window's median
+// disagreement (-1 before the window first held minSamples).
+struct RigConsistency {
+  double displacementMm = -1;
+  double rotationDeg = -1;
+  int samples = 0;  // in the window
+  bool suspect = false;
+};
+
+class RigMonitor {
+ public:
+  static constexpr std::size_t kCapacity = 128;  // samples; the oldest go first beyond it
+
+  explicit RigMonitor(const RigCheckConfig& config = {}) : m_config(config) {}
+  // One sample at master device time tUs: delta = ref_T_head(sub alone) * ref_T_head(master
+  // alone)^-1, in S_ref.
+  void add(std::int64_t tUs, const Se3& delta) noexcept;
+  // The window at tUs (older samples dropped), with the head's origin at headMm (S_ref): the
+  // displacement there, the rotation, and the decision.
+  const RigConsistency& update(std::int64_t tUs, const Vec3& headMm) noexcept;
+  const RigConsistency& state() const noexcept { return m_state; }
+  // The median disagreement of the window (identity when it is empty).
+  Se3 medianDisagreement() const noexcept;
+  void reset() noexcept;
+
+ private:
+  struct Sample {
+    std::int64_t tUs = 0;
+    core::Vec6 xi = core::Vec6::Zero();  // log(delta): [rho (mm); phi (rad)]
+  };
+  RigCheckConfig m_config;
+  std::array<Sample, kCapacity> m_samples{};
+  std::size_t m_first = 0, m_count = 0;  // a ring: m_samples[(m_first + i) % kCapacity]
+  RigConsistency m_state;
+};
+
+}  // namespace nasion::track

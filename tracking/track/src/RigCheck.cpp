@@ -1,0 +1,59 @@
+#include "nasion/tracking/track/RigCheck.hpp"
+
+#include <algorithm>
+
+namespace nasion::track {
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+}  // namespace
+
+void RigMonitor::add(std::int64_t tUs, const Se3& delta) noexcept {
+  if (m_count == kCapacity) {
+    m_first = (m_first + 1) % kCapacity;
+    --m_count;
+  }
+  m_samples[(m_first + m_count) % kCapacity] = {tUs, delta.log()};
+  ++m_count;
+}
+
+Se3 RigMonitor::medianDisagreement() const noexcept {
+  if (m_count == 0) return Se3();
+  core::Vec6 med;
+  std::array<double, kCapacity> v{};
+  for (int k = 0; k < 6; ++k) {
+    for (std::size_t i = 0; i < m_count; ++i) v[i] = m_samples[(m_first + i) % kCapacity].xi(k);
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(m_count / 2);
+    std::nth_element(v.begin(), mid, v.begin() + static_cast<std::ptrdiff_t>(m_count));
+    med(k) = *mid;
+  }
+  return Se3::exp(med);
+}
+
+const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) noexcept {
+  const auto windowUs = static_cast<std::int64_t>(m_config.windowS * 1e6);
+  while (m_count > 0 && m_samples[m_first].tUs < tUs - windowUs) {
+    m_first = (m_first + 1) % kCapacity;
+    --m_count;
+  }
+  m_state.samples = static_cast<int>(m_count);
+  if (m_state.samples < m_config.minSamples) return m_state;  // the last decision stands
+  const Se3 delta = medianDisagreement();
+  m_state.displacementMm = (delta * headMm - headMm).norm();
+  m_state.rotationDeg = core::logSo3(delta.rotation()).norm() / kDeg;
+  const bool over = m_state.displacementMm > m_config.maxDisplacementMm ||
+                    m_state.rotationDeg > m_config.maxRotationDeg;
+  const bool clear =
+      m_state.displacementMm < m_config.clearFraction * m_config.maxDisplacementMm &&
+      m_state.rotationDeg < m_config.clearFraction * m_config.maxRotationDeg;
+  if (over) m_state.suspect = true;
+  if (clear) m_state.suspect = false;
+  return m_state;
+}
+
+void RigMonitor::reset() noexcept {
+  m_first = m_count = 0;
+  m_state = {};
+}
+
+}  // namespace nasion::track
