@@ -491,9 +491,10 @@ void AccuracyRun::printCalibratedRigChange() const {
     for (std::size_t i = 0; i < std::min(a->second.t.size(), b->second.t.size()); ++i) {
       const double dt = b->second.t[i] - a->second.t[i], dr = b->second.r[i] - a->second.r[i];
       const double dg = b->second.targetMedian[i] - a->second.targetMedian[i];
-      std::printf("  %-16s subject %zu: translation RMSD %+.4f mm, rotation RMSD %+.4f deg, "
-                  "target median %+.4f mm, failures %+.3f %%\n",
-                  base.c_str(), i, dt, dr, dg, b->second.f[i] - a->second.f[i]);
+      std::printf(
+          "  %-16s subject %zu: translation RMSD %+.4f mm, rotation RMSD %+.4f deg, "
+          "target median %+.4f mm, failures %+.3f %%\n",
+          base.c_str(), i, dt, dr, dg, b->second.f[i] - a->second.f[i]);
       maxT = std::max(maxT, std::abs(dt));
       maxR = std::max(maxR, std::abs(dr));
       maxTarget = std::max(maxTarget, std::abs(dg));

@@ -58,13 +58,12 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
     pr.ref_T_head = r.valid ? r.ref_T_head : core::Se3();
     std::size_t n = core::formatPoseRow(pr, row, sizeof row);
     const double sigma = track::positionSigmaMm(r.covariance, r.ref_T_head);
-    n += static_cast<std::size_t>(
-        std::snprintf(row + n, sizeof row - n,
-                      ",%s,%s,%.3f,%.3f,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%.3f,%.4f,%d\n",
-                      track::toString(r.outcome), r.reason[0] ? r.reason : "-",
-                      r.quality.reprojRmsPx, r.quality.icpRmsMm, r.quality.inlierRatio, sigma,
-                      static_cast<unsigned>(r.degraded), t.decodeMs, t.trackMs, r.depthBiasMm,
-                      r.rig.displacementMm, r.rig.rotationDeg, r.rig.suspect ? 1 : 0));
+    n += static_cast<std::size_t>(std::snprintf(
+        row + n, sizeof row - n, ",%s,%s,%.3f,%.3f,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%.3f,%.4f,%d\n",
+        track::toString(r.outcome), r.reason[0] ? r.reason : "-", r.quality.reprojRmsPx,
+        r.quality.icpRmsMm, r.quality.inlierRatio, sigma, static_cast<unsigned>(r.degraded),
+        t.decodeMs, t.trackMs, r.depthBiasMm, r.rig.displacementMm, r.rig.rotationDeg,
+        r.rig.suspect ? 1 : 0));
     csv.append(row, n);
     if (r.valid) ++valid;
   };

@@ -136,7 +136,7 @@ Key choice(const char* name, std::span<const char* const> names, const char* doc
 constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
 constexpr const char* kEdges[] = {"rising", "falling", "both"};
 constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
-constexpr const char* kDetectors[] = {"hog", "blazeface"};  // ApplianceConfig::blazeFace
+constexpr const char* kDetectors[] = {"hog", "blazeface"};     // ApplianceConfig::blazeFace
 constexpr const char* kOnSuspect[] = {"degraded", "invalid"};  // RigCheckConfig::invalidate
 // core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
 constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};

@@ -116,9 +116,8 @@ void PoseStage::process(hal::CapturePair& work) noexcept {
   PoseOut p;
   // The state machine's clock of "no frames" runs from when this frame was done with (a slow
   // acquisition frame is not a silence of the cameras).
-  p.transition =
-      m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, monotonicNs(),
-                        (r.degraded & track::kCalibrationSuspect) != 0});
+  p.transition = m_states.onFrame({m.capture.deviceTimestampUs, r.valid, r.degraded, monotonicNs(),
+                                   (r.degraded & track::kCalibrationSuspect) != 0});
   m_lastDeviceUs = m.capture.deviceTimestampUs;
   m_lastFrameNs = pairNs;
   p.pose.captureSequence = m_seq++;

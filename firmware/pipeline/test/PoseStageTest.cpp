@@ -107,8 +107,9 @@ TEST(PoseStage, StatusNamesWhatADegradedPoseLacks) {
   EXPECT_EQ(statusFor(PipelineState::Coasting, 0), comms::TrackingStatus::Coasting);
   EXPECT_EQ(statusFor(PipelineState::Degraded, track::kCalibrationSuspect),
             comms::TrackingStatus::CalibrationSuspect);
-  EXPECT_EQ(statusFor(PipelineState::Degraded, track::kCalibrationSuspect | track::kLandmarksUnusable),
-            comms::TrackingStatus::CalibrationSuspect);
+  EXPECT_EQ(
+      statusFor(PipelineState::Degraded, track::kCalibrationSuspect | track::kLandmarksUnusable),
+      comms::TrackingStatus::CalibrationSuspect);
   EXPECT_EQ(statusFor(PipelineState::Fault, track::kCalibrationSuspect),
             comms::TrackingStatus::Fault);
   EXPECT_STREQ(comms::toString(comms::TrackingStatus::CalibrationSuspect), "CALIBRATION_SUSPECT");

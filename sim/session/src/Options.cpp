@@ -72,8 +72,9 @@ core::Status validate(const SessionOptions& o) {
     const double angleDeg =
         core::logSo3(o.rigBump->sub_T_bumped.rotation()).norm() * 180.0 / 3.14159265358979;
     if (!(o.rigBump->atS >= 0) || !(shift <= 100) || !(angleDeg <= 20))
-      return bad("--rig-bump", "expected a time >= 0 s, a shift of at most 100 mm and a rotation "
-                               "of at most 20 deg");
+      return bad("--rig-bump",
+                 "expected a time >= 0 s, a shift of at most 100 mm and a rotation "
+                 "of at most 20 deg");
   }
   return core::Ok{};
 }

@@ -68,8 +68,8 @@ std::string sessionJson(const SessionOptions& o, const Rig& rig, std::int64_t fr
     const Se3& b = o.rigBump->sub_T_bumped;
     s << ",\n  \"rig_bump\": {\"at_s\": " << o.rigBump->atS << ", \"sub_T_bumped\": {\"q_wxyz\": ["
       << b.rotation().w() << ", " << b.rotation().x() << ", " << b.rotation().y() << ", "
-      << b.rotation().z() << "], \"t_mm\": [" << b.translation().x() << ", "
-      << b.translation().y() << ", " << b.translation().z() << "]}}";
+      << b.rotation().z() << "], \"t_mm\": [" << b.translation().x() << ", " << b.translation().y()
+      << ", " << b.translation().z() << "]}}";
   }
   s << "\n}\n";
   return s.str();

@@ -30,8 +30,9 @@ bool boardDepthRatio(const BoardSpec& board, const BoardCorners& corners,
     if (p.z() <= 0 || !core::project(depth.K, p, uv)) continue;
     const long u = std::lround(uv.x()), v = std::lround(uv.y());
     if (u < 0 || v < 0 || u >= depth.K.width || v >= depth.K.height) continue;
-    const std::uint16_t d = depth.mm[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth.K.width) +
-                                     static_cast<std::size_t>(u)];
+    const std::uint16_t d =
+        depth.mm[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth.K.width) +
+                 static_cast<std::size_t>(u)];
     if (d != 0) r.push_back(d / p.z());
   }
   if (static_cast<int>(r.size()) < minPoints) return false;
@@ -54,15 +55,14 @@ ScaleVerdict judgeBoardScale(const BoardSpec& board, std::span<const double> rat
   v.refuse = off > refuseFraction;
   v.warn = !v.refuse && off > warnFraction;
   char text[400];
-  std::snprintf(text, sizeof text,
-                "the depth cameras measure the board %.1f %% %s than its SPEC says (median over "
-                "%d views): its squares are about %.2f mm, SPEC says %.2f mm%s",
-                off * 100, v.ratio > 1 ? "larger" : "smaller", v.views, v.measuredSquareMm,
-                board.squareMm,
-                v.refuse || v.warn
-                    ? ". A wrong square size scales the baseline: measure the printed squares "
-                      "(and markers) and give that SPEC"
-                    : "");
+  std::snprintf(
+      text, sizeof text,
+      "the depth cameras measure the board %.1f %% %s than its SPEC says (median over "
+      "%d views): its squares are about %.2f mm, SPEC says %.2f mm%s",
+      off * 100, v.ratio > 1 ? "larger" : "smaller", v.views, v.measuredSquareMm, board.squareMm,
+      v.refuse || v.warn ? ". A wrong square size scales the baseline: measure the printed squares "
+                           "(and markers) and give that SPEC"
+                         : "");
   v.message = text;
   return v;
 }

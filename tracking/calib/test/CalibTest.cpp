@@ -343,9 +343,9 @@ TEST(DepthScale, AWrongSquareSizeDisagreesWithTheDepthCamera) {
   EXPECT_NE(none.message.find("not checked"), std::string::npos);
   double ratio = 0;
   dv.mm = nullptr;
-  EXPECT_FALSE(boardDepthRatio(truth, cornersAt(truth, dev.color, Se3(core::Quat::Identity(),
-                                                                      Vec3(-170, -110, 700))),
-                               dev.color, dv, ratio))
+  EXPECT_FALSE(boardDepthRatio(
+      truth, cornersAt(truth, dev.color, Se3(core::Quat::Identity(), Vec3(-170, -110, 700))),
+      dev.color, dv, ratio))
       << "no depth image";
 }
 

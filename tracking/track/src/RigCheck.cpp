@@ -43,9 +43,8 @@ const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) n
   m_state.rotationDeg = core::logSo3(delta.rotation()).norm() / kDeg;
   const bool over = m_state.displacementMm > m_config.maxDisplacementMm ||
                     m_state.rotationDeg > m_config.maxRotationDeg;
-  const bool clear =
-      m_state.displacementMm < m_config.clearFraction * m_config.maxDisplacementMm &&
-      m_state.rotationDeg < m_config.clearFraction * m_config.maxRotationDeg;
+  const bool clear = m_state.displacementMm < m_config.clearFraction * m_config.maxDisplacementMm &&
+                     m_state.rotationDeg < m_config.clearFraction * m_config.maxRotationDeg;
   if (over) m_state.suspect = true;
   if (clear) m_state.suspect = false;
   return m_state;

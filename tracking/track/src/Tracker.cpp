@@ -392,14 +392,13 @@ void Tracker::sampleRig(const Frame& f, const TrackResult& res) noexcept {
       std::find_if(m_obs.begin(), m_obs.end(),
                    [](const fusion::LandmarkObservation& o) { return o.camera == 1; }) -
       m_obs.begin());
-  const std::span<const fusion::LandmarkObservation> obs[2] = {
-      std::span(m_obs).first(split), std::span(m_obs).subspan(split)};
+  const std::span<const fusion::LandmarkObservation> obs[2] = {std::span(m_obs).first(split),
+                                                               std::span(m_obs).subspan(split)};
   Se3 alone[2];
   for (int c = 0; c < 2; ++c) {
     depth::DepthImages d;
     d.image[c] = f.depth.image[c];
-    const fusion::SolveResult r =
-        m_solver.solveFused(res.ref_T_head, obs[c], d, m_depthBiasMm);
+    const fusion::SolveResult r = m_solver.solveFused(res.ref_T_head, obs[c], d, m_depthBiasMm);
     const Quality& q = r.quality;
     if (!r.ok() || q.landmarks < rc.minCameraLandmarks || q.depthPoints < rc.minCameraDepthPoints ||
         q.reprojRmsPx > rc.maxCameraReprojRmsPx || q.icpRmsMm > rc.maxCameraIcpRmsMm)

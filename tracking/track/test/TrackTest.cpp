@@ -425,8 +425,8 @@ TEST(Tracker, TheRigCheckFlagsABumpedSubordinateAndNotANominalRig) {
         EXPECT_GE(firstSuspect, 7) << "not before the window holds minSamples (frames 0..7)";
         EXPECT_LE(firstSuspect, 40) << "within 1.3 s at 30 fps";
       }
-      std::printf("[ figure ] rig check, %s: disagreement %.3f mm at the head, %.3f deg\n",
-                  k.name, last.displacementMm, last.rotationDeg);
+      std::printf("[ figure ] rig check, %s: disagreement %.3f mm at the head, %.3f deg\n", k.name,
+                  last.displacementMm, last.rotationDeg);
       // The single-camera fits apply the running depth bias, which the fused solve pulls away
       // while the cameras disagree: the disagreement then reads smaller than the bump (0.33 of
       // 0.5 deg here), still far over the limits.

@@ -2,9 +2,9 @@
 // COASTING on a brief loss (the pose is predicted and flagged, for at most maxCoastS), then LOST;
 // DEGRADED while one camera or one modality is missing and the box tracks with the rest; FAULT
 // with a reason (terminal); DEGRADED also while the rig check finds the rig moved since its
-// calibration (CALIBRATION_SUSPECT). Frames move it, and so does time alone (onIdle): with no frames at
-// all, TRACKING becomes COASTING after two frame periods, LOST after maxCoastS, and FAULT after
-// noFramesFaultS. It belongs to the track thread; other threads ask for a FAULT with
+// calibration (CALIBRATION_SUSPECT). Frames move it, and so does time alone (onIdle): with no
+// frames at all, TRACKING becomes COASTING after two frame periods, LOST after maxCoastS, and FAULT
+// after noFramesFaultS. It belongs to the track thread; other threads ask for a FAULT with
 // requestFault(), which the owner applies (applyRequests()), so nothing races onFrame.
 #pragma once
 

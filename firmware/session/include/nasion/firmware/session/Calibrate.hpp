@@ -23,13 +23,13 @@ struct CalibrateSessionOptions {
 
 struct SessionCalibration {
   calib::RigCalibResult result;
-  core::RigCalibration rig;  // when ok(): ref_T_sub, serials and color_T_depth of the recordings
-  int pairs = 0;             // synchronous pairs in the recordings
-  int examined = 0;          // of which examined (every N-th)
-  int found[2] = {0, 0};     // views with the board, master and subordinate
-  int mismatches = 0;        // views with a board other than SPEC
+  core::RigCalibration rig;   // when ok(): ref_T_sub, serials and color_T_depth of the recordings
+  int pairs = 0;              // synchronous pairs in the recordings
+  int examined = 0;           // of which examined (every N-th)
+  int found[2] = {0, 0};      // views with the board, master and subordinate
+  int mismatches = 0;         // views with a board other than SPEC
   calib::ScaleVerdict scale;  // the board's size in SPEC against the depth cameras
-  std::string refusal;       // why there is no rig (empty when ok())
+  std::string refusal;        // why there is no rig (empty when ok())
   bool ok() const noexcept { return refusal.empty(); }
 };
 

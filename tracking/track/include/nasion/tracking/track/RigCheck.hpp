@@ -28,9 +28,9 @@ struct RigCheckConfig {
   // Suspect: the poses are published as not valid (a pose that might be wrong is not valid);
   // false: they stay valid and are flagged (kCalibrationSuspect).
   bool invalidate = true;
-  int everyFrames = 3;    // one pair of single-camera fits every N tracked frames
-  double windowS = 2.0;   // the sliding window of samples
-  int minSamples = 8;     // fewer in the window: no new decision
+  int everyFrames = 3;             // one pair of single-camera fits every N tracked frames
+  double windowS = 2.0;            // the sliding window of samples
+  int minSamples = 8;              // fewer in the window: no new decision
   double maxDisplacementMm = 1.5;  // of the head (its origin, the nasion) by the disagreement
   double maxRotationDeg = 0.3;
   double clearFraction = 0.5;
