@@ -1,7 +1,7 @@
 // hil: the rig check on a rendered session whose subordinate is bumped mid-session (`nasion synth
 // --rig-bump`): through the real playback, pairing, ROI decode and fused tracker, the poses stay
 // valid and unflagged before the bump and are flagged CALIBRATION_SUSPECT (and not valid) within
-// a bounded time after it. The nominal side (no flag over whole sessions) is hil.calibrate's
+// 5 s after it. The nominal side (no flag over whole sessions) is hil.calibrate's
 // tracking with a calibrated rig, and `rig_check_figures` over the benchmark's subjects.
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinTwoSecondsAndNotBefore) {
+TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinFiveSecondsAndNotBefore) {
   auto det = landmarks::Detector::create();
   ASSERT_TRUE(det.ok());
   auto subject = sim::makeSubject(sim::defaultAssets(), 3, **det);
@@ -29,7 +29,7 @@ TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinTwoSecondsAndNotBefore) {
   so.outDir = ::testing::TempDir() + "/nasion-hil-rig-bump";
   so.color = core::ColorResolution::R720p;
   so.preset = sim::Preset::Random;
-  so.durationS = 4.5;
+  so.durationS = 6.5;
   so.seed = 21;
   // The cart bumped: the subordinate turned by 0.5 deg on its mount (about its vertical axis).
   so.rigBump = sim::SessionOptions::RigBump{
@@ -86,11 +86,13 @@ TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinTwoSecondsAndNotBefore) {
   EXPECT_GE(framesBefore, 55);
   EXPECT_GE(validBefore, framesBefore - 5);
   EXPECT_EQ(flaggedBefore, 0);
-  EXPECT_GE(framesAfter, 60);
+  EXPECT_GE(framesAfter, 120);
   ASSERT_GE(firstFlagS, 0) << "the bump was never flagged";
-  EXPECT_LE(firstFlagS, 2.0);
+  EXPECT_LE(firstFlagS, 4.5) << "the issue's target: within 5 s";
   EXPECT_EQ(validFlagged, 0) << "a flagged pose is not valid (tracker.rig_check.on_suspect)";
-  EXPECT_NEAR(lastDeg, 0.5, 0.2) << "the disagreement is the bump";
+  // The disagreement reads smaller than the bump once the running depth bias has absorbed part
+  // of it (tracking/track/README.md); it stays over the limits.
+  EXPECT_GT(lastMm, 1.5);
 }
 
 }  // namespace

@@ -44,8 +44,9 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
     m_haveGood = true;
     m_lastGoodUs = f.tUs;
     m_lastGoodNs = f.hostNs;
+    const bool wasSuspect = m_reason == kCalibrationSuspectReason;  // its end is news too
     m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
-    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking);
+    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking) || wasSuspect;
   }
   const bool wasTracking =
       s == PipelineState::Tracking || s == PipelineState::Degraded || s == PipelineState::Coasting;
