@@ -39,7 +39,9 @@ void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& 
   ASSERT_TRUE(det.ok());
   auto views = firmware::rigViews(*session);
   ASSERT_TRUE(views.ok()) << views.error().message;
-  firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, **det);
+  track::TrackerConfig tc;
+  tc.rigCheck.enabled = true;
+  firmware::TrackStage stage(tc, *views, *session->phm, **det);
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;
   hal::CapturePairer pairer(pc);

@@ -41,7 +41,9 @@ TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinFiveSecondsAndNotBefore) {
   ASSERT_TRUE(session.ok()) << session.error().message;
   auto views = firmware::rigViews(*session);
   ASSERT_TRUE(views.ok()) << views.error().message;
-  firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, **det);
+  track::TrackerConfig tc;
+  tc.rigCheck.enabled = true;
+  firmware::TrackStage stage(tc, *views, *session->phm, **det);
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;
   hal::CapturePairer pairer(pc);

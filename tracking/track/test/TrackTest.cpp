@@ -388,6 +388,7 @@ TEST(RigMonitor, KeepsItsNewestSamplesBeyondItsCapacity) {
 // keeps tracking.
 TEST(Tracker, TheRigCheckFlagsABumpedSubordinateAndNotANominalRig) {
   TrackerConfig c;
+  c.rigCheck.enabled = true;
   c.rigCheck.everyFrames = 1;
   const World& nominal = world();
   const World bumped(rigDelta(0.5, 0.0));
@@ -452,6 +453,7 @@ TEST(Tracker, TheRigCheckAllocatesNothing) {
   frames.reserve(12);
   for (int k = 0; k < 12; ++k) frames.push_back(w.frame(k));
   TrackerConfig c;
+  c.rigCheck.enabled = true;
   c.rigCheck.everyFrames = 1;
   Tracker t(c, w.rig, w.phm, detector());
   ASSERT_TRUE(track(t, 0, frames[0]).valid);

@@ -24,7 +24,11 @@ using core::Se3;
 using core::Vec3;
 
 struct RigCheckConfig {
-  bool enabled = true;
+  // Off by default: with a PHM whose shape is 1.5 mm RMS off the head, the two single-camera
+  // fits disagree by 2-2.5 deg / 3-5 mm on a nominal rig (bench accuracy, subject 0, perturbed
+  // PHM: 337 of 360 poses flagged), far over any limit that catches a 0.5 deg bump. With the
+  // exact PHM the nominal disagreement stays under 0.9 mm / 0.22 deg.
+  bool enabled = false;
   // Suspect: the poses are published as not valid (a pose that might be wrong is not valid);
   // false: they stay valid and are flagged (kCalibrationSuspect).
   bool invalidate = true;

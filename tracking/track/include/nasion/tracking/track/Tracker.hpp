@@ -91,7 +91,7 @@ struct TrackerConfig {
   double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;       // prediction older than this: acquire again
   filter::FilterConfig filter;  // the optional smoothing of the published pose (off by default)
-  RigCheckConfig rigCheck;      // the online rig consistency (the fused method only)
+  RigCheckConfig rigCheck;      // the online rig consistency (the fused method only; off)
 };
 
 // The rig as the tracker sees it: each device's color and depth camera in S_ref.
