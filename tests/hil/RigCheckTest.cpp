@@ -93,8 +93,9 @@ TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinFiveSecondsAndNotBefore) {
   EXPECT_LE(firstFlagS, 4.5) << "the issue's target: within 5 s";
   EXPECT_EQ(validFlagged, 0) << "a flagged pose is not valid (tracker.rig_check.on_suspect)";
   // The disagreement reads smaller than the bump once the running depth bias has absorbed part
-  // of it (tracking/track/README.md); it stays over the limits.
-  EXPECT_GT(lastMm, 1.5);
+  // of it (1.53 mm, 0.14 deg at the end of a 4.5 s session); it stays over the level that
+  // clears the flag (half the limits).
+  EXPECT_GT(lastMm, 0.75);
 }
 
 }  // namespace
