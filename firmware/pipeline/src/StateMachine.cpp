@@ -30,12 +30,23 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
   if (s == PipelineState::Fault || s == PipelineState::Boot || s == PipelineState::Discover)
     return false;
   if (f.hostNs != 0) m_lastFrameNs = f.hostNs;
+  if (f.calibrationSuspect) {
+    if (f.valid) {
+      m_haveGood = true;
+      m_lastGoodUs = f.tUs;
+      m_lastGoodNs = f.hostNs;
+    }
+    const bool newReason = m_reason != kCalibrationSuspectReason;
+    m_reason = kCalibrationSuspectReason;
+    return moveTo(PipelineState::Degraded) || newReason;
+  }
   if (f.valid) {
     m_haveGood = true;
     m_lastGoodUs = f.tUs;
     m_lastGoodNs = f.hostNs;
+    const bool wasSuspect = m_reason == kCalibrationSuspectReason;  // its end is news too
     m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
-    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking);
+    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking) || wasSuspect;
   }
   const bool wasTracking =
       s == PipelineState::Tracking || s == PipelineState::Degraded || s == PipelineState::Coasting;
