@@ -1,5 +1,5 @@
-// nasion bench core | jpeg | playback | dds | synth | accuracy | pipeline | speed: benchmarks, one
-// subcommand each with its own options. Print figures; never assert on time.
+// nasion bench core | jpeg | playback | dds | synth | accuracy | pipeline | speed | robustness:
+// benchmarks, one subcommand each with its own options. Print figures; never assert on time.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -69,6 +69,9 @@ struct BenchArgs {
   bool reuse = false, discard = false;
   std::vector<std::string> phms;
   double priorWeight = 50.0;
+  bool quick = false;
+  int subject = 1;
+  std::string csv, only;
 };
 
 void iterationsOption(CLI::App& b, BenchArgs& a, long n) {
@@ -193,6 +196,26 @@ Run addBench(CLI::App& cmd) {
             ->check(positive());
       },
       [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir, a.priorWeight); });
+  bench(
+      "robustness",
+      "the fused tracker over exposure, blur, distance, resolution, occlusions and drops, and "
+      "the harsh case: valid %, landmark-backed %, first pose, re-acquisition, RMSD, target "
+      "error (minutes; --quick: a reduced sweep)",
+      [](CLI::App& b, BenchArgs& a) {
+        durationOption(b, a, 6);
+        dirOption(b, a, "/tmp/nasion-bench");
+        b.add_flag("--quick", a.quick, "the reduced sweep (the issue's targets and the harsh case)");
+        b.add_option("--subject", a.subject, "the synthetic subject")
+            ->type_name("N")
+            ->check(within(0, 10000));
+        b.add_option("--csv", a.csv, "also write the table as CSV (for a plot)")
+            ->type_name("FILE");
+        b.add_option("--only", a.only, "only the conditions whose name contains TEXT")
+            ->type_name("TEXT");
+      },
+      [](const BenchArgs& a) {
+        return benchRobustness(a.durationS, a.dir, a.quick, a.subject, a.csv, a.only);
+      });
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
   return [runs] {

@@ -44,14 +44,15 @@ int runTrack(TrackArgs& a) {
   }
   std::printf(
       "nasion track: %s: %llu pairs, %llu valid (%.2f %%), method %s; track %.2f ms median, %.2f "
-      "ms p99; decode %.2f ms median\n",
+      "ms p99; decode %.2f ms median\nnasion track: %s; %llu corrupt captures skipped\n",
       o.sessionDir.c_str(), static_cast<unsigned long long>(summary.pairs),
       static_cast<unsigned long long>(summary.valid),
       summary.pairs
           ? 100.0 * static_cast<double>(summary.valid) / static_cast<double>(summary.pairs)
           : 0.0,
       track::toString(o.config.method), summary.trackMsP50, summary.trackMsP99,
-      summary.decodeMsP50);
+      summary.decodeMsP50, hal::describePairing(summary.pairing).c_str(),
+      static_cast<unsigned long long>(summary.corrupt));
   return 0;
 }
 

@@ -28,19 +28,20 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   if (!det.ok()) return det.error();
   firmware::TrackStage stage(o.config, *views, *session.phm, *det.value());
 
+  // The one pairing of every path (hal::SourcePairer): each master with its subordinate, a
+  // master whose subordinate was dropped tracked alone (degraded), as the appliance does.
   hal::PairingConfig pc;
   pc.fps = mc.fps;
   pc.subordinateDelayUs = session.subordinateConfig().subordinateDelayOffMasterUs;
   pc.queueDepth = 4;
-  hal::CapturePairer pairer(pc);
+  pc.masterAlone = true;
+  hal::SourcePairer pairer(*session.recording[0], *session.recording[1], pc);
   csv = std::string(core::kPoseCsvHeader) +
         ",outcome,reason,reproj_px,icp_mm,inliers,sigma_mm,degraded,decode_ms,track_ms,depth_bias_"
         "mm\n";
   std::vector<double> trackMs, decodeMs, totalMs;
   std::uint64_t seq = 0, valid = 0;
   char row[512];
-  bool mEnd = false, sEnd = false;
-  hal::PooledCapture pm, ps;
   hal::CapturePair pair;
   const auto emit = [&](const hal::Capture* m, const hal::Capture* s) {
     firmware::StageTimes t;
@@ -50,7 +51,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
     decodeMs.push_back(t.decodeMs);
     totalMs.push_back(t.trackMs + t.decodeMs);
     core::PoseRow pr;
-    pr.tUs = m != nullptr ? m->deviceTimestampUs : s->deviceTimestampUs - pc.subordinateDelayUs;
+    pr.tUs = m->deviceTimestampUs;
     pr.seq = seq++;
     pr.valid = r.valid;
     std::snprintf(pr.status, sizeof pr.status, "%s", r.valid ? "TRACKING" : "LOST");
@@ -65,23 +66,10 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
     csv.append(row, n);
     if (r.valid) ++valid;
   };
-  while (!mEnd || !sEnd) {
-    if (!mEnd) {
-      const auto st = session.recording[0]->next(pm);
-      if (st == hal::ReadStatus::Ok)
-        pairer.pushMaster(std::move(pm));
-      else if (st != hal::ReadStatus::Corrupt)
-        mEnd = true;
-    }
-    if (!sEnd) {
-      const auto st = session.recording[1]->next(ps);
-      if (st == hal::ReadStatus::Ok)
-        pairer.pushSubordinate(std::move(ps));
-      else if (st != hal::ReadStatus::Corrupt)
-        sEnd = true;
-    }
-    while (pairer.pop(pair)) emit(&pair.master.capture, &pair.subordinate.capture);
-  }
+  while (pairer.next(pair))
+    emit(&pair.master.capture, pair.alone() ? nullptr : &pair.subordinate.capture);
+  if (pairer.failedDevice() >= 0)
+    return core::makeError(o.sessionDir + ": " + pairer.lastError());
   if (summary) {
     const auto pct = [](std::vector<double> v, double p) {
       if (v.empty()) return 0.0;
@@ -91,6 +79,8 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
     summary->pairs = seq;
     summary->valid = valid;
     summary->unpaired = pairer.counters().unmatchedMaster + pairer.counters().unmatchedSubordinate;
+    summary->pairing = pairer.counters();
+    summary->corrupt = pairer.corrupt();
     summary->trackMsP50 = pct(trackMs, 0.5);
     summary->trackMsP99 = pct(trackMs, 0.99);
     summary->decodeMsP50 = pct(decodeMs, 0.5);

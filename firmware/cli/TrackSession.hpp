@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "nasion/hal/camera/CapturePairer.hpp"
 #include "nasion/tracking/core/Expected.hpp"
 #include "nasion/tracking/track/Tracker.hpp"
 
@@ -20,7 +21,9 @@ struct TrackSessionOptions {
 };
 
 struct TrackSummary {
-  std::uint64_t pairs = 0, valid = 0, unpaired = 0;
+  // pairs: rows tracked (every pair the pairer formed, and every master alone).
+  std::uint64_t pairs = 0, valid = 0, unpaired = 0, corrupt = 0;
+  hal::PairingCounters pairing;  // what the pairing formed and skipped
   double trackMsP50 = 0, trackMsP99 = 0, decodeMsP50 = 0, decodeMsP99 = 0, totalMsP50 = 0,
          totalMsP99 = 0;
 };

@@ -133,112 +133,100 @@ int run(const std::string& dir, int frames) {
   hal::PairingConfig pc;
   pc.fps = mc.fps;
   pc.subordinateDelayUs = s->info().config.subordinateDelayOffMasterUs;
-  hal::CapturePairer pairer(pc);
-  hal::PooledCapture pm, ps;
+  hal::SourcePairer pairer(*m, *s, pc);  // the one pairing of every path
   hal::CapturePair pair;
   core::SplitMix64 rng(42);
   Result ours, kd, o3d;
   std::size_t cloudPoints = 0;
   int k = 0, used = 0;
-  bool mEnd = false, sEnd = false;
-  while ((!mEnd || !sEnd) && used < frames) {
-    if (!mEnd && m->next(pm) == hal::ReadStatus::Ok)
-      pairer.pushMaster(std::move(pm));
-    else
-      mEnd = true;
-    if (!sEnd && s->next(ps) == hal::ReadStatus::Ok)
-      pairer.pushSubordinate(std::move(ps));
-    else
-      sEnd = true;
-    while (pairer.pop(pair) && used < frames) {
-      if (k++ % 7 != 0) continue;  // spread over the protocol
-      const auto it = truthAt.find(pair.master.capture.deviceTimestampUs);
-      if (it == truthAt.end()) continue;
-      const Se3 gt = it->second;
-      track::CameraInput in[2];
-      in[0].depth = pair.master.capture.depth.u16();
-      in[1].depth = pair.subordinate.capture.depth.u16();
-      // The same start for all: the truth moved by 4 mm and turned by 2 degrees about the head's
-      // own origin, in random directions (a poor prediction).
-      const Vec3 dt = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() * 4.0;
-      const Vec3 dr = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() *
-                      (2.0 * M_PI / 180.0);
-      core::Vec6 tw;
-      tw << dt, dr;
-      const Se3 start = gt * Se3::exp(tw);
-      ++used;
+  while (used < frames && pairer.next(pair)) {
+    if (k++ % 7 != 0) continue;  // spread over the protocol
+    const auto it = truthAt.find(pair.master.capture.deviceTimestampUs);
+    if (it == truthAt.end()) continue;
+    const Se3 gt = it->second;
+    track::CameraInput in[2];
+    in[0].depth = pair.master.capture.depth.u16();
+    in[1].depth = pair.subordinate.capture.depth.u16();
+    // The same start for all: the truth moved by 4 mm and turned by 2 degrees about the head's
+    // own origin, in random directions (a poor prediction).
+    const Vec3 dt = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() * 4.0;
+    const Vec3 dr = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() *
+                    (2.0 * M_PI / 180.0);
+    core::Vec6 tw;
+    tw << dt, dr;
+    const Se3 start = gt * Se3::exp(tw);
+    ++used;
 
-      // ours: projective association.
-      Se3 T = start;
-      track::Quality q;
-      auto t0 = Clock::now();
-      const bool ok = tracker.icp(in, T, tc.iterations, q);
-      const double tOurs = msSince(t0);
-      if (ok) {
-        ours.add(T, gt, tOurs);
-      } else {
-        ++ours.failed;
-      }
+    // ours: projective association.
+    Se3 T = start;
+    track::Quality q;
+    auto t0 = Clock::now();
+    const bool ok = tracker.icp(in, T, tc.iterations, q);
+    const double tOurs = msSince(t0);
+    if (ok) {
+      ours.add(T, gt, tOurs);
+    } else {
+      ++ours.failed;
+    }
 
-      // The depth cloud in S_ref: every depth pixel of both cameras within 200 mm of the start's
-      // face centre (the same pixels the projective association can reach).
-      Vec3 centre = Vec3::Zero();
-      for (const Vec3& p : tracker.facePoints()) centre += p;
-      centre = start * (centre / static_cast<double>(tracker.facePoints().size()));
-      Cloud cloud;
-      t0 = Clock::now();
-      for (int c = 0; c < 2; ++c) {
-        const track::View& v = views.depth[c];
-        const auto rays = tracker.depthRays(c);
-        const Se3 ref_T_cam = v.cam_T_ref.inverse();
-        for (std::size_t px = 0; px < rays.size(); ++px) {
-          const std::uint16_t z = in[c].depth[px];
-          if (z == 0 || rays[px].z() == 0) continue;
-          const Vec3 p = ref_T_cam * (rays[px].cast<double>() * static_cast<double>(z));
-          if ((p - centre).norm() < 200.0) cloud.pts.push_back(p);
-        }
+    // The depth cloud in S_ref: every depth pixel of both cameras within 200 mm of the start's
+    // face centre (the same pixels the projective association can reach).
+    Vec3 centre = Vec3::Zero();
+    for (const Vec3& p : tracker.facePoints()) centre += p;
+    centre = start * (centre / static_cast<double>(tracker.facePoints().size()));
+    Cloud cloud;
+    t0 = Clock::now();
+    for (int c = 0; c < 2; ++c) {
+      const track::View& v = views.depth[c];
+      const auto rays = tracker.depthRays(c);
+      const Se3 ref_T_cam = v.cam_T_ref.inverse();
+      for (std::size_t px = 0; px < rays.size(); ++px) {
+        const std::uint16_t z = in[c].depth[px];
+        if (z == 0 || rays[px].z() == 0) continue;
+        const Vec3 p = ref_T_cam * (rays[px].cast<double>() * static_cast<double>(z));
+        if ((p - centre).norm() < 200.0) cloud.pts.push_back(p);
       }
-      const double tCloud = msSince(t0);
-      cloudPoints += cloud.pts.size();
+    }
+    const double tCloud = msSince(t0);
+    cloudPoints += cloud.pts.size();
 
-      // ours-kd: the same solve, KD-tree association (tree built per frame).
-      t0 = Clock::now();
-      KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-      tree.buildIndex();
-      T = start;
-      const bool okKd = icpKd(tracker, cloud, tree, T);
-      const double tKd = msSince(t0);
-      if (okKd) {
-        kd.add(T, gt, tKd);
-        kd.msExtra.push_back(tCloud);
-      } else {
-        ++kd.failed;
-      }
+    // ours-kd: the same solve, KD-tree association (tree built per frame).
+    t0 = Clock::now();
+    KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree.buildIndex();
+    T = start;
+    const bool okKd = icpKd(tracker, cloud, tree, T);
+    const double tKd = msSince(t0);
+    if (okKd) {
+      kd.add(T, gt, tKd);
+      kd.msExtra.push_back(tCloud);
+    } else {
+      ++kd.failed;
+    }
 
-      // Open3D: PHM face (source, S_head) -> depth cloud (target, normals estimated), from start.
-      open3d::geometry::PointCloud src, dst;
-      src.points_.assign(tracker.facePoints().begin(), tracker.facePoints().end());
-      dst.points_ = cloud.pts;
-      t0 = Clock::now();
-      dst.EstimateNormals(open3d::geometry::KDTreeSearchParamHybrid(10.0, 30));
-      dst.OrientNormalsTowardsCameraLocation(views.depth[0].cam_T_ref.inverse().translation());
-      const double tNormals = msSince(t0);
-      t0 = Clock::now();
-      namespace reg = open3d::pipelines::registration;
-      const auto r = reg::RegistrationICP(
-          src, dst, tc.depthGateMm, start.matrix(),
-          reg::TransformationEstimationPointToPlane(std::make_shared<reg::HuberLoss>(3.0)),
-          reg::ICPConvergenceCriteria(1e-6, 1e-6, 30));
-      const double tO3d = msSince(t0);
-      if (r.fitness_ > 0) {
-        const Eigen::Matrix4d M = r.transformation_;
-        const Se3 est(Eigen::Quaterniond(M.topLeftCorner<3, 3>()).normalized(),
-                      M.topRightCorner<3, 1>());
-        o3d.add(est, gt, tO3d);
-        o3d.msExtra.push_back(tNormals);
-      } else {
-        ++o3d.failed;
-      }
+    // Open3D: PHM face (source, S_head) -> depth cloud (target, normals estimated), from start.
+    open3d::geometry::PointCloud src, dst;
+    src.points_.assign(tracker.facePoints().begin(), tracker.facePoints().end());
+    dst.points_ = cloud.pts;
+    t0 = Clock::now();
+    dst.EstimateNormals(open3d::geometry::KDTreeSearchParamHybrid(10.0, 30));
+    dst.OrientNormalsTowardsCameraLocation(views.depth[0].cam_T_ref.inverse().translation());
+    const double tNormals = msSince(t0);
+    t0 = Clock::now();
+    namespace reg = open3d::pipelines::registration;
+    const auto r = reg::RegistrationICP(
+        src, dst, tc.depthGateMm, start.matrix(),
+        reg::TransformationEstimationPointToPlane(std::make_shared<reg::HuberLoss>(3.0)),
+        reg::ICPConvergenceCriteria(1e-6, 1e-6, 30));
+    const double tO3d = msSince(t0);
+    if (r.fitness_ > 0) {
+      const Eigen::Matrix4d M = r.transformation_;
+      const Se3 est(Eigen::Quaterniond(M.topLeftCorner<3, 3>()).normalized(),
+                    M.topRightCorner<3, 1>());
+      o3d.add(est, gt, tO3d);
+      o3d.msExtra.push_back(tNormals);
+    } else {
+      ++o3d.failed;
     }
   }
   std::printf(

@@ -36,26 +36,18 @@ void trackWith(const std::string& dir, const std::string& rigPath, std::size_t& 
   firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, **det);
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;
-  hal::CapturePairer pairer(pc);
-  hal::PooledCapture a, b;
+  hal::SourcePairer pairer(*session->recording[0], *session->recording[1], pc);
   hal::CapturePair pair;
-  bool mEnd = false, sEnd = false;
   double se = 0, sr = 0;
   valid = pairs = 0;
-  while (!mEnd || !sEnd) {
-    if (!mEnd && !(mEnd = session->recording[0]->next(a) != hal::ReadStatus::Ok))
-      pairer.pushMaster(std::move(a));
-    if (!sEnd && !(sEnd = session->recording[1]->next(b) != hal::ReadStatus::Ok))
-      pairer.pushSubordinate(std::move(b));
-    while (pairer.pop(pair)) {
-      const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
-      ++pairs;
-      if (!r.valid) continue;
-      ++valid;
-      const core::Se3& g = truth.at(pair.master.capture.deviceTimestampUs);
-      se += (r.ref_T_head.translation() - g.translation()).squaredNorm();
-      sr += std::pow(core::logSo3(r.ref_T_head.rotation() * g.rotation().conjugate()).norm(), 2);
-    }
+  while (pairer.next(pair)) {
+    const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
+    ++pairs;
+    if (!r.valid) continue;
+    ++valid;
+    const core::Se3& g = truth.at(pair.master.capture.deviceTimestampUs);
+    se += (r.ref_T_head.translation() - g.translation()).squaredNorm();
+    sr += std::pow(core::logSo3(r.ref_T_head.rotation() * g.rotation().conjugate()).norm(), 2);
   }
   tMm = std::sqrt(se / static_cast<double>(std::max<std::size_t>(valid, 1)));
   rDeg = std::sqrt(sr / static_cast<double>(std::max<std::size_t>(valid, 1))) / kDeg;

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
@@ -131,6 +132,107 @@ TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
   EXPECT_GE(degradedInside, inside * 9 / 10)
       << "the box keeps tracking with the master alone, flagged";
   EXPECT_GE(trackingAfter, after * 9 / 10) << "and recovers when the subordinate is back";
+}
+
+// The text of a file (empty when it cannot be read).
+std::string slurp(const std::string& path) {
+  std::string text;
+  if (std::FILE* f = std::fopen(path.c_str(), "r")) {
+    char buf[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+    std::fclose(f);
+  }
+  return text;
+}
+
+// The N of "pairs formed N" in a command's output, -1 when it is not there.
+long pairsFormed(const std::string& text) {
+  const std::size_t at = text.find("pairs formed ");
+  return at == std::string::npos ? -1 : std::stol(text.substr(at + 13));
+}
+
+// Rows of a Pose CSV and, of them, those whose `degraded` column (the CSV of `nasion track`)
+// has no subordinate bit: the master tracked with its subordinate.
+void countRows(const std::string& csv, std::size_t& rows, std::size_t& withSubordinate) {
+  rows = withSubordinate = 0;
+  std::size_t degradedColumn = std::string::npos, start = 0, line = 0;
+  while (start < csv.size()) {
+    std::size_t end = csv.find('\n', start);
+    if (end == std::string::npos) end = csv.size();
+    std::vector<std::string> cols;
+    for (std::size_t a = start; a <= end;) {
+      std::size_t b = csv.find(',', a);
+      if (b == std::string::npos || b > end) b = end;
+      cols.push_back(csv.substr(a, b - a));
+      a = b + 1;
+    }
+    if (line++ == 0) {
+      for (std::size_t i = 0; i < cols.size(); ++i)
+        if (cols[i] == "degraded") degradedColumn = i;
+    } else if (!cols.empty() && !cols[0].empty()) {
+      ++rows;
+      if (degradedColumn < cols.size() && (std::stoul(cols[degradedColumn]) & 10u) == 0)
+        ++withSubordinate;
+    }
+    start = end + 1;
+  }
+}
+
+TEST(HilRun, EveryPathTracksEveryPairTheRecordingsAllow) {
+  sim::SessionOptions o;
+  o.outDir = ::testing::TempDir() + "/nasion-hil-run-random-drops";
+  o.color = core::ColorResolution::R720p;
+  o.preset = sim::Preset::Random;
+  o.durationS = 4.0;
+  o.seed = 21;
+  o.randomDropProbability = 0.08;  // of the subordinate's frames
+  {
+    auto det = landmarks::Detector::create();
+    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
+    ASSERT_TRUE(subject.ok());
+    ASSERT_TRUE(sim::writeSession(o, *subject).ok());
+    ASSERT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
+  }
+  // What the recordings allow, from the generator's own drop decisions (not from any pairer):
+  // every master capture (truth.csv has one row each), and those whose subordinate survived.
+  auto truth = eval::loadSamples(o.outDir + "/truth.csv");
+  ASSERT_TRUE(truth.ok());
+  const std::size_t masters = truth->size();
+  std::size_t pairs = 0;
+  for (std::size_t k = 0; k < masters; ++k)
+    pairs += sim::dropped(o.drops, o.randomDropProbability, o.seed, 1, 0.0,
+                          static_cast<std::int64_t>(k))
+                 ? 0
+                 : 1;
+  ASSERT_LT(pairs, masters - 4) << "the session has drops";
+
+  const std::string trackCsv = ::testing::TempDir() + "/nasion-hil-drops-track.csv";
+  const std::string trackOut = ::testing::TempDir() + "/nasion-hil-drops-track.txt";
+  ASSERT_EQ(waitExit(spawn(g_nasion + " track " + o.outDir + " --out " + trackCsv + " > " +
+                           trackOut + " 2>&1")),
+            0)
+      << slurp(trackOut);
+  const std::string runCsv = ::testing::TempDir() + "/nasion-hil-drops-run.csv";
+  const std::string runOut = ::testing::TempDir() + "/nasion-hil-drops-run.txt";
+  ASSERT_EQ(waitExit(spawn(g_nasion + " run --replay " + o.outDir +
+                           " --fast --quiet --domain 69 --dds-config " + kConfig +
+                           " --poses-out " + runCsv + " > " + runOut + " 2>&1")),
+            0)
+      << slurp(runOut);
+  std::size_t trackRows = 0, trackPaired = 0, runRows = 0, unused = 0;
+  countRows(slurp(trackCsv), trackRows, trackPaired);
+  countRows(slurp(runCsv), runRows, unused);
+  std::printf(
+      "[ figure ] %zu masters, %zu with their subordinate (8 %% random drops): track %zu rows, "
+      "%zu paired (says %ld); run %zu poses (says %ld)\n",
+      masters, pairs, trackRows, trackPaired, pairsFormed(slurp(trackOut)), runRows,
+      pairsFormed(slurp(runOut)));
+  EXPECT_EQ(pairsFormed(slurp(trackOut)), static_cast<long>(pairs)) << slurp(trackOut);
+  EXPECT_EQ(trackPaired, pairs);
+  EXPECT_EQ(trackRows, masters) << "every master is tracked, alone when its partner is missing";
+  EXPECT_EQ(pairsFormed(slurp(runOut)), static_cast<long>(pairs)) << slurp(runOut);
+  EXPECT_EQ(runRows, masters);
 }
 
 TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {

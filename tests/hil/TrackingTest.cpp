@@ -67,37 +67,21 @@ Playback play(const std::string& dir, std::size_t countFrom) {
   firmware::TrackStage stage(track::TrackerConfig{}, *views, *session->phm, detector());
   hal::PairingConfig pc;
   pc.subordinateDelayUs = session->subordinateConfig().subordinateDelayOffMasterUs;  // 160
-  hal::CapturePairer pairer(pc);
+  hal::SourcePairer pairer(*m, *s, pc);  // the one pairing of every path
   run.results.reserve(2000);
   run.times.reserve(2000);
-  hal::PooledCapture a, b;
   hal::CapturePair pair;
-  bool mEnd = false, sEnd = false;
   bool counting = false;
   std::uint64_t start = 0;
-  while (!mEnd || !sEnd) {
-    if (!mEnd) {
-      if (m->next(a) == hal::ReadStatus::Ok)
-        pairer.pushMaster(std::move(a));
-      else
-        mEnd = true;
+  while (pairer.next(pair)) {
+    if (!counting && run.results.size() == countFrom) {
+      counting = true;
+      start = test::allocationCount();
     }
-    if (!sEnd) {
-      if (s->next(b) == hal::ReadStatus::Ok)
-        pairer.pushSubordinate(std::move(b));
-      else
-        sEnd = true;
-    }
-    while (pairer.pop(pair)) {
-      if (!counting && run.results.size() == countFrom) {
-        counting = true;
-        start = test::allocationCount();
-      }
-      const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
-      run.results.push_back(r);
-      run.times.push_back(pair.master.capture.deviceTimestampUs);
-      if (counting) ++run.steadyFrames;
-    }
+    const auto r = stage.process(&pair.master.capture, &pair.subordinate.capture);
+    run.results.push_back(r);
+    run.times.push_back(pair.master.capture.deviceTimestampUs);
+    if (counting) ++run.steadyFrames;
   }
   if (counting) run.steadyAllocations = test::allocationCount() - start;
   return run;

@@ -431,6 +431,7 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   r.skippedTracking = pc.skippedTracking;
   r.publishDrops = pc.publishDrops;
   r.masterAlone = top.pairing.counters().masterAlone;
+  r.pairing = top.pairing.counters();
   r.decodeErrors = p.track->decodeErrors();
   r.transitions = sm.transitions();
   const TriggerStageCounters tc = p.triggers->counters();
@@ -526,6 +527,7 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       r.interlockHighS, u(r.interlockRises), r.interlockLowAtExit ? "low" : "HIGH",
       comms::toString(r.finalState), r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
+  s += "nasion run: pairing: " + hal::describePairing(r.pairing) + "\n";
   if (r.igtlPort != 0) {
     n = std::snprintf(buf, sizeof buf,
                       "nasion run: OpenIGTLink on port %u: %llu clients (%llu refused), %llu "

@@ -44,13 +44,18 @@ track::TrackResult TrackStage::process(const hal::Capture* master, const hal::Ca
   const std::int64_t tUs = master != nullptr
                                ? master->deviceTimestampUs
                                : (subordinate != nullptr ? subordinate->deviceTimestampUs : 0);
+  track::CameraInput in[2];
+  for (int c = 0; c < 2; ++c) {
+    if (cap[c] != nullptr && cap[c]->depth.present()) in[c].depth = cap[c]->depth.u16();
+  }
+  // Without a prediction, the depth may find the head where it was last seen: then the regions
+  // come from that pose and the detector does not run (Tracker::reacquireFromDepth).
+  m_tracker.reacquireFromDepth(tUs, in);
   track::Roi rois[2];
   m_tracker.planRois(tUs, rois);
-  track::CameraInput in[2];
   for (int c = 0; c < 2; ++c) {
     if (cap[c] == nullptr) continue;
     const hal::Capture& k = *cap[c];
-    if (k.depth.present()) in[c].depth = k.depth.u16();
     if (!k.color.present() || !rois[c].wanted) continue;
     const std::span<const std::uint8_t> jpeg(k.color.data, k.color.size);
     hal::jpeg::DecodeResult r;

@@ -1,6 +1,7 @@
 #include "nasion/hal/camera/CapturePairer.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 
 namespace nasion::hal {
@@ -143,6 +144,16 @@ bool CapturePairer::popAlone(CapturePair& out) noexcept {
   return true;
 }
 
+bool CapturePairer::popAloneOrDrop(CapturePair& out) noexcept {
+  if (m_q[0].size == 0) return false;
+  if (m_config.masterAlone) {
+    takeMasterAlone(out);
+    return true;
+  }
+  dropFront(0);
+  return false;
+}
+
 std::int64_t CapturePairer::waitingMasterHostNs() const noexcept {
   const Queue& q = m_q[0];
   if (q.size == 0) return 0;
@@ -154,6 +165,73 @@ void CapturePairer::clear() noexcept {
     while (m_q[d].size > 0) dropFront(d);
     m_q[d].haveLast = false;
   }
+}
+
+SourcePairer::SourcePairer(CaptureSource& master, CaptureSource& subordinate,
+                           const PairingConfig& config)
+    : m_sources{&master, &subordinate}, m_pairer([&] {
+        PairingConfig c = config;
+        c.policy = PairPolicy::Every;
+        return c;
+      }()) {}
+
+bool SourcePairer::read(int device) noexcept {
+  while (!m_ended[device]) {
+    PooledCapture c;
+    const ReadStatus st = m_sources[device]->next(c);
+    if (st == ReadStatus::Ok) {
+      if (device == 0) {
+        m_pairer.pushMaster(std::move(c));
+      } else {
+        m_pairer.pushSubordinate(std::move(c));
+      }
+      return true;
+    }
+    if (st == ReadStatus::Corrupt) {
+      ++m_corrupt;
+      continue;
+    }
+    if (st != ReadStatus::EndOfStream) {
+      m_failed = device;
+      m_failure = st;
+    }
+    m_ended[device] = true;
+  }
+  return false;
+}
+
+bool SourcePairer::next(CapturePair& out) noexcept {
+  for (;;) {
+    if (m_pairer.pop(out)) return true;
+    // pop() resolves every pair of fronts: one of the queues is empty. Read that device.
+    if (m_pairer.held(0) == 0 && !read(0)) {
+      // The master's stream ended: the subordinate's rest has no partner; read and count it.
+      while (m_pairer.held(1) > 0 || read(1)) m_pairer.clear();
+      return false;
+    }
+    if (m_pairer.held(1) == 0 && !read(1)) {
+      // The subordinate's stream ended: the held master is alone (or dropped and counted).
+      if (m_pairer.held(0) > 0 && m_pairer.popAloneOrDrop(out)) return true;
+    }
+  }
+}
+
+std::string SourcePairer::lastError() const {
+  if (m_failed < 0) return {};
+  const std::string e = m_sources[m_failed]->lastError();
+  return std::string(m_failed == 0 ? "master" : "subordinate") + ": " + toString(m_failure) +
+         (e.empty() ? "" : ": " + e);
+}
+
+std::string describePairing(const PairingCounters& c) {
+  char buf[256];
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const int n = std::snprintf(
+      buf, sizeof buf, "pairs formed %llu, master alone %llu, subordinate alone %llu%s", u(c.pairs),
+      u(c.masterAlone), u(c.unmatchedSubordinate), c.unmatchedMaster ? " (masters dropped " : "");
+  std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
+  if (c.unmatchedMaster) s += std::to_string(c.unmatchedMaster) + ")";
+  return s;
 }
 
 }  // namespace nasion::hal

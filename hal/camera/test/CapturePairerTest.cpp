@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
+#include "nasion/tracking/core/Random.hpp"
+
 namespace nasion::hal {
 namespace {
 
@@ -202,6 +206,94 @@ TEST(CapturePairer, EveryWithMasterAloneKeepsEveryCaptureInOrder) {
   ASSERT_TRUE(r.pairer.popAlone(p));
   EXPECT_EQ(p.master.capture.deviceTimestampUs, 3 * kPeriod);
   EXPECT_EQ(r.pairer.counters().skippedPairs, 0u);
+}
+
+// A recording as a source: captures at the given device times, from its own pool.
+class ListSource final : public CaptureSource {
+ public:
+  explicit ListSource(const std::vector<std::int64_t>& times) : m_times(times) {}
+  const SourceInfo& info() const noexcept override { return m_info; }
+  ReadStatus next(PooledCapture& out) noexcept override {
+    if (m_next == m_times.size()) return ReadStatus::EndOfStream;
+    out.frame = m_pool.acquire();
+    if (!out.frame) return ReadStatus::PoolExhausted;
+    out.capture.deviceTimestampUs = m_times[m_next++];
+    return ReadStatus::Ok;
+  }
+  std::size_t drainEvents(std::span<DataEvent>) noexcept override { return 0; }
+  SourceCounters counters() const noexcept override { return {}; }
+  std::string lastError() const override { return {}; }
+
+ private:
+  std::vector<std::int64_t> m_times;
+  std::size_t m_next = 0;
+  SourceInfo m_info;
+  FramePool m_pool{{16, 16, 16}, 8};
+};
+
+// Every master time whose subordinate (at +kSubDelay) survived: what any correct pairing forms.
+TEST(SourcePairer, PairsEveryCaptureTheRecordingsAllowWhateverTheDrops) {
+  core::SplitMix64 rng(5);
+  std::vector<std::int64_t> m, s;
+  std::size_t expectPairs = 0, expectAlone = 0, subOnly = 0;
+  for (int k = 0; k < 600; ++k) {
+    const std::int64_t t = 500'000 + k * kPeriod;
+    const bool mDrop = rng.uniform() < 0.03, sDrop = rng.uniform() < 0.10;
+    if (!mDrop) m.push_back(t);
+    if (!sDrop) s.push_back(t + kSubDelay + (k % 3) * 100 - 100);
+    expectPairs += !mDrop && !sDrop;
+    expectAlone += !mDrop && sDrop;
+    subOnly += mDrop && !sDrop;
+  }
+  // The subordinate's recording runs 20 frames past the master's end.
+  for (int k = 600; k < 620; ++k) s.push_back(500'000 + k * kPeriod + kSubDelay);
+  subOnly += 20;
+  for (const bool alone : {true, false}) {
+    ListSource ms(m), ss(s);
+    SourcePairer p(ms, ss, {30, kSubDelay, 4, PairPolicy::Every, alone});
+    CapturePair pair;
+    std::size_t pairs = 0, masters = 0;
+    std::int64_t last = 0;
+    while (p.next(pair)) {
+      ASSERT_GT(pair.master.capture.deviceTimestampUs, last);  // in order
+      last = pair.master.capture.deviceTimestampUs;
+      ++(pair.alone() ? masters : pairs);
+    }
+    EXPECT_EQ(pairs, expectPairs);
+    EXPECT_EQ(p.counters().pairs, expectPairs);
+    EXPECT_EQ(masters, alone ? expectAlone : 0u);
+    EXPECT_EQ(p.counters().masterAlone, alone ? expectAlone : 0u);
+    EXPECT_EQ(p.counters().unmatchedMaster, alone ? 0u : expectAlone);
+    EXPECT_EQ(p.counters().unmatchedSubordinate, subOnly);
+    EXPECT_EQ(p.failedDevice(), -1);
+  }
+  // The old lock-step reading (one capture of each per step) on the same recordings loses pairs
+  // once the subordinate is as many frames ahead as the pairer holds: the bug this replaces.
+  {
+    ListSource ms(m), ss(s);
+    CapturePairer lock({30, kSubDelay, 4});
+    CapturePair pair;
+    std::size_t pairs = 0;
+    PooledCapture a, b;
+    bool mEnd = false, sEnd = false;
+    while (!mEnd || !sEnd) {
+      if (!mEnd && !(mEnd = ms.next(a) != ReadStatus::Ok)) lock.pushMaster(std::move(a));
+      if (!sEnd && !(sEnd = ss.next(b) != ReadStatus::Ok)) lock.pushSubordinate(std::move(b));
+      while (lock.pop(pair)) ++pairs;
+    }
+    EXPECT_LT(pairs, expectPairs);
+  }
+}
+
+TEST(SourcePairer, SaysWhatItFormedAndSkipped) {
+  PairingCounters c;
+  c.pairs = 118;
+  c.masterAlone = 7;
+  c.unmatchedSubordinate = 2;
+  EXPECT_EQ(describePairing(c), "pairs formed 118, master alone 7, subordinate alone 2");
+  c.unmatchedMaster = 3;
+  EXPECT_EQ(describePairing(c),
+            "pairs formed 118, master alone 7, subordinate alone 2 (masters dropped 3)");
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -21,7 +22,8 @@ constexpr int kSize = 128;  // the front model's input: 1x128x128x3 (NHWC), RGB 
 struct BlazeFace::Impl {
   cv::dnn::Net net;
   std::vector<std::string> outputs{"Identity:0", "Identity_1:0", "Identity_2:0", "Identity_3:0"};
-  cv::Mat small, rgb, input;
+  cv::Mat small, rgb, input, equalised;
+  cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(2.0, cv::Size(8, 8));
   std::vector<cv::Mat> out;
 
   // The best anchor in one square of the image (x0, y0, side), in image pixels.
@@ -87,22 +89,45 @@ core::Expected<std::unique_ptr<BlazeFace>> BlazeFace::load(const std::string& on
   return std::unique_ptr<BlazeFace>(new BlazeFace(std::move(impl)));
 }
 
+namespace {
+// The origins of squares of `side` covering [0, length) with the given step (the last one flush
+// with the end).
+template <class F>
+void coverings(int length, int side, int step, F&& f) {
+  for (int a = 0;; a += step) {
+    if (a + side >= length) {
+      f(std::max(0, length - side));
+      return;
+    }
+    f(a);
+  }
+}
+}  // namespace
+
 bool BlazeFace::detect(const GrayView& v, float minScore, BlazeHit& out) {
   if (v.data == nullptr || v.width < 32 || v.height < 32) return false;
-  const cv::Mat gray(v.height, v.width, CV_8U, const_cast<std::uint8_t*>(v.data),
-                     static_cast<std::size_t>(v.stride));
-  const int side = std::min(v.width, v.height);
+  const cv::Mat raw(v.height, v.width, CV_8U, const_cast<std::uint8_t*>(v.data),
+                    static_cast<std::size_t>(v.stride));
   BlazeHit best;
   best.score = minScore;
-  bool found = false;
-  if (v.width == v.height) {
-    found = m_impl->square(gray, 0, 0, side, best);
-  } else if (v.width > v.height) {
-    for (const int x0 : {0, v.width - side})
-      found = m_impl->square(gray, x0, 0, side, best) || found;
-  } else {
-    for (const int y0 : {0, v.height - side})
-      found = m_impl->square(gray, 0, y0, side, best) || found;
+  // Squares of `side` over the image, `step` apart (the last one flush with the far edge).
+  const auto search = [&](const cv::Mat& gray, int side, int step) {
+    bool found = false;
+    coverings(v.height, side, step, [&](int y0) {
+      coverings(v.width, side, step,
+                [&](int x0) { found = m_impl->square(gray, x0, y0, side, best) || found; });
+    });
+    return found;
+  };
+  // The short side's square at both ends of the long side (one square for a square image).
+  const int side = std::min(v.width, v.height);
+  const int ends = std::max({1, v.width - side, v.height - side});
+  bool found = search(raw, side, ends);
+  if (!found && m_normalise) {
+    m_impl->clahe->apply(raw, m_impl->equalised);
+    found = search(m_impl->equalised, side, ends);
+    // Squares of half the side, overlapping by a third.
+    if (!found && side / 2 >= 64) found = search(m_impl->equalised, side / 2, side / 3);
   }
   if (found) out = best;
   return found;

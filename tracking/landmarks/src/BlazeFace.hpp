@@ -23,14 +23,19 @@ class BlazeFace {
   static core::Expected<std::unique_ptr<BlazeFace>> load(const std::string& onnxPath);
   ~BlazeFace();
   // The best face in a gray image, searched in the overlapping squares that cover it (one for a
-  // square image, two for 16:9). False when no square holds a face scoring minScore.
+  // square image, two for 16:9). When none holds a face scoring minScore: with normalisation,
+  // again on the image equalised by CLAHE (dim or flat light), then in squares of half the side
+  // (a small, far face: the front model finds faces down to about a sixth of its input, 20 px of
+  // 128). False when nothing scores minScore.
   bool detect(const GrayView& image, float minScore, BlazeHit& out);
+  void setNormalisation(bool on) noexcept { m_normalise = on; }
 
   struct Impl;
 
  private:
   explicit BlazeFace(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> m_impl;
+  bool m_normalise = true;
 };
 
 }  // namespace nasion::landmarks::detail

@@ -74,6 +74,7 @@ struct Detector::Impl {
   detail::ErtModel ert;
   std::unique_ptr<detail::ErtFitter> fitter;
   dlib::array2d<unsigned char> image;  // reused: resized only when the frame size changes
+  bool normalise = true;               // setNormalisation()
 
   void load(const GrayView& v) {
     if (image.nc() != v.width || image.nr() != v.height) image.set_size(v.height, v.width);
@@ -227,9 +228,10 @@ std::vector<Face> Detector::detect(const GrayView& v, int upsample, double minSc
                static_cast<float>(box.width()), static_cast<float>(box.height())};
       const GrayView iv{&img[0][0], static_cast<int>(img.nc()), static_cast<int>(img.nr()),
                         static_cast<int>(img.width_step())};
-      m.fitter->fit(iv, static_cast<double>(box.left()), static_cast<double>(box.top()),
-                    static_cast<double>(box.right()), static_cast<double>(box.bottom()), 0.0f,
-                    f.points);
+      const auto bl = static_cast<double>(box.left()), bt = static_cast<double>(box.top()),
+                 br = static_cast<double>(box.right()), bb = static_cast<double>(box.bottom());
+      f.gain = m.normalise ? detail::contrastGain(iv, bl, bt, br, bb) : 1.0f;
+      m.fitter->fit(iv, bl, bt, br, bb, 0.0f, f.points, f.gain);
       if (toOriginal != nullptr) {
         // Points and box back into the unrotated image.
         float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
@@ -304,8 +306,18 @@ Face Detector::fit(const GrayView& v, const Box& b, float rollDeg) noexcept {
   Face f;
   f.box = b;
   f.rollDeg = rollDeg;
-  m_impl->fitter->fit(v, l, t, r, bo, rollDeg, f.points);
+  f.gain = m_impl->normalise ? detail::contrastGain(v, l, t, r, bo) : 1.0f;
+  m_impl->fitter->fit(v, l, t, r, bo, rollDeg, f.points, f.gain);
   return f;
+}
+
+void Detector::setNormalisation(bool on) noexcept {
+  m_impl->normalise = on;
+  if (m_impl->blaze) m_impl->blaze->setNormalisation(on);
+}
+
+bool Detector::normalisation() const noexcept {
+  return m_impl->normalise;
 }
 
 Face Detector::fitDlib(const GrayView& v, const Box& b) {

@@ -8,8 +8,32 @@ namespace nasion::landmarks::detail {
 ErtFitter::ErtFitter(const ErtModel& model)
     : m_model(model), m_shape(model.initialShape.size()), m_features(model.maxFeatures) {}
 
+float contrastGain(const GrayView& image, double left, double top, double right,
+                   double bottom) noexcept {
+  constexpr int kGrid = 16;
+  const double w = right - left, h = bottom - top;
+  double s = 0, s2 = 0;
+  int n = 0;
+  for (int j = 0; j < kGrid; ++j) {
+    for (int i = 0; i < kGrid; ++i) {
+      const auto x = static_cast<long>(left + w * (0.15 + 0.7 * (i + 0.5) / kGrid));
+      const auto y = static_cast<long>(top + h * (0.15 + 0.7 * (j + 0.5) / kGrid));
+      if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
+      const double p = image.data[y * static_cast<long>(image.stride) + x];
+      s += p;
+      s2 += p * p;
+      ++n;
+    }
+  }
+  if (n < kGrid * kGrid / 4) return 1.0f;
+  const double mean = s / n;
+  const double sd = std::sqrt(std::max(0.0, s2 / n - mean * mean));
+  return static_cast<float>(std::clamp(kReferenceStd / std::max(sd, 1.0), 1.0,
+                                       static_cast<double>(kMaxGain)));
+}
+
 void ErtFitter::fit(const GrayView& image, double left, double top, double right, double bottom,
-                    float rollDeg, std::array<Point, kPointCount>& out) noexcept {
+                    float rollDeg, std::array<Point, kPointCount>& out, float gain) noexcept {
   const ErtModel& m = m_model;
   const std::size_t n = m.parts;
   std::copy(m.initialShape.begin(), m.initialShape.end(), m_shape.begin());
@@ -66,7 +90,7 @@ void ErtFitter::fit(const GrayView& image, double left, double top, double right
                  py = static_cast<long>(std::floor(y + 0.5));
       m_features[i] =
           (px >= 0 && py >= 0 && px < image.width && py < image.height)
-              ? static_cast<float>(image.data[py * static_cast<long>(image.stride) + px])
+              ? gain * static_cast<float>(image.data[py * static_cast<long>(image.stride) + px])
               : 0.0f;
     }
     for (const ErtModel::Tree& t : level.trees) {

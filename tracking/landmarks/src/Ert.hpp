@@ -37,13 +37,26 @@ struct ErtModel {
   std::size_t maxFeatures = 0;
 };
 
+// The photometric normalisation of the shape predictor. Its features are differences of two
+// pixels compared with thresholds learnt on well-exposed photographs (300-W), so an offset of the
+// image cancels and a gain does not: a face under dim light (or low contrast) walks down the
+// wrong branches. The gain that brings the contrast of the box's inner part (the standard
+// deviation of a 16 x 16 sample grid over its central 70 %) up to kReferenceStd, never below 1 (a
+// well-exposed face is evaluated exactly as dlib does) and at most kMaxGain (noise). A few
+// hundred pixel reads: about 1 us.
+inline constexpr float kReferenceStd = 38.0f;
+inline constexpr float kMaxGain = 3.5f;
+float contrastGain(const GrayView& image, double left, double top, double right,
+                   double bottom) noexcept;
+
 class ErtFitter {
  public:
   explicit ErtFitter(const ErtModel& model);
   // The rectangle is dlib's (left, top, right, bottom, inclusive corners). rollDeg rotates it about
-  // its centre (image y down, positive = clockwise).
+  // its centre (image y down, positive = clockwise). gain multiplies every feature pixel (the
+  // photometric normalisation, contrastGain(); 1: dlib's own evaluation).
   void fit(const GrayView& image, double left, double top, double right, double bottom,
-           float rollDeg, std::array<Point, kPointCount>& out) noexcept;
+           float rollDeg, std::array<Point, kPointCount>& out, float gain = 1.0f) noexcept;
 
  private:
   const ErtModel& m_model;

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "AllocationCounter.hpp"
 
@@ -166,6 +168,10 @@ TEST(Landmarks, BlazeFaceAcquiresTheSameFaceAsHogUprightAndRolled) {
 TEST(Landmarks, AllocationFreeFitEqualsDlibsPredictor) {
   const auto img = loadGray(kFace);
   ASSERT_TRUE(img.ok());
+  struct Restore {
+    ~Restore() { detector().setNormalisation(true); }
+  } restore;
+  detector().setNormalisation(false);  // dlib's own evaluation
   const Face f = detector().detect(img->view())[0];
   // Several boxes around the face, including shifted and scaled ones.
   for (const Box b : {f.box, Box{f.box.x + 7, f.box.y - 5, f.box.width * 1.1f, f.box.height * 1.1f},
@@ -231,6 +237,86 @@ TEST(Landmarks, SubsetsFollowTheStudysAblation) {
   EXPECT_EQ(subsetIndices(Subset::EyesNoseBrowsMouth).size(), 51u);
   EXPECT_EQ(subsetIndices(Subset::All).size(), 68u);
   EXPECT_EQ(subsetIndices(Subset::EyesNose)[0], 27);  // nose bridge first
+}
+
+// The portrait under dim light: every pixel times `gain` (as a shorter exposure or a darker room
+// gives, on 8 bits), with sensor-like noise.
+GrayImage dimmed(const GrayImage& g, double gain, double noise) {
+  GrayImage d = g;
+  std::uint64_t x = 88172645463325252ull;
+  for (std::uint8_t& p : d.pixels) {
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    const double n = (static_cast<double>(x % 2001) / 1000.0 - 1.0) * noise;
+    p = static_cast<std::uint8_t>(std::clamp(std::lround(p * gain + n), 0l, 255l));
+  }
+  return d;
+}
+
+double worstKeyPointPx(const Face& a, const Face& b) {
+  double worst = 0;
+  for (const std::size_t i : {30u, 36u, 39u, 42u, 45u, 48u, 54u})
+    worst = std::max(worst, static_cast<double>(std::hypot(a.points[i].x - b.points[i].x,
+                                                           a.points[i].y - b.points[i].y)));
+  return worst;
+}
+
+// Photometric normalisation: the shape predictor fits a dim face in its box as it fits the
+// well-exposed one (a gain from the box's own contrast); a well-exposed face is not touched.
+TEST(Landmarks, ADimFaceIsFittedAsTheWellExposedOne) {
+  const auto img = loadGray(kFace);
+  ASSERT_TRUE(img.ok());
+  const Face ref = detector().detect(img->view())[0];
+  const Face again = detector().fit(img->view(), ref.box);
+  EXPECT_EQ(again.gain, 1.0f) << "a well-exposed face keeps dlib's evaluation";
+  for (const double g : {0.35, 0.2, 0.12}) {
+    SCOPED_TRACE(g);
+    const GrayImage dim = dimmed(*img, g, 2.0);
+    const Face normalised = detector().fit(dim.view(), ref.box);
+    detector().setNormalisation(false);
+    const Face raw = detector().fit(dim.view(), ref.box);
+    detector().setNormalisation(true);
+    std::printf("[ figure ] exposure x%.2f: gain %.2f, key points within %.2f px of the "
+                "well-exposed fit (%.2f px without the normalisation)\n",
+                g, static_cast<double>(normalised.gain), worstKeyPointPx(normalised, again),
+                worstKeyPointPx(raw, again));
+    EXPECT_GT(normalised.gain, 1.5f);
+    EXPECT_LT(worstKeyPointPx(normalised, again), 3.0);
+    // Where dlib alone still copes (0.35), no worse; below, better.
+    if (g < 0.3) EXPECT_LT(worstKeyPointPx(normalised, again), worstKeyPointPx(raw, again));
+    EXPECT_LT(worstKeyPointPx(normalised, again), worstKeyPointPx(raw, again) + 0.3);
+  }
+}
+
+// BlazeFace on a dim frame and on a small, far face: the normalised search (CLAHE, then squares of
+// half the side) finds what the plain one does not.
+TEST(Landmarks, BlazeFaceFindsDimAndSmallFaces) {
+  const auto img = loadGray(kFace);
+  ASSERT_TRUE(img.ok());
+  Detector& det = blazeDetector();
+  const Face ref = det.detect(img->view())[0];
+  // A 640x360 frame (a 720p frame at half resolution) with the portrait shrunk to a third in a
+  // corner: the face about 35 px wide, dim.
+  GrayImage frame;
+  frame.width = 640;
+  frame.height = 360;
+  frame.pixels.assign(640 * 360, 40);
+  const int x0 = 420, y0 = 40;
+  for (int y = 0; y < img->height / 3; ++y)
+    for (int x = 0; x < img->width / 3; ++x)
+      frame.pixels[static_cast<std::size_t>((y0 + y) * 640 + x0 + x)] =
+          img->pixels[static_cast<std::size_t>(3 * y * img->width + 3 * x)];
+  const GrayImage dim = dimmed(frame, 0.4, 1.5);
+  const auto found = det.detect(dim.view(), 0, 0.3, 40.0f);
+  det.setNormalisation(false);
+  const auto plain = det.detect(dim.view(), 0, 0.3, 40.0f);
+  det.setNormalisation(true);
+  std::printf("[ figure ] a 35 px face at exposure x0.4 in a 640x360 frame: %s normalised, %s "
+              "without\n",
+              found.empty() ? "not found" : "found", plain.empty() ? "not found" : "found");
+  ASSERT_FALSE(found.empty());
+  // Where the portrait's face is, shrunk: its nose within 6 px.
+  const double nx = x0 + ref.points[30].x / 3, ny = y0 + ref.points[30].y / 3;
+  EXPECT_LT(std::hypot(found[0].points[30].x - nx, found[0].points[30].y - ny), 6.0);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ void MotionModel::setSeed(std::int64_t tUs, const core::Se3& ref_T_head) noexcep
 bool MotionModel::seedAt(std::int64_t tUs, double maxAgeS, core::Se3& out) const noexcept {
   if (!m_hasSeed) return false;
   const double dt = static_cast<double>(tUs - m_seedUs) * 1e-6;
-  if (dt <= 0 || dt > maxAgeS) return false;
+  if (dt < 0 || dt > maxAgeS) return false;
   out = m_seed;
   return true;
 }

@@ -121,10 +121,31 @@ Tracker::Tracker(const TrackerConfig& config, const RigViews& rig, const phm::He
   const auto sub = landmarks::subsetIndices(config.subset);
   m_subset.assign(sub.begin(), sub.end());
   m_obs.reserve(std::size_t{2} * 68);
+  m_inliers.reserve(std::size_t{2} * 68);
 }
 
 void Tracker::reset() noexcept {
   m_motion.reset();
+  m_haveSeen = false;
+}
+
+bool Tracker::reacquireFromDepth(std::int64_t tUs, const CameraInput in[2]) noexcept {
+  if (m_config.method != Method::Fused || m_config.reacquireFromDepthS <= 0 || !m_haveSeen)
+    return false;
+  const double age = static_cast<double>(tUs - m_seenUs) * 1e-6;
+  if (age <= 0 || age > m_config.reacquireFromDepthS) return false;
+  Se3 T;
+  if (predict(tUs, T) || seedAt(tUs, T)) return false;  // it has a pose to look around already
+  depth::DepthImages depth;
+  for (int c = 0; c < 2; ++c) depth.image[c] = in[c].depth;
+  if (!depth.any()) return false;
+  const fusion::SolveResult d =
+      m_solver.solveDepthOnly(m_seen, depth, m_depthBiasMm, m_config.iterations);
+  if (!passesFallbackGates(m_config, d)) return false;
+  m_seen = d.ref_T_head;  // the head may move while it is hidden: follow it
+  m_seenUs = tUs;
+  m_motion.setSeed(tUs, d.ref_T_head);
+  return true;
 }
 
 bool Tracker::predict(std::int64_t tUs, Se3& out) const noexcept {
@@ -249,7 +270,7 @@ TrackResult Tracker::finishFrame(const Frame& f, TrackResult& res) noexcept {
     res.outcome =
         (m_have[0] || m_have[1] || f.trackingDepthOnly) ? Outcome::Rejected : Outcome::NoFace;
     res.reason = res.outcome == Outcome::NoFace ? "no face" : "no solution";
-    if (!f.hasPrediction) reset();
+    if (!f.hasPrediction) m_motion.reset();
     return res;
   }
   res.outcome = f.hasPrediction ? Outcome::Tracked : Outcome::Acquired;
@@ -291,10 +312,42 @@ bool Tracker::initialPose(const Se3* predicted, Se3& T) noexcept {
   return stereo::solvePnp(m_rig.color[cam], {model, n}, {px, n}, m_config.landmarkHuberPx, T) >= 0;
 }
 
+bool Tracker::resolveWithoutOutliers(const Se3& T, const depth::DepthImages& depth,
+                                     fusion::SolveResult& out) noexcept {
+  m_inliers.clear();
+  const double limit2 = m_config.landmarkOutlierPx * m_config.landmarkOutlierPx;
+  for (const fusion::LandmarkObservation& o : m_obs) {
+    const View& v = m_rig.color[o.camera];
+    Vec2 uv;
+    if (core::project(v.K, v.cam_T_ref * (T * m_model[o.index]), uv) &&
+        (uv - o.uv).squaredNorm() <= limit2)
+      m_inliers.push_back(o);
+  }
+  if (m_inliers.size() == m_obs.size() ||
+      static_cast<double>(m_inliers.size()) <
+          m_config.minLandmarkInlierRatio * static_cast<double>(m_obs.size()))
+    return false;
+  out = m_solver.solveFused(T, m_inliers, depth, m_depthBiasMm);
+  return out.ok();
+}
+
 bool Tracker::solveFused(const Frame& f, TrackResult& res) noexcept {
   Se3 start;
-  if (!initialPose(f.prediction(), start)) return false;
-  const fusion::SolveResult fused = m_solver.solveFused(start, m_obs, f.depth, m_depthBiasMm);
+  if (f.hasSeed && !f.hasPrediction) {
+    // A seed (an acquisition's pose whose landmarks failed at half resolution, or the depth
+    // term's re-acquisition): the landmarks were fitted around it; solve from it.
+    m_initMs = 0;
+    start = f.seed;
+  } else if (!initialPose(f.prediction(), start)) {
+    return false;
+  }
+  fusion::SolveResult fused = m_solver.solveFused(start, m_obs, f.depth, m_depthBiasMm);
+  // Per-landmark quality: landmarks far from where the pose puts them are dropped and the pose
+  // solved again (only when some are; the gate then judges the landmarks kept).
+  if (fused.ok() && m_config.landmarkOutlierPx > 0) {
+    fusion::SolveResult trimmed;
+    if (resolveWithoutOutliers(fused.ref_T_head, f.depth, trimmed)) fused = trimmed;
+  }
   res.quality = fused.quality;
   res.covariance = fused.covariance;
   // Landmarks that fail their gate would reject the frame although the depth cameras still see
@@ -378,10 +431,13 @@ void Tracker::gate(const Frame& f, TrackResult& res) noexcept {
 void Tracker::commit(const Frame& f, TrackResult& res) noexcept {
   if (!res.valid) {
     res.outcome = Outcome::Rejected;
-    if (!f.hasPrediction) reset();
+    if (!f.hasPrediction) m_motion.reset();
     return;
   }
   m_motion.remember(f.tUs, res.ref_T_head);  // the tracker predicts from its own poses
+  m_haveSeen = true;
+  m_seen = res.ref_T_head;
+  m_seenUs = f.tUs;
   if (m_config.filter.enabled) {             // the filter only smooths the output
     if (!f.hasPrediction) m_filter.reset();
     res.ref_T_head = m_filter.update(f.tUs, res.ref_T_head, res.covariance, &res.covariance);

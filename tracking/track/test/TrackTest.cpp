@@ -288,5 +288,84 @@ TEST(Tracker, TrackingAndItsFallbackAllocateNothing) {
   EXPECT_EQ(allocations, 0u);
 }
 
+// Per-landmark quality: a few landmarks fitted far from the face (a shadow, a strand of hair)
+// are dropped and the pose solved from the others, instead of the whole set failing its gate
+// (which, while tracking, left the depth term alone).
+TEST(Tracker, AFewBadLandmarksDoNotRejectTheOthers) {
+  const World& w = world();
+  Tracker t({}, w.rig, w.phm, detector());
+  const auto spoil = [](Frame& f) {
+    for (int c = 0; c < 2; ++c)
+      for (const std::size_t i : {19u, 37u, 50u, 64u}) f.landmarks.points[c][i].x += 30.0f;
+  };
+  Frame f0 = w.frame(0);
+  spoil(f0);
+  const TrackResult a = track(t, 0, f0);
+  ASSERT_TRUE(a.valid) << a.reason;
+  EXPECT_EQ(a.quality.landmarks, 2 * 51 - 8);
+  EXPECT_TRUE(ct::posesNear(a.ref_T_head, f0.truth, 0.3, 0.1 * M_PI / 180));
+  Frame f1 = w.frame(1);
+  spoil(f1);
+  const TrackResult r = track(t, 1, f1);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_EQ(r.degraded, 0) << "landmark-backed, not the depth-only fallback";
+  EXPECT_EQ(r.quality.landmarks, 2 * 51 - 8);
+  EXPECT_LT(r.quality.reprojRmsPx, 1.0);
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, f1.truth, 0.3, 0.1 * M_PI / 180));
+  // Off: the same frame's landmarks fail as a whole and the depth term is used alone.
+  TrackerConfig off;
+  off.landmarkOutlierPx = 0;
+  Tracker u(off, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(u, 0, w.frame(0)).valid);
+  const TrackResult d = track(u, 1, f1);
+  EXPECT_TRUE(d.valid && (d.degraded & kLandmarksUnusable)) << d.reason;
+}
+
+// Re-acquisition without detection: after the face was hidden for longer than maxCoastS (no
+// prediction any more), the depth term from the last pose seen finds the head, the regions are
+// planned around it at full resolution, and the frame acquires from them.
+TEST(Tracker, ReacquiresFromDepthWithoutTheDetector) {
+  const World& w = world();
+  Tracker t({}, w.rig, w.phm, detector());
+  for (int k = 0; k < 4; ++k) ASSERT_TRUE(track(t, k, w.frame(k)).valid) << k;
+  CameraInput none[2];
+  for (int k = 4; k < 25; ++k) EXPECT_FALSE(t.track(kT0 + k * kDt, none, FittedLandmarks{}).valid);
+  Se3 p;
+  const std::int64_t t25 = kT0 + 25 * kDt;
+  ASSERT_FALSE(t.predict(t25, p)) << "hidden for 0.7 s: no prediction";
+  Roi rois[2];
+  t.planRois(t25, rois);
+  EXPECT_TRUE(fullFrame(rois[0], w.rig.color[0])) << "would detect";
+  EXPECT_FALSE(t.reacquireFromDepth(t25, none)) << "no depth: nothing to find the head with";
+  const Frame f = w.frame(25);
+  bool placed = false;
+  {
+    const nasion::test::AllocationScope scope;
+    placed = t.reacquireFromDepth(t25, f.in);
+    EXPECT_EQ(scope.count(), 0u);
+  }
+  ASSERT_TRUE(placed);
+  t.planRois(t25, rois);
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_EQ(rois[c].scale, 1) << c;
+    EXPECT_LT(rois[c].width, w.rig.color[c].K.width / 2) << c;
+  }
+  const TrackResult r = track(t, 25, f);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_EQ(r.outcome, Outcome::Acquired);
+  EXPECT_EQ(r.degraded, 0);
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, f.truth, 0.3, 0.1 * M_PI / 180));
+  // After reset() there is no last pose to start from.
+  t.reset();
+  EXPECT_FALSE(t.reacquireFromDepth(kT0 + 60 * kDt, w.frame(60).in));
+  // Nor beyond reacquireFromDepthS of the last pose seen.
+  TrackerConfig shortMemory;
+  shortMemory.reacquireFromDepthS = 0.5;
+  Tracker u(shortMemory, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(u, 0, w.frame(0)).valid);
+  const Frame late = w.frame(20);
+  EXPECT_FALSE(u.reacquireFromDepth(kT0 + 20 * kDt, late.in));
+}
+
 }  // namespace
 }  // namespace nasion::track

@@ -19,6 +19,7 @@
 #include "nasion/comms/Messages.hpp"
 #include "nasion/comms/igtl/IgtlServer.hpp"
 #include "nasion/firmware/Config.hpp"
+#include "nasion/hal/camera/CapturePairer.hpp"
 #include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/tracking/core/Expected.hpp"
@@ -34,6 +35,7 @@ struct ApplianceReport {
   std::uint64_t skippedAcquiring = 0;      // older pairs skipped while acquiring (no pose yet)
   std::uint64_t skippedTracking = 0;       // older pairs skipped in steady state
   std::uint64_t masterAlone = 0;           // a master without its subordinate (degraded)
+  hal::PairingCounters pairing;            // what the pairing formed and skipped
   std::uint64_t publishDrops = 0;
   std::uint64_t corruptBlocks[2] = {0, 0};  // damaged blocks the recordings skipped
   std::uint64_t decodeErrors = 0;           // color images that would not decode

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/camera/FramePool.hpp"
 
 namespace nasion::hal {
@@ -67,6 +68,9 @@ class CapturePairer {
   // ended: the oldest (Every), or the newest with the older ones skipped (Newest). False when no
   // master waits.
   bool popAlone(CapturePair& out) noexcept;
+  // The oldest waiting master, whose partner will not come: alone with masterAlone (true), else
+  // dropped and counted (false). False when no master waits.
+  bool popAloneOrDrop(CapturePair& out) noexcept;
   // Host arrival time of the newest waiting master (0 when none waits).
   std::int64_t waitingMasterHostNs() const noexcept;
   std::size_t held(int device) const noexcept { return m_q[device].size; }
@@ -100,5 +104,44 @@ class CapturePairer {
   Queue m_q[2];
   PairingCounters m_counters;
 };
+
+// Two sources (recordings) read in device-time order into one CapturePairer (policy Every): the
+// one pairing of every offline path (`nasion track`, the benchmarks, the hil tests). A device is
+// read only when the pairer holds none of its captures, so the pairer never drops a capture for
+// want of room and a stream with dropped frames cannot run ahead of the other (the lock-step
+// reading this replaces lost every pair once the subordinate had dropped as many frames as the
+// pairer holds). The appliance's PairingStage feeds the same pairer from its capture queues, as
+// fast as possible, by the same rule (it takes a device's captures only while the pairer has room).
+// With masterAlone (as the appliance) a master whose partner is missing comes out alone; without,
+// it is dropped and counted. Once the master's stream ended, the subordinate's rest is read and
+// counted as unmatched (subordinate alone). No heap allocation after construction.
+class SourcePairer {
+ public:
+  SourcePairer(CaptureSource& master, CaptureSource& subordinate, const PairingConfig& config);
+
+  // The next pair (or master alone); false when both streams ended (or failed: lastError()).
+  bool next(CapturePair& out) noexcept;
+
+  const PairingCounters& counters() const noexcept { return m_pairer.counters(); }
+  // Captures the sources reported damaged (skipped, the reading went on).
+  std::uint64_t corrupt() const noexcept { return m_corrupt; }
+  // A source that failed (ReadStatus::Failed or PoolExhausted) ended its stream early: which.
+  int failedDevice() const noexcept { return m_failed; }
+  std::string lastError() const;
+
+ private:
+  bool read(int device) noexcept;  // one capture into the pairer; false when the stream ended
+
+  CaptureSource* m_sources[2];
+  CapturePairer m_pairer;
+  bool m_ended[2] = {false, false};
+  std::uint64_t m_corrupt = 0;
+  int m_failed = -1;
+  ReadStatus m_failure = ReadStatus::Ok;
+};
+
+// "pairs formed N, master alone M, subordinate alone K (dropped masters D)": what a pairing
+// formed and skipped, for the commands' summaries.
+std::string describePairing(const PairingCounters& c);
 
 }  // namespace nasion::hal

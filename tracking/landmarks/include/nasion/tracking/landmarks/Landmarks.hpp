@@ -33,6 +33,7 @@ struct Face {
   double score = 0.0;                       // detector confidence (0 for fit())
   float rollDeg = 0.0f;                     // in-plane rotation the face was found/fitted at
   bool fromBlazeFace = false;               // found by BlazeFace (its box is not a HOG box)
+  float gain = 1.0f;                        // the photometric gain the points were fitted with
   std::array<Point, kPointCount> points{};  // dlib's 0-based Multi-PIE order
 };
 
@@ -103,6 +104,13 @@ class Detector {
   // Allocation-free (nasion's evaluator of dlib's model, src/Ert.hpp): usable per frame.
   // Points are sub-pixel (dlib rounds them to integers).
   Face fit(const GrayView& image, const Box& box, float rollDeg = 0.0f) noexcept;
+  // Photometric normalisation of fit() and detect() (on by default): the shape predictor sees the
+  // box's contrast brought up to that of a well-exposed face (a gain from the box's own
+  // statistics, >= 1, so a well-exposed face is fitted exactly as dlib does), and BlazeFace,
+  // when it finds nothing, searches again on a contrast-limited histogram-equalised (CLAHE)
+  // image. Off: dlib's and BlazeFace's own behaviour.
+  void setNormalisation(bool on) noexcept;
+  bool normalisation() const noexcept;
   // dlib's own shape predictor on the same box, for the equivalence test (loads the model again
   // on first use; allocates).
   Face fitDlib(const GrayView& image, const Box& box);

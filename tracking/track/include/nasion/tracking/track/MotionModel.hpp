@@ -20,7 +20,7 @@ class MotionModel {
 
   void setSeed(std::int64_t tUs, const core::Se3& ref_T_head) noexcept;
   void clearSeed() noexcept { m_hasSeed = false; }
-  // The seed, when set after a time before tUs and within maxAgeS of it.
+  // The seed, when set at a time not after tUs and within maxAgeS of it.
   bool seedAt(std::int64_t tUs, double maxAgeS, core::Se3& out) const noexcept;
 
  private:

@@ -86,6 +86,18 @@ struct TrackerConfig {
   double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
   double maxCoastS = 0.5;       // prediction older than this: acquire again
+  // Per-landmark quality: after the fused solve, a landmark whose reprojection error exceeds this
+  // (full-resolution px) is dropped and the pose solved again without it, as long as at least
+  // minLandmarkInlierRatio of the observations remain (else all are kept and the gate decides):
+  // one landmark fitted on a shadow or a hair no longer rejects the 50 others. The gate then
+  // judges the landmarks kept. Well-fitted landmarks are within 3 px (hil.tracking: RMS 1-2 px).
+  double landmarkOutlierPx = 8.0;
+  double minLandmarkInlierRatio = 0.75;
+  // Re-acquisition without detection (reacquireFromDepth): for this long after the last pose
+  // the box saw (valid, or depth-only under the fallback gates), a frame without a prediction
+  // first tries the depth term alone from that pose; a solution under the fallback gates places
+  // the landmark regions (full resolution, no detector) and the frame acquires from them. 0: off.
+  double reacquireFromDepthS = 5.0;
   filter::FilterConfig filter;  // the optional smoothing of the published pose (off by default)
 };
 
@@ -134,8 +146,17 @@ class Tracker {
   // inputs' color regions are not used): another landmark source, or a test's exact landmarks.
   TrackResult track(std::int64_t tUs, const CameraInput in[2],
                     const FittedLandmarks& fitted) noexcept;
-  // Forget the motion (the next frame acquires).
+  // Forget the motion (the next frame acquires) and the last pose seen (no re-acquisition from
+  // depth until the next valid pose).
   void reset() noexcept;
+  // Re-acquisition without detection, for a frame at tUs without a prediction (after an
+  // occlusion, or when the landmarks failed while the depth still sees the head): the depth term
+  // alone (ICP) from the last pose seen within reacquireFromDepthS; when it passes the fallback
+  // gates it becomes the frame's seed, so planRois() asks for full-resolution regions around it
+  // and track() fits the landmarks there and solves from it (every gate applies; the detector
+  // does not run). Call before planRois() with the frame's depth (in[c].depth; color unused).
+  // True when a seed was placed. Allocation-free.
+  bool reacquireFromDepth(std::int64_t tUs, const CameraInput in[2]) noexcept;
 
   // The depth term alone from T: point-to-plane ICP of the PHM face against the depth images
   // with projective association (the depth-phm method's solve), for benchmarks against other
@@ -194,6 +215,16 @@ class Tracker {
   std::vector<std::uint8_t> m_subset;
   fusion::FusedSolver m_solver;
   std::vector<fusion::LandmarkObservation> m_obs;  // landmark observations of this frame
+  std::vector<fusion::LandmarkObservation> m_inliers;  // those within landmarkOutlierPx
+  // The last pose the box saw (valid, or found by reacquireFromDepth), kept through an
+  // acquisition's resets: where re-acquisition from depth starts.
+  bool m_haveSeen = false;
+  std::int64_t m_seenUs = 0;
+  Se3 m_seen;
+  // Drops the observations beyond landmarkOutlierPx of T and solves again from T; true with the
+  // new solution in out.
+  bool resolveWithoutOutliers(const Se3& T, const depth::DepthImages& depth,
+                              fusion::SolveResult& out) noexcept;
   std::array<landmarks::Point, 68> m_points[2]{};
   bool m_have[2] = {false, false};
   // The depth bias (mm along the rays) estimated by the fused method: the running value and this
