@@ -282,7 +282,9 @@ TEST(Landmarks, ADimFaceIsFittedAsTheWellExposedOne) {
     EXPECT_GT(normalised.gain, 1.5f);
     EXPECT_LT(worstKeyPointPx(normalised, again), 3.0);
     // Where dlib alone still copes (0.35), no worse; below, better.
-    if (g < 0.3) EXPECT_LT(worstKeyPointPx(normalised, again), worstKeyPointPx(raw, again));
+    if (g < 0.3) {
+      EXPECT_LT(worstKeyPointPx(normalised, again), worstKeyPointPx(raw, again));
+    }
     EXPECT_LT(worstKeyPointPx(normalised, again), worstKeyPointPx(raw, again) + 0.3);
   }
 }
