@@ -204,12 +204,12 @@ Run addBench(CLI::App& cmd) {
       [](CLI::App& b, BenchArgs& a) {
         durationOption(b, a, 6);
         dirOption(b, a, "/tmp/nasion-bench");
-        b.add_flag("--quick", a.quick, "the reduced sweep (the issue's targets and the harsh case)");
+        b.add_flag("--quick", a.quick,
+                   "the reduced sweep (the issue's targets and the harsh case)");
         b.add_option("--subject", a.subject, "the synthetic subject")
             ->type_name("N")
             ->check(within(0, 10000));
-        b.add_option("--csv", a.csv, "also write the table as CSV (for a plot)")
-            ->type_name("FILE");
+        b.add_option("--csv", a.csv, "also write the table as CSV (for a plot)")->type_name("FILE");
         b.add_option("--only", a.only, "only the conditions whose name contains TEXT")
             ->type_name("TEXT");
       },

@@ -42,35 +42,44 @@ std::vector<Condition> conditions(double durationS) {
   const auto add = [&](std::string name, std::function<void(O&)> edit, bool quick) {
     c.push_back({std::move(name), std::move(edit), quick});
   };
-  add("nominal", [](O&) {}, true);
+  add(
+      "nominal", [](O&) {}, true);
   for (const double e : {0.3, 0.45, 0.7, 1.5})
-    add("exposure " + std::to_string(e).substr(0, 4), [e](O& o) { o.sensor.exposure = e; },
+    add(
+        "exposure " + std::to_string(e).substr(0, 4), [e](O& o) { o.sensor.exposure = e; },
         e == 0.3 || e == 0.45);
   for (const double b : {4.0, 8.0, 12.0})
-    add("blur " + std::to_string(static_cast<int>(b)) + " ms",
+    add(
+        "blur " + std::to_string(static_cast<int>(b)) + " ms",
         [b](O& o) { o.sensor.motionBlurMs = b; }, b == 8.0);
   for (const double d : {500.0, 900.0})
-    add("distance " + std::to_string(static_cast<int>(d)) + " mm",
-        [d](O& o) { o.distanceMm = d; }, d == 900.0);
-  add("720p", [](O& o) { o.color = core::ColorResolution::R720p; }, false);
-  add("720p 900 mm",
+    add(
+        "distance " + std::to_string(static_cast<int>(d)) + " mm", [d](O& o) { o.distanceMm = d; },
+        d == 900.0);
+  add(
+      "720p", [](O& o) { o.color = core::ColorResolution::R720p; }, false);
+  add(
+      "720p 900 mm",
       [](O& o) {
         o.color = core::ColorResolution::R720p;
         o.distanceMm = 900;
       },
       true);
-  add("hand 1.5 s",
+  add(
+      "hand 1.5 s",
       [durationS](O& o) {
         o.occlusions.push_back({0.4 * durationS, 1.5, sim::Occlusion::Kind::Hand});
       },
       true);
-  add("operator",
+  add(
+      "operator",
       [durationS](O& o) {
         o.occlusions.push_back({0.4 * durationS, 1.0, sim::Occlusion::Kind::Operator});
       },
       false);
   for (const double p : {0.05, 0.10})
-    add("drops " + std::to_string(static_cast<int>(p * 100)) + " %",
+    add(
+        "drops " + std::to_string(static_cast<int>(p * 100)) + " %",
         [p](O& o) { o.randomDropProbability = p; }, p == 0.10);
   return c;
 }
@@ -157,9 +166,8 @@ bool run(const Condition& c, const std::string& dir, double durationS, int subje
   f.trackMsP50 = summary.totalMsP50;
   // Per row: time, valid, degraded (the `nasion track` CSV: degraded is column 17).
   std::int64_t t0 = -1;
-  const double occlEnd = o.occlusions.empty()
-                             ? -1
-                             : o.occlusions[0].startS + o.occlusions[0].durationS;
+  const double occlEnd =
+      o.occlusions.empty() ? -1 : o.occlusions[0].startS + o.occlusions[0].durationS;
   std::size_t start = csv.find('\n') + 1;
   while (start < csv.size()) {
     const std::size_t end = csv.find('\n', start);
@@ -207,8 +215,8 @@ double pct(std::size_t a, std::size_t b) {
 
 int benchRobustness(double durationS, const std::string& dir, bool quick, int subjectId,
                     const std::string& csvPath, const std::string& only) {
-  auto det = landmarks::Detector::create(landmarks::kDefaultModel,
-                                         landmarks::defaultBlazeFaceModel());
+  auto det =
+      landmarks::Detector::create(landmarks::kDefaultModel, landmarks::defaultBlazeFaceModel());
   if (!det.ok()) return fail(det.error().message) ? 0 : 1;
   std::filesystem::create_directories(dir);
   std::vector<Condition> list = conditions(durationS);
@@ -230,34 +238,35 @@ int benchRobustness(double durationS, const std::string& dir, bool quick, int su
       "mm, 0 valid > 5 mm\n",
       subjectId, durationS);
   std::printf("%-16s %6s %6s %6s %6s %7s %7s %7s %7s %6s %7s %7s %7s %6s %6s\n", "condition",
-              "pairs", "alone", "rows", "valid%", "lmk%", "first", "reacq", "rmsd", "deg",
-              "fail%", "tgt50", "tgt95", ">5mm", "ms50");
+              "pairs", "alone", "rows", "valid%", "lmk%", "first", "reacq", "rmsd", "deg", "fail%",
+              "tgt50", "tgt95", ">5mm", "ms50");
   std::string out =
       "condition,pairs_formed,master_alone,subordinate_alone,rows,valid_pct,landmark_backed_pct,"
       "first_pose_s,reacquire_s,rmsd_mm,rmsd_deg,failure_pct,target_median_mm,target_p95_mm,"
       "valid_over_5mm,track_ms_p50\n";
   char line[512];
   for (const Figures& f : rows) {
-    std::printf("%-16s %6llu %6llu %6zu %6.1f %7.1f %7.3f %7.3f %7.3f %6.3f %7.2f %7.3f %7.3f %6zu "
-                "%6.1f\n",
-                f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
-                static_cast<unsigned long long>(f.pairing.masterAlone), f.rows,
-                pct(f.valid, f.rows), pct(f.landmarkBacked, f.valid), f.firstPoseS, f.reacquireS,
-                f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5,
-                f.trackMsP50);
+    std::printf(
+        "%-16s %6llu %6llu %6zu %6.1f %7.1f %7.3f %7.3f %7.3f %6.3f %7.2f %7.3f %7.3f %6zu "
+        "%6.1f\n",
+        f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
+        static_cast<unsigned long long>(f.pairing.masterAlone), f.rows, pct(f.valid, f.rows),
+        pct(f.landmarkBacked, f.valid), f.firstPoseS, f.reacquireS, f.rmsdMm, f.rmsdDeg,
+        f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5, f.trackMsP50);
     std::snprintf(line, sizeof line,
                   "%s,%llu,%llu,%llu,%zu,%.2f,%.2f,%.3f,%.3f,%.4f,%.4f,%.3f,%.4f,%.4f,%zu,%.2f\n",
                   f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
                   static_cast<unsigned long long>(f.pairing.masterAlone),
                   static_cast<unsigned long long>(f.pairing.unmatchedSubordinate), f.rows,
-                  pct(f.valid, f.rows), pct(f.landmarkBacked, f.valid), f.firstPoseS,
-                  f.reacquireS, f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm,
-                  f.targetP95Mm, f.over5, f.trackMsP50);
+                  pct(f.valid, f.rows), pct(f.landmarkBacked, f.valid), f.firstPoseS, f.reacquireS,
+                  f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5,
+                  f.trackMsP50);
     out += line;
   }
-  std::printf("(first: s from the first capture to the first valid pose; reacq: s from the "
-              "occlusion's end to the first landmark-backed pose, -1 without one; rmsd against "
-              "truth.csv; tgt: TMS target error, mm; ms50: decode + track per pair, median)\n");
+  std::printf(
+      "(first: s from the first capture to the first valid pose; reacq: s from the "
+      "occlusion's end to the first landmark-backed pose, -1 without one; rmsd against "
+      "truth.csv; tgt: TMS target error, mm; ms50: decode + track per pair, median)\n");
   if (!csvPath.empty()) {
     std::ofstream(csvPath) << out;
     std::printf("nasion bench robustness: CSV in %s\n", csvPath.c_str());

@@ -50,8 +50,8 @@ int runTrack(TrackArgs& a) {
       summary.pairs
           ? 100.0 * static_cast<double>(summary.valid) / static_cast<double>(summary.pairs)
           : 0.0,
-      track::toString(o.config.method), summary.trackMsP50, summary.trackMsP99,
-      summary.decodeMsP50, hal::describePairing(summary.pairing).c_str(),
+      track::toString(o.config.method), summary.trackMsP50, summary.trackMsP99, summary.decodeMsP50,
+      hal::describePairing(summary.pairing).c_str(),
       static_cast<unsigned long long>(summary.corrupt));
   return 0;
 }

@@ -68,8 +68,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   };
   while (pairer.next(pair))
     emit(&pair.master.capture, pair.alone() ? nullptr : &pair.subordinate.capture);
-  if (pairer.failedDevice() >= 0)
-    return core::makeError(o.sessionDir + ": " + pairer.lastError());
+  if (pairer.failedDevice() >= 0) return core::makeError(o.sessionDir + ": " + pairer.lastError());
   if (summary) {
     const auto pct = [](std::vector<double> v, double p) {
       if (v.empty()) return 0.0;

@@ -150,8 +150,8 @@ int run(const std::string& dir, int frames) {
     // The same start for all: the truth moved by 4 mm and turned by 2 degrees about the head's
     // own origin, in random directions (a poor prediction).
     const Vec3 dt = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() * 4.0;
-    const Vec3 dr = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() *
-                    (2.0 * M_PI / 180.0);
+    const Vec3 dr =
+        Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()).normalized() * (2.0 * M_PI / 180.0);
     core::Vec6 tw;
     tw << dt, dr;
     const Se3 start = gt * Se3::exp(tw);

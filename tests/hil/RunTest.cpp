@@ -201,10 +201,10 @@ TEST(HilRun, EveryPathTracksEveryPairTheRecordingsAllow) {
   const std::size_t masters = truth->size();
   std::size_t pairs = 0;
   for (std::size_t k = 0; k < masters; ++k)
-    pairs += sim::dropped(o.drops, o.randomDropProbability, o.seed, 1, 0.0,
-                          static_cast<std::int64_t>(k))
-                 ? 0
-                 : 1;
+    pairs +=
+        sim::dropped(o.drops, o.randomDropProbability, o.seed, 1, 0.0, static_cast<std::int64_t>(k))
+            ? 0
+            : 1;
   ASSERT_LT(pairs, masters - 4) << "the session has drops";
 
   const std::string trackCsv = ::testing::TempDir() + "/nasion-hil-drops-track.csv";
@@ -216,8 +216,8 @@ TEST(HilRun, EveryPathTracksEveryPairTheRecordingsAllow) {
   const std::string runCsv = ::testing::TempDir() + "/nasion-hil-drops-run.csv";
   const std::string runOut = ::testing::TempDir() + "/nasion-hil-drops-run.txt";
   ASSERT_EQ(waitExit(spawn(g_nasion + " run --replay " + o.outDir +
-                           " --fast --quiet --domain 69 --dds-config " + kConfig +
-                           " --poses-out " + runCsv + " > " + runOut + " 2>&1")),
+                           " --fast --quiet --domain 69 --dds-config " + kConfig + " --poses-out " +
+                           runCsv + " > " + runOut + " 2>&1")),
             0)
       << slurp(runOut);
   std::size_t trackRows = 0, trackPaired = 0, runRows = 0, unused = 0;

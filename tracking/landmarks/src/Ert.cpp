@@ -28,8 +28,8 @@ float contrastGain(const GrayView& image, double left, double top, double right,
   if (n < kGrid * kGrid / 4) return 1.0f;
   const double mean = s / n;
   const double sd = std::sqrt(std::max(0.0, s2 / n - mean * mean));
-  return static_cast<float>(std::clamp(kReferenceStd / std::max(sd, 1.0), 1.0,
-                                       static_cast<double>(kMaxGain)));
+  return static_cast<float>(
+      std::clamp(kReferenceStd / std::max(sd, 1.0), 1.0, static_cast<double>(kMaxGain)));
 }
 
 void ErtFitter::fit(const GrayView& image, double left, double top, double right, double bottom,

@@ -275,10 +275,11 @@ TEST(Landmarks, ADimFaceIsFittedAsTheWellExposedOne) {
     detector().setNormalisation(false);
     const Face raw = detector().fit(dim.view(), ref.box);
     detector().setNormalisation(true);
-    std::printf("[ figure ] exposure x%.2f: gain %.2f, key points within %.2f px of the "
-                "well-exposed fit (%.2f px without the normalisation)\n",
-                g, static_cast<double>(normalised.gain), worstKeyPointPx(normalised, again),
-                worstKeyPointPx(raw, again));
+    std::printf(
+        "[ figure ] exposure x%.2f: gain %.2f, key points within %.2f px of the "
+        "well-exposed fit (%.2f px without the normalisation)\n",
+        g, static_cast<double>(normalised.gain), worstKeyPointPx(normalised, again),
+        worstKeyPointPx(raw, again));
     EXPECT_GT(normalised.gain, 1.5f);
     EXPECT_LT(worstKeyPointPx(normalised, again), 3.0);
     // Where dlib alone still copes (0.35), no worse; below, better.
@@ -312,9 +313,10 @@ TEST(Landmarks, BlazeFaceFindsDimAndSmallFaces) {
   det.setNormalisation(false);
   const auto plain = det.detect(dim.view(), 0, 0.3, 40.0f);
   det.setNormalisation(true);
-  std::printf("[ figure ] a 35 px face at exposure x0.4 in a 640x360 frame: %s normalised, %s "
-              "without\n",
-              found.empty() ? "not found" : "found", plain.empty() ? "not found" : "found");
+  std::printf(
+      "[ figure ] a 35 px face at exposure x0.4 in a 640x360 frame: %s normalised, %s "
+      "without\n",
+      found.empty() ? "not found" : "found", plain.empty() ? "not found" : "found");
   ASSERT_FALSE(found.empty());
   // Where the portrait's face is, shrunk: its nose within 6 px.
   const double nx = x0 + ref.points[30].x / 3, ny = y0 + ref.points[30].y / 3;

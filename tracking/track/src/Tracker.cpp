@@ -438,7 +438,7 @@ void Tracker::commit(const Frame& f, TrackResult& res) noexcept {
   m_haveSeen = true;
   m_seen = res.ref_T_head;
   m_seenUs = f.tUs;
-  if (m_config.filter.enabled) {             // the filter only smooths the output
+  if (m_config.filter.enabled) {  // the filter only smooths the output
     if (!f.hasPrediction) m_filter.reset();
     res.ref_T_head = m_filter.update(f.tUs, res.ref_T_head, res.covariance, &res.covariance);
   }

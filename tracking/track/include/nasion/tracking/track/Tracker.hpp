@@ -85,7 +85,7 @@ struct TrackerConfig {
   double fallbackMaxIcpRmsMm = 1.4;
   double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
-  double maxCoastS = 0.5;       // prediction older than this: acquire again
+  double maxCoastS = 0.5;  // prediction older than this: acquire again
   // Per-landmark quality: after the fused solve, a landmark whose reprojection error exceeds this
   // (full-resolution px) is dropped and the pose solved again without it, as long as at least
   // minLandmarkInlierRatio of the observations remain (else all are kept and the gate decides):
@@ -214,7 +214,7 @@ class Tracker {
   std::array<Vec3, 68> m_model{};  // the landmarks the method aligns to (PHM or generic)
   std::vector<std::uint8_t> m_subset;
   fusion::FusedSolver m_solver;
-  std::vector<fusion::LandmarkObservation> m_obs;  // landmark observations of this frame
+  std::vector<fusion::LandmarkObservation> m_obs;      // landmark observations of this frame
   std::vector<fusion::LandmarkObservation> m_inliers;  // those within landmarkOutlierPx
   // The last pose the box saw (valid, or found by reacquireFromDepth), kept through an
   // acquisition's resets: where re-acquisition from depth starts.
