@@ -77,7 +77,12 @@ core::Expected<Annotation> annotateScan(const phm::TriangleMesh& scan,
     a.frontal.pixels[i] = static_cast<std::uint8_t>(
         (299 * rgb[3 * i] + 587 * rgb[3 * i + 1] + 114 * rgb[3 * i + 2]) / 1000);
 
+  // dlib's own evaluation (no photometric normalisation): the subjects' ground truth must not
+  // move with the tracker's landmark settings.
+  const bool normalised = detector.normalisation();
+  detector.setNormalisation(false);
   const auto faces = detector.detect(a.frontal.view(), 0, 0.0);
+  detector.setNormalisation(normalised);
   if (faces.empty())
     return core::makeError("head scan: the landmark detector found no face in the frontal render");
   const landmarks::Face& f = faces[0];

@@ -13,7 +13,11 @@ namespace {
 // position: a fixed order for a fixed image.
 core::Expected<landmarks::Face> findFace(const landmarks::GrayImage& photo,
                                          const FaceChoice& choice, landmarks::Detector& detector) {
+  // dlib's own evaluation, as for the scan (Annotate.cpp): the texture's landmarks are truth.
+  const bool normalised = detector.normalisation();
+  detector.setNormalisation(false);
   auto faces = detector.detect(photo.view(), 1);
+  detector.setNormalisation(normalised);
   std::sort(faces.begin(), faces.end(), [](const landmarks::Face& a, const landmarks::Face& b) {
     if (std::abs(a.box.width - b.box.width) > 1.0f) return a.box.width > b.box.width;
     return a.box.y != b.box.y ? a.box.y < b.box.y : a.box.x < b.box.x;
