@@ -55,6 +55,11 @@ if(NOT NASION_FUZZ)
   set_tests_properties(integration.minimal_ros_subscriber PROPERTIES LABELS integration TIMEOUT 60)
 endif()
 
+# cross: a cross-built nasion against the host's (toolchain/run.sh cross).
+if(CMAKE_CROSSCOMPILING AND NOT NASION_FUZZ)
+  add_subdirectory(cross)
+endif()
+
 # hil: recorded (synthetic) sessions through the real pipeline.
 if(NOT NASION_FUZZ)
   add_subdirectory(hil)

@@ -7,6 +7,14 @@ if(NASION_WERROR)
   list(APPEND NASION_WARNINGS -Werror)
 endif()
 
+# The hardening flags Debian's dpkg-buildflags gives a package (lintian checks them): the
+# release and cross-aarch64 presets, i.e. what is shipped.
+option(NASION_HARDEN "Build with Debian's hardening flags (stack protector, fortify, RELRO, BIND_NOW)" OFF)
+if(NASION_HARDEN)
+  add_compile_options(-fstack-protector-strong -D_FORTIFY_SOURCE=2 -Wformat -Werror=format-security)
+  add_link_options(-Wl,-z,relro -Wl,-z,now)
+endif()
+
 if(NASION_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -31,6 +39,11 @@ function(nasion_add_library name)
   add_library(nasion::${name} ALIAS ${target})
 endfunction()
 
+set(NASION_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on every test's timeout (10 under qemu-user)")
+if(CMAKE_CROSSCOMPILING_EMULATOR AND NASION_TEST_TIMEOUT_SCALE EQUAL 1)
+  set(NASION_TEST_TIMEOUT_SCALE 10)
+endif()
+
 # nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...]
 #                      [WRAPPER program])
 # Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>' (run
@@ -46,6 +59,8 @@ function(nasion_add_unit_test name)
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
   endif()
+  # Under an emulator (qemu-user in the cross-aarch64 preset) tests run several times slower.
+  math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${NASION_TEST_TIMEOUT_SCALE}")
   set(target test_${name})
   add_executable(${target} ${A_SOURCES})
   target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)

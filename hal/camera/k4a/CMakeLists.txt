@@ -3,7 +3,9 @@
 # -DCMAKE_PREFIX_PATH=/opt/k4a; toolchain/ may add a copy to search with NASION_K4A_EXTRA_INCLUDE_DIRS).
 # libk4a itself is not linked: the backend loads it at run time (src/K4aApi.hpp), so one binary
 # runs with and without the SDK.
-find_path(NASION_K4A_INCLUDE_DIR k4a/k4a.h PATHS ${NASION_K4A_EXTRA_INCLUDE_DIRS}
+# The headers are the same on every architecture: a cross build may take them from outside its
+# sysroot (CMAKE_FIND_ROOT_PATH_BOTH).
+find_path(NASION_K4A_INCLUDE_DIR k4a/k4a.h PATHS ${NASION_K4A_EXTRA_INCLUDE_DIRS} CMAKE_FIND_ROOT_PATH_BOTH
   DOC "the Azure Kinect SDK's include directory (holding k4a/k4a.h)")
 if(NASION_K4A_INCLUDE_DIR)
   nasion_add_library(hal_camera_k4a SOURCES src/K4aSource.cpp src/K4aApi.cpp
