@@ -13,6 +13,7 @@
 
 #include "Commands.hpp"
 #include "nasion/comms/Bus.hpp"
+#include "nasion/firmware/InstallPaths.hpp"
 
 namespace nasion::cli {
 
@@ -183,6 +184,9 @@ int runEcho(const EchoArgs& args) {
   const double timeoutS = args.timeoutS;
   DdsConfig config;
   if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
+  // On a box: the service's own profile, so that a technician's echo sees what it publishes.
+  else if (firmware::installPaths().installed)
+    config.cycloneConfig = "file://" + firmware::installPaths().etcDir + "/cyclonedds.xml";
   if (!args.configFile.empty()) config.cycloneConfig = "file://" + args.configFile;
   config.domainId = args.domain;
   if (topics.empty()) topics.push_back(Topic::HeadPose);

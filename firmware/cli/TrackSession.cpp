@@ -24,7 +24,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   auto views = firmware::rigViews(session);
   if (!views.ok()) return views.error();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
-                                         o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
+                                         o.blazeFace ? firmware::blazeFaceModel() : "");
   if (!det.ok()) return det.error();
   firmware::TrackStage stage(o.config, *views, *session.phm, *det.value());
 

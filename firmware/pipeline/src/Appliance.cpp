@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nasion/firmware/FailSafe.hpp"
+#include "nasion/firmware/InstallPaths.hpp"
 #include "nasion/firmware/Topology.hpp"
 #include "nasion/hal/camera/OpenSource.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -142,8 +143,8 @@ core::Status openTracker(const ApplianceConfig& cfg, Parts& p) {
   const hal::DeviceConfig& mc = p.sources[0]->info().config;
   auto views = rigViews(p.calibration, *rig, mc.colorResolution, mc.depthMode, where);
   if (!views.ok()) return views.error();
-  auto det = landmarks::Detector::create(landmarks::kDefaultModel,
-                                         cfg.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
+  auto det =
+      landmarks::Detector::create(landmarks::kDefaultModel, cfg.blazeFace ? blazeFaceModel() : "");
   if (!det.ok()) return det.error();
   p.detector = std::move(det.value());
   p.track = std::make_unique<TrackStage>(cfg.tracker, *views, *phm, *p.detector);
@@ -185,8 +186,9 @@ core::Status openIgtl(const ApplianceConfig& cfg, Parts& p) {
 core::Status openPublisher(const ApplianceConfig& cfg, Parts& p) {
   comms::DdsConfig dc;
   dc.domainId = cfg.ddsDomain;
-  dc.cycloneConfig = "file://" + orDefault(cfg.ddsProfile, std::string(NASION_BOARD_DIR "/") +
-                                                               std::string(p.board->ddsProfile));
+  dc.cycloneConfig = cfg.ddsProfile.empty() ? defaultDdsUri(installPaths(), p.board->ddsProfile,
+                                                            std::getenv("CYCLONEDDS_URI"))
+                                            : "file://" + cfg.ddsProfile;
   dc.fps = p.sources[0]->info().config.fps;
   auto pub = comms::Publisher::create(dc);
   if (!pub.ok()) return pub.error();

@@ -239,7 +239,9 @@ const Key kKeys[] = {
      "COASTING (the tracker's prediction stands in) at most this long after the last valid "
      "pose, s; then LOST, and the tracker acquires again by detection"},
     integer<&A::ddsDomain>("dds.domain", 0, 232, "the DDS domain"),
-    text<&A::ddsProfile>("dds.profile", "a file", "`board/<board>/cyclonedds.xml`",
+    text<&A::ddsProfile>("dds.profile", "a file",
+                         "`$CYCLONEDDS_URI`, else `/etc/nasion/cyclonedds.xml` installed, else "
+                         "`board/<board>/cyclonedds.xml`",
                          "the Cyclone DDS XML profile"),
     flag<&A::igtl, &IgtlSettings::enabled>(
         "igtl.enabled", "the OpenIGTLink server for 3D Slicer and PLUS (`comms/igtl/README.md`)"),
