@@ -28,6 +28,7 @@ if(CCACHE_PROGRAM)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/toolchain/cmake")
+include(GNUInstallDirs)
 include(Nasion)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -51,3 +52,6 @@ add_subdirectory(tests)
 # The per-label build targets (nasion_unit_tests, ...; nasion_fuzz_targets): toolchain/run.sh test
 # builds only these for the asan and fuzz presets.
 nasion_add_label_targets()
+
+# `cmake --install` and the Debian package (`toolchain/run.sh deb`, docs/deploy.md).
+include(NasionPackage)

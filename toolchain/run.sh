@@ -7,6 +7,12 @@
 #                           processes)
 #   toolchain/run.sh fuzz-long [RUNS]  every fuzz target for RUNS executions (default 10^6) from
 #                           its seed corpus (not CI); crashes are left in build/fuzz/crash_*
+#   toolchain/run.sh cross  the aarch64 cross build (build/cross-aarch64), its unit tests under
+#                           qemu-aarch64, a synth -> track smoke run of the aarch64 nasion, and
+#                           cross.poses (the same session tracked on both architectures); not CI
+#   toolchain/run.sh deb    nasion_<version>_<arch>.deb (amd64 from build/release; arm64 from
+#                           build/cross-aarch64 when it is built), lintian, and the install test
+#                           (toolchain/test-package.sh); not CI
 # Both are idempotent and work from any directory.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -116,10 +122,81 @@ fuzz_long_job() {
   [ "$failed" = 0 ] || { echo "fuzz-long: a target failed (see build/fuzz/crash_*)"; exit 1; }
 }
 
+# binfmt_misc: the kernel runs aarch64 executables through qemu (qemu-user-static's entry), so that
+# a test under qemu can start another program of the tree (test_firmware.cli starts nasion).
+# QEMU_LD_PREFIX (the test preset's environment) points qemu at the sysroot's libraries.
+binfmt_aarch64() {
+  local dir=/proc/sys/fs/binfmt_misc sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  [ -e "$dir/register" ] || $sudo mount -t binfmt_misc binfmt_misc "$dir"
+  if [ ! -e "$dir/qemu-aarch64" ]; then
+    $sudo sh -c "cat /usr/lib/binfmt.d/qemu-aarch64.conf > $dir/register"
+  fi
+  echo "binfmt_misc: $(head -n 2 "$dir/qemu-aarch64" | tr '\n' ' ')"
+}
+
+cross_job() {
+  local t0=$SECONDS
+  stage "bootstrap (cross toolchain, qemu-user, the arm64 sysroot)"; toolchain/bootstrap.sh --cross; stage_done
+  stage "binfmt_misc entry for aarch64"; binfmt_aarch64; stage_done
+  stage "build (release, x86-64: what cross.poses compares with)"; build release nasion; stage_done
+  stage "build (cross-aarch64: the nasion binary, then the unit tests)"
+  build cross-aarch64 nasion
+  cmake --build --preset cross-aarch64 --target nasion_unit_tests
+  stage_done
+  stage "unit tests under qemu-aarch64"; ctest --preset cross-aarch64 -L '^unit$'; stage_done
+  local nasion=build/cross-aarch64/firmware/cli/nasion smoke=build/cross-aarch64/smoke
+  export QEMU_LD_PREFIX=$root/build/sysroot-aarch64
+  stage "smoke: the aarch64 nasion renders 1 s of a session, tracks it, and evaluates the poses"
+  file "$nasion"
+  rm -rf "$smoke"
+  "$nasion" synth --out "$smoke/session" --preset protocol --duration-s 1 --subject 0
+  "$nasion" track "$smoke/session" --out "$smoke/poses.csv"
+  "$nasion" eval "$smoke/poses.csv" "$smoke/session/truth.csv"
+  stage_done
+  stage "cross.poses: one session tracked on x86-64 and on aarch64 (1e-3 mm)"
+  ctest --preset cross-aarch64 -L '^cross$'
+  stage_done
+  echo
+  echo "cross job passed in $((SECONDS - t0)) s"
+}
+
+deb_job() {
+  stage "bootstrap (build packages, lintian, mmdebstrap)"; toolchain/bootstrap.sh --deb; stage_done
+  stage "build (release)"; build release nasion; stage_done
+  local debs=()
+  stage "package (amd64, build/release)"
+  (cd build/release && cpack -G DEB >/dev/null)
+  debs+=("$(ls build/release/nasion_*_amd64.deb)")
+  stage_done
+  if [ -x build/cross-aarch64/firmware/cli/nasion ]; then
+    stage "package (arm64, build/cross-aarch64)"
+    cmake --build --preset cross-aarch64 --target nasion
+    (cd build/cross-aarch64 && cpack -G DEB >/dev/null)
+    debs+=("$(ls build/cross-aarch64/nasion_*_arm64.deb)")
+    stage_done
+  else
+    echo "(no build/cross-aarch64: toolchain/run.sh cross first for the arm64 package)"
+  fi
+  for deb in "${debs[@]}"; do
+    stage "lintian $deb"
+    # Every tag lintian still reports is explained in the package's own overrides
+    # (board/common/deb/lintian-overrides): --fail-on warning fails on any other.
+    lintian --fail-on error,warning --display-info "$deb"
+    stage_done
+  done
+  stage "install test (${debs[0]}: a scratch bookworm root)"
+  toolchain/test-package.sh "${debs[0]}" build/release/firmware/cli/nasion
+  stage_done
+  ls -l "${debs[@]}"
+}
+
 case "${1:-}" in
   fuzz-long) shift; fuzz_long_job "$@" ;;
   main) main_job ;;
   test) test_job ;;
   bench) bench_job ;;
-  *) echo "usage: $0 main|test|bench|fuzz-long [RUNS]" >&2; exit 2 ;;
+  cross) cross_job ;;
+  deb) deb_job ;;
+  *) echo "usage: $0 main|test|bench|cross|deb|fuzz-long [RUNS]" >&2; exit 2 ;;
 esac

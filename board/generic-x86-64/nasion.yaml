@@ -12,7 +12,7 @@ calibration:
 phm: /var/lib/nasion/subject.phm      # this patient's head model
 
 dds:
-  domain: 0                           # the profile: board/generic-x86-64/cyclonedds.xml
+  domain: 0                           # profile: $CYCLONEDDS_URI (the unit: /etc/nasion/cyclonedds.xml)
 
 gpio:
   backend: libgpiod                   # lines by name from board/generic-x86-64/Board.hpp
@@ -23,7 +23,7 @@ gpio:
     target_check: operator            # high only after the operator confirms the coil on target
     max_motion_mm: 3.0
     max_motion_deg: 2.0
-  pulse_log: /var/log/nasion/pulses-{session}.csv
+  pulse_log: /var/lib/nasion/pulses-{session}.csv  # kept on removal (a clinical record)
 
 output:
   live_view: false                    # under systemd

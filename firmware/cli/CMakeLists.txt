@@ -9,6 +9,7 @@ target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_re
   nasion::tracking_landmarks nasion::sim_session nasion::firmware_session nasion::firmware_pipeline nasion::tracking_eval nasion::tracking_enroll nasion::tracking_calib OpenCV::imgcodecs
   nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
+install(TARGETS nasion RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nlohmann_json::nlohmann_json
   ARGS $<TARGET_FILE:nasion>)
