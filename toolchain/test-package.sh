@@ -36,9 +36,13 @@ mkdir -p "$R/proc"
 mountpoint -q "$R/proc" || mount -t proc proc "$R/proc"
 trap 'umount "$R/proc" 2>/dev/null || true' EXIT
 
-listing() {  # every path of the root but the volatile ones
+# Every path of the root but the volatile ones and the package managers' own records: dpkg's
+# database, and deb-systemd-helper's enabled/masked state of the unit (/var/lib/systemd/
+# deb-systemd-helper-*), which every Debian service keeps from remove until purge.
+listing() {
   (cd "$R" && find . -xdev \( -path ./proc -o -path ./tmp -o -path ./var/cache -o -path ./var/log \
-     -o -path ./var/lib/dpkg -o -path ./var/lib/apt -o -path ./run \) -prune -o -print | sort)
+     -o -path ./var/lib/dpkg -o -path ./var/lib/apt -o -path ./run \
+     -o -path './var/lib/systemd/deb-systemd-helper-*' \) -prune -o -print | sort)
 }
 listing >"$R/tmp/before.txt"
 

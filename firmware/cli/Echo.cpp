@@ -260,7 +260,8 @@ Run addEcho(CLI::App& cmd) {
       ->check(positive());
   cmd.add_option("--domain", a->domain, "the DDS domain")->type_name("D")->check(within(0, 232));
   cmd.add_option("--config", a->configFile,
-                 "the Cyclone DDS profile (default: CYCLONEDDS_URI, else Cyclone's own)")
+                 "the Cyclone DDS profile (default: CYCLONEDDS_URI, else an installed nasion's "
+                 "/etc/nasion/cyclonedds.xml, else Cyclone's own)")
       ->type_name("FILE");
   cmd.add_flag("--watch-liveliness", a->watch,
                "print {\"event\":\"writer_lost\",...} when a publisher dies");

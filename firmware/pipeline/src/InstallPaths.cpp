@@ -10,15 +10,16 @@ namespace fs = std::filesystem;
 InstallPaths installPathsFor(const std::string& exePath) {
   InstallPaths p;
   std::error_code ec;
-  // <prefix>/bin/nasion -> <prefix>; /usr -> /etc (the FHS), /opt/x -> /opt/x/etc, and a
-  // scratch root's <root>/usr -> <root>/etc (dpkg --root).
+  // <prefix>/bin/nasion -> <prefix>. The configuration is installed to /etc/nasion whatever the
+  // prefix (board/CMakeLists.txt); a scratch root's <root>/usr has it in <root>/etc/nasion
+  // (dpkg --root, a chroot seen from outside).
   const fs::path prefix = fs::path(exePath).parent_path().parent_path();
   const fs::path share = prefix / "share" / "nasion";
   if (!exePath.empty() && fs::is_directory(share / "board", ec)) {
     p.installed = true;
     p.boardDir = (share / "board").string();
     p.modelDir = (share / "models").string();
-    const fs::path etc = prefix.filename() == "usr" ? prefix.parent_path() / "etc" : prefix / "etc";
+    const fs::path etc = prefix.filename() == "usr" ? prefix.parent_path() / "etc" : "/etc";
     p.etcDir = (etc / "nasion").string();
     return p;
   }

@@ -38,12 +38,13 @@ TEST(InstallPaths, AnExecutableUnderUsrIsInstalledWithItsConfigurationInEtc) {
   EXPECT_EQ(p.etcDir, (root / "etc/nasion").string());
 }
 
-TEST(InstallPaths, AnotherPrefixKeepsItsConfigurationInside) {
-  const fs::path prefix = scratch("opt-nasion");
+TEST(InstallPaths, AnotherPrefixHasItsConfigurationInEtcNasion) {
+  const fs::path prefix = scratch("opt-nasion");  // cmake --install --prefix /opt/nasion
   layOut(prefix);
   const InstallPaths p = installPathsFor((prefix / "bin/nasion").string());
   EXPECT_TRUE(p.installed);
-  EXPECT_EQ(p.etcDir, (prefix / "etc/nasion").string());
+  EXPECT_EQ(p.boardDir, (prefix / "share/nasion/board").string());
+  EXPECT_EQ(p.etcDir, "/etc/nasion");
 }
 
 TEST(InstallPaths, ABuildTreeUsesTheSourceTree) {

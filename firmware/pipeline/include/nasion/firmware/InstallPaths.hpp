@@ -14,7 +14,7 @@ struct InstallPaths {
   bool installed = false;
   std::string boardDir;  // board/<name>/cyclonedds.xml and nasion.yaml (the examples)
   std::string modelDir;  // the BlazeFace ONNX model
-  std::string etcDir;    // installed only: <root>/etc/nasion (the package's conffiles), else ""
+  std::string etcDir;    // installed only: /etc/nasion (<root>/etc/nasion under a scratch root)
 };
 
 // Resolves the paths for the executable at exePath (the real one: /proc/self/exe).
