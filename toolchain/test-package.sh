@@ -78,7 +78,7 @@ check "\$CYCLONEDDS_URI respected" bash -c "! grep -q enp1s0 <<<'$out'"
 # package is removed while it runs.
 session=$root/build/package-test/session
 if [ ! -f "$session/subject.phm" ]; then
-  "$host" synth --out "$session" --preset protocol --duration-s 12 --subject 0 >/dev/null
+  "$host" synth --out "$session" --preset protocol --duration-s 6 --subject 0 >/dev/null
 fi
 mkdir -p "$R/tmp/nasion-test"
 cp -r "$session" "$R/tmp/nasion-test/session"

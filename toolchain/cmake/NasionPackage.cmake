@@ -22,13 +22,14 @@ set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${NASION_DEB_MAINTAINER}")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "markerless head tracker for TMS neuronavigation")
-set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "markerless head tracker for TMS neuronavigation
- nasion tracks the 6-DoF pose of a seated patient's head with two Azure Kinect
- DK cameras, without markers, and streams it over DDS to neuronavigation
- software. It timestamps TMS pulses on a GPIO input and drives an interlock
- output. This package holds the appliance (nasion run, as the systemd service
- nasion), its command-line tools, the udev rules for the cameras and GPIO, and
- the example configurations of the supported boards.")
+# The extended description, in lines of at most 80 characters (CPack indents them).
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
+    "nasion tracks the 6-DoF pose of a seated patient's head with two Azure Kinect
+DK cameras, without markers, and streams it over DDS to neuronavigation
+software. It timestamps TMS pulses on a GPIO input and drives an interlock
+output. This package holds the appliance (nasion run, the systemd service
+nasion), its command-line tools, the udev rules for the cameras and GPIO, the
+example configurations of the supported boards, and the technician's manual.")
 # The Debian runtime packages by name: the same names on amd64 and arm64. One per shared library
 # the binary needs (toolchain/test-package.sh checks that every NEEDED entry is covered);
 # libdlib-data holds the 68-point landmark model the tracker loads from /usr/share/dlib.
@@ -57,10 +58,12 @@ file(WRITE "${_nasion_deb}/changelog"
      "nasion (${PROJECT_VERSION}) bookworm; urgency=medium\n\n"
      "  * Package of the nasion appliance (source: the nasion repository).\n\n"
      " -- ${CPACK_DEBIAN_PACKAGE_MAINTAINER}  ${_nasion_date}\n")
-add_custom_command(OUTPUT "${_nasion_deb}/changelog.gz"
-                   COMMAND gzip -9nf -k "${_nasion_deb}/changelog"
-                   DEPENDS "${_nasion_deb}/changelog")
-add_custom_target(nasion_deb_changelog ALL DEPENDS "${_nasion_deb}/changelog.gz")
-install(FILES "${_nasion_deb}/changelog.gz" DESTINATION ${CMAKE_INSTALL_DOCDIR})
+execute_process(COMMAND gzip -9n -c "${_nasion_deb}/changelog"
+                OUTPUT_FILE "${_nasion_deb}/changelog.gz" COMMAND_ERROR_IS_FATAL ANY)
+install(FILES "${_nasion_deb}/changelog.gz" "${PROJECT_SOURCE_DIR}/docs/deploy.md"
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Each lintian tag the package still has, with the reason it stays.
+install(FILES "${PROJECT_SOURCE_DIR}/board/common/deb/lintian-overrides"
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/lintian/overrides RENAME nasion)
 
 include(CPack)
