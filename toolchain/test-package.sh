@@ -5,8 +5,9 @@
 # kept between runs) gets the package with dpkg, chrooted, so that its maintainer scripts really
 # run. Checked: the files and conffiles; the nasion user and its groups (gpio created); the
 # installed nasion runs, takes /etc/nasion/cyclonedds.xml as its DDS profile by default and
-# $CYCLONEDDS_URI over it, and replays a session as the nasion user; `dpkg --remove` while it runs
-# leaves no nasion process and no file outside /etc and /var/lib/nasion; purge leaves none there.
+# $CYCLONEDDS_URI over it, and replays a session as the nasion user; `dpkg --remove` while a
+# nasion process runs leaves none, and no file outside /etc and /var/lib/nasion; purge leaves
+# none there either.
 # Why a chroot and not systemd-nspawn: this machine's PID 1 is not systemd (no unit can be
 # started; the unit file is checked by WatchdogTest and lintian), and a chroot runs the real
 # maintainer scripts with the real Debian dependencies, which `dpkg -x` would not.
@@ -61,7 +62,7 @@ check "user nasion (system)" chroot "$R" getent passwd nasion
 for g in video plugdev gpio; do
   check "nasion in group $g" grep -qw "$g" <(chroot "$R" id -nG nasion)
 done
-check "/var/lib/nasion owned by nasion" test "$(stat -c %U "$R/var/lib/nasion")" = nasion
+check "/var/lib/nasion owned by nasion" test "$(chroot "$R" stat -c %U /var/lib/nasion)" = nasion
 check "unit enabled (multi-user.target.wants)" test -L "$R/etc/systemd/system/multi-user.target.wants/nasion.service"
 check "every shared library found (ldd)" bash -c "! chroot '$R' ldd /usr/bin/nasion | grep -q 'not found'"
 check "nasion --help runs" chroot "$R" /usr/bin/nasion --help
@@ -74,8 +75,7 @@ lo=file:///usr/share/nasion/board/loopback/cyclonedds.xml
 out=$(chroot "$R" env CYCLONEDDS_URI=$lo /usr/bin/nasion echo device_status --count 1 --timeout-s 1 2>&1 || true)
 check "\$CYCLONEDDS_URI respected" bash -c "! grep -q enp1s0 <<<'$out'"
 
-# The service's command as the service's user, on a replayed session: poses come out; then the
-# package is removed while it runs.
+# The service's command as the service's user, on a replayed session: poses come out, exit 0.
 session=$root/build/package-test/session
 if [ ! -f "$session/subject.phm" ]; then
   "$host" synth --out "$session" --preset protocol --duration-s 6 --subject 0 >/dev/null
@@ -85,17 +85,21 @@ cp -r "$session" "$R/tmp/nasion-test/session"
 chroot "$R" chown -R nasion "/tmp/nasion-test"
 sed -e 's|^  replay: .*|  replay: /tmp/nasion-test/session|' \
     "$R/usr/share/nasion/board/loopback/nasion.yaml" >"$R/tmp/nasion-test/nasion.yaml"
+run_rc=0
 chroot --userspec=nasion:plugdev "$R" env CYCLONEDDS_URI=$lo /usr/bin/nasion run \
   --config /tmp/nasion-test/nasion.yaml --poses-out /tmp/nasion-test/poses.csv \
-  >"$root/build/package-test/run.log" 2>&1 &
-run_pid=$!
-for _ in $(seq 1 100); do
-  [ "$(wc -l <"$R/tmp/nasion-test/poses.csv" 2>/dev/null || echo 0)" -gt 30 ] && break
-  sleep 0.2
-done
-check "nasion run (as nasion) publishes poses" test "$(wc -l <"$R/tmp/nasion-test/poses.csv")" -gt 30
-check "it is still running before the removal" kill -0 "$run_pid"
+  >"$root/build/package-test/run.log" 2>&1 || run_rc=$?
+check "nasion run (as nasion) replays the session, exit 0" test "$run_rc" = 0
+check "it published poses" test "$(wc -l <"$R/tmp/nasion-test/poses.csv")" -gt 30
+tail -n 5 "$root/build/package-test/run.log" | sed 's/^/        /'
 
+# A nasion process that would outlive the test by far (echo waits 120 s) while the package is
+# removed: postrm stops it.
+chroot --userspec=nasion:plugdev "$R" env CYCLONEDDS_URI=$lo /usr/bin/nasion echo device_status \
+  --timeout-s 120 >/dev/null 2>&1 &
+echo_pid=$!
+sleep 1
+check "a nasion process runs before the removal" kill -0 "$echo_pid"
 # Files the service writes while it runs belong to /var/lib/nasion: put one there, and a conffile
 # edit in /etc, both of which must survive the removal.
 echo "edited" >>"$R/etc/nasion/nasion.yaml"
@@ -103,8 +107,8 @@ chroot --userspec=nasion:nasion "$R" touch /var/lib/nasion/rig.json
 echo "remove: dpkg --remove nasion (while nasion runs)"
 chroot "$R" dpkg --remove nasion
 sleep 1
-check "no nasion process after the removal" bash -c "! kill -0 $run_pid 2>/dev/null"
-wait "$run_pid" 2>/dev/null || true
+check "no nasion process after the removal" bash -c "! kill -0 $echo_pid 2>/dev/null"
+wait "$echo_pid" 2>/dev/null || true
 listing >"$R/tmp/after.txt"
 left=$(comm -13 "$R/tmp/before.txt" "$R/tmp/after.txt" | grep -v '^\./etc\(/\|$\)' | grep -v '^\./var/lib/nasion\(/\|$\)' || true)
 check "no file left outside /etc and /var/lib/nasion" test -z "$left"
