@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "nasion/firmware/InstallPaths.hpp"
 #include "nasion/firmware/TrackStage.hpp"
 #include "nasion/firmware/session/Session.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
