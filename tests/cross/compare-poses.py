@@ -31,9 +31,20 @@ def read(path):
     return rows
 
 
+def quat(r):
+    q = [float(r[k]) for k in ("qw", "qx", "qy", "qz")]
+    n = math.sqrt(sum(c * c for c in q))  # the CSV's digits leave |q| a little off 1
+    return [c / n for c in q]
+
+
 def angle_deg(a, b):
-    dot = abs(sum(float(a[k]) * float(b[k]) for k in ("qw", "qx", "qy", "qz")))
-    return math.degrees(2 * math.acos(min(1.0, dot)))
+    """The rotation angle of qa^-1 qb, 2 atan2(|v|, |w|): exact near zero, where acos is not."""
+    (aw, ax, ay, az), (bw, bx, by, bz) = quat(a), quat(b)
+    w = aw * bw + ax * bx + ay * by + az * bz
+    x = aw * bx - ax * bw - ay * bz + az * by
+    y = aw * by + ax * bz - ay * bw - az * bx
+    z = aw * bz - ax * by + ay * bx - az * bw
+    return math.degrees(2 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)))
 
 
 def main():
