@@ -15,6 +15,7 @@
 
 #include "Commands.hpp"
 #include "nasion/comms/Bus.hpp"
+#include "nasion/firmware/InstallPaths.hpp"
 
 namespace nasion::cli {
 
@@ -221,6 +222,9 @@ int runEcho(const EchoArgs& args) {
   const double timeoutS = args.timeoutS;
   DdsConfig config;
   if (const char* uri = std::getenv("CYCLONEDDS_URI")) config.cycloneConfig = uri;
+  // On a box: the service's own profile, so that a technician's echo sees what it publishes.
+  else if (firmware::installPaths().installed)
+    config.cycloneConfig = "file://" + firmware::installPaths().etcDir + "/cyclonedds.xml";
   if (!args.configFile.empty()) config.cycloneConfig = "file://" + args.configFile;
   config.domainId = args.domain;
   config.security.enabled = !args.securityDir.empty();
@@ -297,7 +301,8 @@ Run addEcho(CLI::App& cmd) {
       ->check(positive());
   cmd.add_option("--domain", a->domain, "the DDS domain")->type_name("D")->check(within(0, 232));
   cmd.add_option("--config", a->configFile,
-                 "the Cyclone DDS profile (default: CYCLONEDDS_URI, else Cyclone's own)")
+                 "the Cyclone DDS profile (default: CYCLONEDDS_URI, else an installed nasion's "
+                 "/etc/nasion/cyclonedds.xml, else Cyclone's own)")
       ->type_name("FILE");
   cmd.add_option("--security", a->securityDir,
                  "DDS Security: the directory of toolchain/make-dds-security.sh")

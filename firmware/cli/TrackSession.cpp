@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "nasion/firmware/InstallPaths.hpp"
 #include "nasion/firmware/TrackStage.hpp"
 #include "nasion/firmware/session/Session.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -25,7 +26,7 @@ core::Status trackSession(const TrackSessionOptions& o, std::string& csv, TrackS
   auto views = firmware::rigViews(session);
   if (!views.ok()) return views.error();
   auto det = landmarks::Detector::create(landmarks::kDefaultModel,
-                                         o.blazeFace ? landmarks::defaultBlazeFaceModel() : "");
+                                         o.blazeFace ? firmware::blazeFaceModel() : "");
   if (!det.ok()) return det.error();
   firmware::TrackStage stage(o.config, *views, *session.phm, *det.value());
 
