@@ -193,6 +193,23 @@ Run addBench(CLI::App& cmd) {
             ->check(positive());
       },
       [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir, a.priorWeight); });
+  bench(
+      "enroll",
+      "per subject: a 1080p face scan enrolled by `nasion enroll` (time, peak memory), the "
+      "enrolled PHM against the true one, and the protocol session's target error tracked with "
+      "the enrolled and the true PHM",
+      [](CLI::App& b, BenchArgs& a) {
+        a.subjects = 3;
+        b.add_option("--subjects", a.subjects, "subjects K..K+N-1")
+            ->type_name("N")
+            ->check(within(1, 10000));
+        b.add_option("--from", a.from, "the first subject")
+            ->type_name("K")
+            ->check(within(0, 10000));
+        durationOption(b, a, 20);
+        dirOption(b, a, "/tmp/nasion-bench");
+      },
+      [](const BenchArgs& a) { return benchEnroll(a.subjects, a.from, a.durationS, a.dir); });
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
   return [runs] {

@@ -10,8 +10,7 @@
 
 #include "BenchSupport.hpp"
 #include "nasion/tracking/enroll/FaceFit.hpp"
-#include "nasion/tracking/enroll/HeadRegistration.hpp"
-#include "nasion/tracking/eval/TargetError.hpp"
+#include "nasion/tracking/enroll/ModelError.hpp"
 
 namespace nasion::cli {
 
@@ -66,42 +65,14 @@ int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outD
       return 1;
     }
     const phm::HeadModel& model = fitted->model;
-    const enroll::Surface truthSurface = enroll::surfaceOf(*truth);
-    auto reg = enroll::registerModelToHead(model, *truth, truthSurface);
-    if (!reg.ok()) {
-      std::fprintf(stderr, "nasion bench enroll-fit: %s\n", reg.error().message.c_str());
+    auto err = enroll::modelError(model, *truth);
+    if (!err.ok()) {
+      std::fprintf(stderr, "nasion bench enroll-fit: %s\n", err.error().message.c_str());
       return 1;
     }
-    const core::Se3 model_T_head = reg->head_T_model.inverse();
-    // Face RMS: the true face's vertices to the enrolled surface.
-    const enroll::Surface enrolled = enroll::surfaceOf(model);
-    double sse = 0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < truth->vertices.size(); ++i) {
-      if (!truth->faceMask[i]) continue;
-      core::Vec3 q, nn;
-      const core::Vec3 p = model_T_head * truth->vertices[i].cast<double>();
-      if (!enrolled.closest(p, 20.0, q, nn)) continue;
-      sse += (q - p).squaredNorm();
-      ++n;
-    }
-    std::vector<double> lmErr, ttErr;
-    for (std::size_t i = 0; i < phm::kLandmarkCount; ++i)
-      lmErr.push_back((reg->head_T_model * model.landmarks[i] - truth->landmarks[i]).norm());
-    double f3 = -1, f4 = -1;
-    for (const auto& p : model.points) {
-      const phm::NamedPoint* t = truth->find(p.name);
-      if (!t || p.name == "nasion" || p.name == "inion" || p.name == "lpa" || p.name == "rpa")
-        continue;
-      const double e = (reg->head_T_model * p.pMm - t->pMm).norm();
-      ttErr.push_back(e);
-      if (p.name == "F3") f3 = e;
-      if (p.name == "F4") f4 = e;
-    }
-    const eval::Percentiles lm = eval::percentiles(lmErr), tt = eval::percentiles(ttErr);
     std::printf("%-28s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %7.2f\n", truth->subjectId.c_str(),
-                n ? std::sqrt(sse / static_cast<double>(n)) : 0.0, lm.medianMm, tt.medianMm,
-                tt.maxMm, f3, f4, fitted->report.fit.rmsMm, seconds);
+                err->faceRmsMm, err->landmarks.medianMm, err->tenTwenty.medianMm,
+                err->tenTwenty.maxMm, err->f3Mm, err->f4Mm, fitted->report.fit.rmsMm, seconds);
     if (!outDir.empty()) {
       const std::string out = outDir + "/" + truth->subjectId + "-enrolled.phm";
       if (auto s = phm::savePhm(model, out); !s.ok()) {

@@ -30,6 +30,7 @@ int benchPipeline(double durationS, const std::string& dir);
 int benchEnrollFit(const std::vector<std::string>& phms, const std::string& outDir,
                    double priorWeight);
 int benchSpeed(double durationS, const std::string& dir);
+int benchEnroll(int subjects, int from, double durationS, const std::string& dir);
 
 // The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated
 // into DIR/protocol-sNN-Ts once and reused: the benchmarks share it.

@@ -1,7 +1,7 @@
 # One command-line parser for every subcommand: CLI11 (Debian libcli11-dev, header-only).
 find_package(CLI11 2.1 CONFIG REQUIRED)
 nasion_find_opencv(core imgcodecs)  # calibrate: the image pairs
-add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp BenchIgtl.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchEnrollFit.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp Calibrate.cpp)
+add_executable(nasion Main.cpp Cli.cpp Inspect.cpp Echo.cpp Landmarks.cpp Bench.cpp BenchCamera.cpp BenchDds.cpp BenchIgtl.cpp Synth.cpp BenchSynth.cpp Track.cpp TrackSession.cpp Eval.cpp TargetFigures.cpp BenchAccuracy.cpp BenchEnrollFit.cpp BenchEnroll.cpp BenchPipeline.cpp BenchSpeed.cpp Run.cpp Calibrate.cpp Enroll.cpp)
 # Default paths of the demo and benchmarks (the loopback DDS profile, fixtures).
 target_compile_definitions(nasion PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                           NASION_VERSION="${PROJECT_VERSION}")

@@ -15,5 +15,6 @@ Run addEval(CLI::App& cmd);
 Run addEcho(CLI::App& cmd);
 Run addBench(CLI::App& cmd);
 Run addCalibrate(CLI::App& cmd);
+Run addEnroll(CLI::App& cmd);
 
 }  // namespace nasion::cli

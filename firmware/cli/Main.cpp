@@ -36,12 +36,15 @@ constexpr Command kCommands[] = {
      "the rig's ref_T_sub from a session of a calibration board (rig.json), or a stereo pair "
      "from image pairs",
      nasion::cli::addCalibrate},
+    {"enroll", "the subject's head model (PHM) from a face-scan session", nasion::cli::addEnroll},
     {"track", "track a recorded session offline (any of the study's methods) into a Pose CSV",
      nasion::cli::addTrack},
     {"eval", "the study's metrics of poses against a reference (RMSD, failure rate, per DoF)",
      nasion::cli::addEval},
     {"echo", "subscribe to the box's DDS topics and print the samples", nasion::cli::addEcho},
-    {"bench", "benchmarks: core, jpeg, playback, dds, igtl, synth, accuracy, pipeline, speed",
+    {"bench",
+     "benchmarks: core, jpeg, playback, dds, igtl, synth, accuracy, pipeline, speed, enroll-fit, "
+     "enroll",
      nasion::cli::addBench},
 };
 

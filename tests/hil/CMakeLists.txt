@@ -37,3 +37,5 @@ nasion_add_unit_test(calibrate SOURCES CalibrateTest.cpp LABEL hil TIMEOUT 300
 add_executable(calibration_figures CalibrationFigures.cpp)
 target_link_libraries(calibration_figures PRIVATE nasion::firmware_session nasion::sim_session)
 target_compile_options(calibration_figures PRIVATE ${NASION_WARNINGS})
+nasion_add_unit_test(enroll TARGET test_hil_enroll SOURCES EnrollTest.cpp LABEL hil TIMEOUT 300
+  LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session nasion::tracking_enroll)

@@ -32,14 +32,14 @@ function(nasion_add_library name)
 endfunction()
 
 # nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...]
-#                      [WRAPPER program])
-# Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>' (run
+#                      [WRAPPER program] [TARGET test_x])
+# Builds a GoogleTest executable test_<name> (or TARGET) and registers it as ctest '<label>.<name>' (run
 # through WRAPPER when given, e.g. umockdev-wrapper).
 function(nasion_add_unit_test name)
   if(NASION_FUZZ OR NOT NASION_TESTS)
     return()
   endif()
-  cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER" "SOURCES;LIBS;ARGS" ${ARGN})
+  cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER;TARGET" "SOURCES;LIBS;ARGS" ${ARGN})
   if(NOT A_LABEL)
     set(A_LABEL unit)
   endif()
@@ -47,6 +47,9 @@ function(nasion_add_unit_test name)
     set(A_TIMEOUT 300)
   endif()
   set(target test_${name})
+  if(A_TARGET)  # two labels' tests of one name (unit.enroll, hil.enroll)
+    set(target ${A_TARGET})
+  endif()
   add_executable(${target} ${A_SOURCES})
   target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_options(${target} PRIVATE ${NASION_WARNINGS})

@@ -63,6 +63,31 @@ core::Se3 headFrameFromLandmarks(const std::array<Vec3, phm::kLandmarkCount>& lm
   return core::Se3(R, -(R * lm[27]));
 }
 
+core::Status annotateHead(phm::HeadModel& m, const std::array<Vec3, phm::kLandmarkCount>& lm,
+                          const Surface& data) {
+  m.normals = normalsOf(m.vertices, m.triangles);
+  const Surface fitted(m.vertices, m.triangles);
+  // The face: the vertices the data covers (within 3 mm).
+  m.faceMask.assign(m.vertices.size(), 0);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    Vec3 q, n;
+    m.faceMask[i] = data.closest(m.vertices[i].cast<double>(), 3.0, q, n) ? 1 : 0;
+  }
+  // The landmarks put on the surface (they stay where they are when it is far).
+  for (std::size_t i = 0; i < lm.size(); ++i) {
+    Vec3 q, n;
+    m.landmarks[i] = fitted.closest(lm[i], 10.0, q, n) ? q : lm[i];
+  }
+  const double eyeZ = 0.5 * (meanOf(lm, 36, 41).z() + meanOf(lm, 42, 47).z());
+  m.points.clear();
+  if (auto s = addFiducials(fitted, m.landmarks[27], eyeZ, m.points); !s.ok()) return s.error();
+  Fiducials f{m.points[0].pMm, m.points[1].pMm, m.points[2].pMm, m.points[3].pMm};
+  auto tt = placeTenTwenty(fitted, f);
+  if (!tt.ok()) return core::makeError("face fit: " + tt.error().message);
+  m.points.insert(m.points.end(), tt->begin(), tt->end());
+  return core::Ok{};
+}
+
 core::Expected<FaceFitResult> fitHeadToFace(const LinearHead& prior, const FaceScan& scan,
                                             const std::string& subjectId,
                                             const FitOptions& options) {
@@ -101,14 +126,8 @@ core::Expected<FaceFitResult> fitHeadToFace(const LinearHead& prior, const FaceS
   for (const auto& v : prior.shape(fit->weights))
     m.vertices.push_back((fit->data_T_model * (fit->scale * v.cast<double>())).cast<float>());
   m.triangles = prior.triangles;
-  m.normals = normalsOf(m.vertices, m.triangles);
+  if (auto s = annotateHead(m, lm, data); !s.ok()) return s.error();
   const Surface fitted(m.vertices, m.triangles);
-  // The face: the fitted vertices the scan covers (within 3 mm).
-  m.faceMask.assign(m.vertices.size(), 0);
-  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
-    Vec3 q, n;
-    m.faceMask[i] = data.closest(m.vertices[i].cast<double>(), 3.0, q, n) ? 1 : 0;
-  }
   // The scan's residual to the fit.
   double sse = 0;
   std::size_t near = 0;
@@ -120,17 +139,6 @@ core::Expected<FaceFitResult> fitHeadToFace(const LinearHead& prior, const FaceS
   }
   rep.faceRmsMm = near ? std::sqrt(sse / static_cast<double>(near)) : 0;
   rep.faceCoverage = sv.empty() ? 0 : static_cast<double>(near) / static_cast<double>(sv.size());
-  // The landmarks put on the fitted surface (they stay where they are when it is far).
-  for (std::size_t i = 0; i < lm.size(); ++i) {
-    Vec3 q, n;
-    m.landmarks[i] = fitted.closest(lm[i], 10.0, q, n) ? q : lm[i];
-  }
-  const double eyeZ = 0.5 * (scanRight.z() + scanLeft.z());
-  if (auto s = addFiducials(fitted, m.landmarks[27], eyeZ, m.points); !s.ok()) return s.error();
-  Fiducials f{m.points[0].pMm, m.points[1].pMm, m.points[2].pMm, m.points[3].pMm};
-  auto tt = placeTenTwenty(fitted, f);
-  if (!tt.ok()) return core::makeError("face fit: " + tt.error().message);
-  m.points.insert(m.points.end(), tt->begin(), tt->end());
   // PROV: the model, its non-zero weights, the residuals.
   std::string w;
   for (std::size_t k = 0; k < fit->weights.size(); ++k) {

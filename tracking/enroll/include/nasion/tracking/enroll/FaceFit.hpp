@@ -38,6 +38,12 @@ struct FaceFitResult {
 // up to the eyes, orthogonalised, y = z x x (anterior).
 core::Se3 headFrameFromLandmarks(const std::array<core::Vec3, phm::kLandmarkCount>& lm);
 
+// The annotation of a head surface in S_head (m.vertices and m.triangles given): its normals, the
+// face mask (the vertices within 3 mm of `data`), the landmarks `lm` (S_head) put on the surface,
+// nasion, inion, lpa and rpa (as the synthetic subjects place them), the 10-20 positions.
+core::Status annotateHead(phm::HeadModel& m, const std::array<core::Vec3, phm::kLandmarkCount>& lm,
+                          const Surface& data);
+
 core::Expected<FaceFitResult> fitHeadToFace(const LinearHead& prior, const FaceScan& scan,
                                             const std::string& subjectId,
                                             const FitOptions& options = {});
