@@ -146,7 +146,7 @@ Template buildTemplate(std::span<const EnrollFrame> frames,
   const auto edgeOk = [&](std::int64_t a, std::int64_t b) {
     return (t.scan.vertices[static_cast<std::size_t>(a)] -
             t.scan.vertices[static_cast<std::size_t>(b)])
-               .norm() < 4.0f * static_cast<float>(o.cellMm);
+               .norm() < 4.0f * static_cast<float>(cellMm);
   };
   const int nt = grid.nTheta();
   for (int j = 0; j + 1 < grid.nZ(); ++j) {
@@ -255,13 +255,14 @@ core::Expected<FrameRegistration> registerFaceFrames(std::span<const EnrollFrame
   }
   std::vector<std::string> why(n);
   for (int round = 0; round < o.rounds; ++round) {
-    const Template tmpl = buildTemplate(frames, g.head_T_ref, g.used, box, o);
+    // Registered against a template of twice the cell (a quarter of the triangles to search).
+    const Template tmpl = buildTemplate(frames, g.head_T_ref, g.used, box, o, 2.0 * o.cellMm);
     if (tmpl.scan.triangles.size() < 100)
       return core::makeError("the face template has too few cells: too few usable frames");
     const Surface surf(tmpl.scan.vertices, tmpl.scan.triangles, 4.0);
     IcpCriteria c;
-    c.maxIterations = 20;
-    c.maxDistanceMm = round == 0 ? 10.0 : 5.0;
+    c.maxIterations = 12;
+    c.maxDistanceMm = round == 0 ? 8.0 : 5.0;
     c.finalDistanceMm = round == 0 ? 3.0 : 2.0;
     bool havePrev = false;
     core::Se3 prev;
@@ -296,7 +297,7 @@ core::Expected<FrameRegistration> registerFaceFrames(std::span<const EnrollFrame
       havePrev = true;
     }
   }
-  Template tmpl = buildTemplate(frames, g.head_T_ref, g.used, box, o);
+  Template tmpl = buildTemplate(frames, g.head_T_ref, g.used, box, o, o.cellMm);
   g.scan = std::move(tmpl.scan);
   g.first = first;
   std::vector<double> rms;

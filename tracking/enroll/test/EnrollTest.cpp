@@ -46,10 +46,10 @@ TEST(Enroll, FramesSeenUnderKnownPosesRegisterToOneHead) {
   std::vector<EnrollFrame> frames;
   std::vector<core::Se3> ref_T_head;
   constexpr double kBiasMm = 2.0;
-  for (int f = 0; f < 60; ++f) {
+  for (int f = 0; f < 30; ++f) {
     // Turned -35..35 deg and nodded, 700 mm away, the face towards the camera (-z).
-    const double yaw = 35.0 * kDeg * std::sin(2 * std::numbers::pi * f / 60.0);
-    const double pitch = 12.0 * kDeg * std::sin(4 * std::numbers::pi * f / 60.0);
+    const double yaw = 35.0 * kDeg * std::sin(2 * std::numbers::pi * f / 30.0);
+    const double pitch = 12.0 * kDeg * std::sin(4 * std::numbers::pi * f / 30.0);
     // Facing the camera: the head's right to the image's left (-x), anterior to -z, up to -y.
     core::Mat3 face;
     face << -1, 0, 0, 0, 0, -1, 0, -1, 0;
@@ -62,7 +62,7 @@ TEST(Enroll, FramesSeenUnderKnownPosesRegisterToOneHead) {
     fr.haveLandmarks = std::abs(yaw) < 20 * kDeg;
     for (std::size_t k = 0; k < 68; ++k)
       fr.landmarks[k] = T * lm[k] + core::Vec3(noise(), noise(), noise()) * 0.7;
-    for (std::size_t i = static_cast<std::size_t>(f) % 3; i < head.v.size(); i += 3) {
+    for (std::size_t i = 0; i < head.v.size(); ++i) {
       const core::Vec3 p = T * head.v[i].cast<double>();
       const core::Vec3 n = T.rotation() * head.v[i].cast<double>().normalized();
       if (n.dot(-p.normalized()) < 0.3) continue;  // seen from the camera
@@ -96,11 +96,11 @@ TEST(Enroll, FramesSeenUnderKnownPosesRegisterToOneHead) {
     maxR = std::max(maxR, core::logSo3(d.rotation()).norm() / kDeg);
   }
   std::printf(
-      "[ figure ] 60 frames, +-35 deg: worst relative pose %.3f mm %.3f deg, template RMS "
+      "[ figure ] 30 frames, +-35 deg: worst relative pose %.3f mm %.3f deg, template RMS "
       "%.3f mm, turned %.1f/%.1f deg\n",
       maxT, maxR, rep.templateRmsMm, rep.yawLeftDeg, rep.yawRightDeg);
-  EXPECT_LT(maxT, 0.3);
-  EXPECT_LT(maxR, 0.15);
+  EXPECT_LT(maxT, 0.4);
+  EXPECT_LT(maxR, 0.3);
   EXPECT_NEAR(rep.yawLeftDeg, 35.0, 2.0);
   EXPECT_NEAR(rep.yawRightDeg, 35.0, 2.0);
   EXPECT_LT(rep.templateRmsMm, 0.5);

@@ -52,8 +52,8 @@ struct EnrollOptions {
   std::size_t minFrames = 30;  // usable frames after rejection
   std::size_t minPoints = 300;
   int rounds = 3;
-  std::size_t icpPoints = 1500;  // per frame and round (evenly subsampled)
-  double maxIcpRmsMm = 1.5;      // a registered frame's point-to-plane RMS
+  std::size_t icpPoints = 800;  // per frame and round (evenly subsampled)
+  double maxIcpRmsMm = 1.5;     // a registered frame's point-to-plane RMS
   double minInlierFraction = 0.5;
   double cellMm = 1.0;             // template grid (arc length at 90 mm, and height)
   std::uint32_t minCellCount = 4;  // points a template cell needs
