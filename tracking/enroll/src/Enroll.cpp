@@ -105,8 +105,8 @@ void forEachPoint(std::span<const EnrollFrame> frames, const std::vector<core::S
 Template buildTemplate(std::span<const EnrollFrame> frames,
                        const std::vector<core::Se3>& head_T_ref,
                        const std::vector<std::uint8_t>& use, const FaceBox& box,
-                       const EnrollOptions& o) {
-  CylinderGrid grid(box, o.cellMm);
+                       const EnrollOptions& o, double cellMm) {
+  CylinderGrid grid(box, cellMm);
   forEachPoint(frames, head_T_ref, use, box, [&](const Vec3& h) {
     const int k = grid.index(h);
     if (k < 0) return;
