@@ -151,10 +151,12 @@ Template buildTemplate(std::span<const EnrollFrame> frames,
   const int nt = grid.nTheta();
   for (int j = 0; j + 1 < grid.nZ(); ++j) {
     for (int i = 0; i + 1 < nt; ++i) {
-      const std::int64_t a = vi[static_cast<std::size_t>(j * nt + i)],
-                         b = vi[static_cast<std::size_t>(j * nt + i + 1)],
-                         c = vi[static_cast<std::size_t>((j + 1) * nt + i)],
-                         d = vi[static_cast<std::size_t>((j + 1) * nt + i + 1)];
+      const auto cell = [&](int ii, int jj) {
+        const int k = jj * nt + ii;
+        return vi[static_cast<std::size_t>(k)];
+      };
+      const std::int64_t a = cell(i, j), b = cell(i + 1, j), c = cell(i, j + 1),
+                         d = cell(i + 1, j + 1);
       if (a < 0 || b < 0 || c < 0 || d < 0) continue;
       if (!edgeOk(a, b) || !edgeOk(a, c) || !edgeOk(b, d) || !edgeOk(c, d) || !edgeOk(b, c))
         continue;
