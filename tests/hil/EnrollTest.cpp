@@ -53,8 +53,7 @@ std::vector<eval::Sample> trackWith(const std::string& dir, const phm::HeadModel
 }
 
 TEST(HilEnroll, FaceScanToEnrolledModelToTracking) {
-  auto det =
-      landmarks::Detector::create(landmarks::kDefaultModel, landmarks::defaultBlazeFaceModel());
+  auto det = landmarks::Detector::create();  // as sim makes its subjects (HOG on the photographs)
   ASSERT_TRUE(det.ok());
   constexpr int kSubject = 3;
   auto subject = sim::makeSubject(sim::defaultAssets(), kSubject, **det);
