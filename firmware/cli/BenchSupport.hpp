@@ -46,6 +46,7 @@ int benchBudget(double durationS, const std::string& dir);
 int benchBudgetParts(const std::string& session);
 int benchRobustness(double durationS, const std::string& dir, bool quick, int subjectId,
                     const std::string& csvPath, const std::string& only);
+int benchEnroll(int subjects, int from, double durationS, const std::string& dir);
 
 // The 1080p protocol session of subject `id` (seed 100 + id, a TMS pulse every 2 s), generated
 // into DIR/protocol-sNN-Ts once and reused: the benchmarks share it.

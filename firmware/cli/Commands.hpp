@@ -18,5 +18,6 @@ Run addBench(CLI::App& cmd);
 Run addCalibrate(CLI::App& cmd);
 Run addDevices(CLI::App& cmd);
 Run addRecord(CLI::App& cmd);
+Run addEnroll(CLI::App& cmd);
 
 }  // namespace nasion::cli

@@ -51,3 +51,5 @@ nasion_add_unit_test(dds_security SOURCES DdsSecurityTest.cpp LABEL hil TIMEOUT 
 if(TARGET test_dds_security)
   target_compile_definitions(test_dds_security PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+nasion_add_unit_test(enroll TARGET test_hil_enroll SOURCES EnrollTest.cpp LABEL hil TIMEOUT 300
+  LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session nasion::tracking_enroll)

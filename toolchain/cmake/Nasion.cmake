@@ -45,14 +45,14 @@ if(CMAKE_CROSSCOMPILING_EMULATOR AND NASION_TEST_TIMEOUT_SCALE EQUAL 1)
 endif()
 
 # nasion_add_unit_test(<name> SOURCES ... LIBS ... [LABEL unit|hil|integration] [ARGS ...]
-#                      [WRAPPER program])
-# Builds a GoogleTest executable test_<name> and registers it as ctest '<label>.<name>' (run
+#                      [WRAPPER program] [TARGET test_x])
+# Builds a GoogleTest executable test_<name> (or TARGET) and registers it as ctest '<label>.<name>' (run
 # through WRAPPER when given, e.g. umockdev-wrapper).
 function(nasion_add_unit_test name)
   if(NOT NASION_TESTS)
     return()
   endif()
-  cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER" "SOURCES;LIBS;ARGS" ${ARGN})
+  cmake_parse_arguments(A "" "LABEL;TIMEOUT;WRAPPER;TARGET" "SOURCES;LIBS;ARGS" ${ARGN})
   if(NOT A_LABEL)
     set(A_LABEL unit)
   endif()
@@ -62,6 +62,9 @@ function(nasion_add_unit_test name)
   # Under an emulator (qemu-user in the cross-aarch64 preset) tests run several times slower.
   math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${NASION_TEST_TIMEOUT_SCALE}")
   set(target test_${name})
+  if(A_TARGET)  # two labels' tests of one name (unit.enroll, hil.enroll)
+    set(target ${A_TARGET})
+  endif()
   add_executable(${target} ${A_SOURCES})
   target_link_libraries(${target} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_options(${target} PRIVATE ${NASION_WARNINGS})
