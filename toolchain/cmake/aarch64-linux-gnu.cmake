@@ -41,3 +41,11 @@ set(ENV{PKG_CONFIG_LIBDIR}
 
 find_program(NASION_QEMU_AARCH64 NAMES qemu-aarch64 qemu-aarch64-static REQUIRED)
 set(CMAKE_CROSSCOMPILING_EMULATOR "${NASION_QEMU_AARCH64};-L;${NASION_AARCH64_SYSROOT}")
+
+# No fused multiply-add contraction: GCC contracts a*b+c into one FMA instruction on aarch64
+# (x86-64's baseline has none), which rounds differently, so that the same session would track
+# to poses a few ULP apart on the two architectures (unit.core.lie's exact PoseHistory check
+# failed by 1e-18 rad under qemu). With contraction off both follow IEEE 754 operation by
+# operation and tests/cross compares them at 1e-3 mm with room to spare.
+set(CMAKE_C_FLAGS_INIT "-ffp-contract=off")
+set(CMAKE_CXX_FLAGS_INIT "-ffp-contract=off")
