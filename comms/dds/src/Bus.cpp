@@ -899,6 +899,7 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
         }
         case Topic::Command:
           fromDds(*static_cast<nasion_msg_Command*>(buffers[j]), o.command);
+          break;
         case Topic::RosDiagnostics:
           fromDds(*static_cast<diagnostic_msgs_msg_dds__DiagnosticArray_*>(buffers[j]),
                   o.diagnostics);
