@@ -236,6 +236,42 @@ Run addBench(CLI::App& cmd) {
       },
       [](const BenchArgs& a) { return benchEnrollFit(a.phms, a.dir, a.priorWeight); });
   bench(
+      "robustness",
+      "the fused tracker over exposure, blur, distance, resolution, occlusions and drops, and "
+      "the harsh case: valid %, landmark-backed %, first pose, re-acquisition, RMSD, target "
+      "error (minutes; --quick: a reduced sweep)",
+      [](CLI::App& b, BenchArgs& a) {
+        durationOption(b, a, 6);
+        dirOption(b, a, "/tmp/nasion-bench");
+        b.add_flag("--quick", a.quick,
+                   "the reduced sweep (the issue's targets and the harsh case)");
+        b.add_option("--subject", a.subject, "the synthetic subject")
+            ->type_name("N")
+            ->check(within(0, 10000));
+        b.add_option("--csv", a.csv, "also write the table as CSV (for a plot)")->type_name("FILE");
+        b.add_option("--only", a.only, "only the conditions whose name contains TEXT")
+            ->type_name("TEXT");
+      },
+      [](const BenchArgs& a) {
+        return benchRobustness(a.durationS, a.dir, a.quick, a.subject, a.csv, a.only);
+      });
+  bench(
+      "enroll",
+      "per subject: a 1080p face scan enrolled by `nasion enroll` (time, peak memory), the "
+      "enrolled PHM against the true one, and the protocol session's target error tracked with "
+      "the enrolled and the true PHM",
+      [](CLI::App& b, BenchArgs& a) {
+        a.subjects = 3;
+        b.add_option("--subjects", a.subjects, "subjects K..K+N-1")
+            ->type_name("N")
+            ->check(within(1, 10000));
+        b.add_option("--from", a.from, "the first subject")
+            ->type_name("K")
+            ->check(within(0, 10000));
+        durationOption(b, a, 20);
+        dirOption(b, a, "/tmp/nasion-bench");
+      },
+      [](const BenchArgs& a) { return benchEnroll(a.subjects, a.from, a.durationS, a.dir); });
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
   return [runs] {

@@ -254,7 +254,7 @@ class ListSource final : public CaptureSource {
 
 // Every master time whose subordinate (at +kSubDelay) survived: what any correct pairing forms.
 TEST(SourcePairer, PairsEveryCaptureTheRecordingsAllowWhateverTheDrops) {
-  core::SplitMix64 rng(5);
+  core::SplitMix64 rng{5};
   std::vector<std::int64_t> m, s;
   std::size_t expectPairs = 0, expectAlone = 0, subOnly = 0;
   for (int k = 0; k < 600; ++k) {
