@@ -265,7 +265,12 @@ void addReferenceOptions(CLI::App& cmd, SynthArgs& a) {
 core::Status resolve(SynthArgs& a) {
   SessionOptions& o = a.o;
   if (!a.subordinatePose.empty()) parsePose(a.subordinatePose, o.ref_T_sub.emplace());
-  if (!a.rigBump.empty()) parseRigBump(a.rigBump, o.rigBump.emplace());
+  if (!a.rigBump.empty()) {
+    // Assigned, not emplace(): clang 14 finds a nested struct with member initialisers not
+    // default-constructible inside its class.
+    o.rigBump = SessionOptions::RigBump{};
+    parseRigBump(a.rigBump, *o.rigBump);
+  }
   if (a.preset == "calibration") {
     if (o.rigBump) return core::makeError("--rig-bump: not with the calibration preset");
     for (const auto& [name, res] : kColors) {

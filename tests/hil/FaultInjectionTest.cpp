@@ -334,7 +334,11 @@ TEST(HilFaults, TheMastersClockJumpsForward) {
   const Figures fig = run(f, 86);
   expectSafe(fig);
   EXPECT_EQ(fig.exitCode, 0);
-  EXPECT_EQ(fig.finalState, PipelineState::Tracking);
+  // One device's clock is off by 250 ms from then on: no capture of the pair is within the
+  // wired-sync tolerance of the other's any more, so the master goes on alone (DEGRADED, valid
+  // from its own camera) and never fuses images of two moments. Re-estimating the offset is not
+  // done (see the note).
+  EXPECT_EQ(fig.finalState, PipelineState::Degraded);
 }
 
 TEST(HilFaults, TheMastersClockJumpsBack) {
@@ -345,7 +349,11 @@ TEST(HilFaults, TheMastersClockJumpsBack) {
   const Figures fig = run(f, 87);
   expectSafe(fig);
   EXPECT_EQ(fig.exitCode, 0);
-  EXPECT_EQ(fig.finalState, PipelineState::Tracking);
+  // One device's clock is off by 250 ms from then on: no capture of the pair is within the
+  // wired-sync tolerance of the other's any more, so the master goes on alone (DEGRADED, valid
+  // from its own camera) and never fuses images of two moments. Re-estimating the offset is not
+  // done (see the note).
+  EXPECT_EQ(fig.finalState, PipelineState::Degraded);
 }
 
 TEST(HilFaults, SyncLostTheSubordinatesClockRunsAway) {

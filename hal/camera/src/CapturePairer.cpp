@@ -70,7 +70,21 @@ void CapturePairer::releaseFront(int device) noexcept {
   --q.size;
 }
 
+void CapturePairer::noteSkew(std::int64_t skew) noexcept {
+  // The two fronts are one moment's captures (within half a frame period) but not in sync.
+  if (m_config.syncToleranceUs > 0 && std::abs(skew) > m_tolerance &&
+      std::abs(skew) <= framePeriodUs(m_config.fps) / 2)
+    m_syncSettle = kSyncSettlePairs;
+}
+
 void CapturePairer::takePair(CapturePair& out, std::int64_t skew) noexcept {
+  if (m_syncSettle > 0 && m_config.masterAlone) {
+    --m_syncSettle;
+    ++m_counters.unsynced;
+    releaseFront(1);
+    takeMasterAlone(out);
+    return;
+  }
   out.master = std::move(front(0));
   out.subordinate = std::move(front(1));
   out.skewUs = skew;
@@ -94,6 +108,7 @@ bool CapturePairer::pop(CapturePair& out) noexcept {
 bool CapturePairer::popEvery(CapturePair& out) noexcept {
   while (m_q[0].size > 0 && m_q[1].size > 0) {
     const std::int64_t skew = skewAt(0, 0);
+    noteSkew(skew);
     if (skew < -m_tolerance) {
       dropFront(1);  // the subordinate capture is older than any master capture still coming
     } else if (skew > m_tolerance) {
@@ -118,6 +133,7 @@ bool CapturePairer::popNewest(CapturePair& out) noexcept {
   for (std::size_t i = nm; i-- > 0;) {
     for (std::size_t j = 0; j < ns; ++j) {
       const std::int64_t skew = skewAt(i, j);
+      noteSkew(skew);
       if (std::abs(skew) > m_tolerance) continue;
       for (std::size_t k = 0; k < i; ++k, ++m_counters.skippedPairs) releaseFront(0);
       for (std::size_t k = 0; k < j; ++k) dropFront(1);

@@ -61,6 +61,24 @@ TEST(CapturePairer, InWiredSyncASkewBeyondTheSyncToleranceIsNoPair) {
   }
   EXPECT_EQ(skews, (std::vector<std::int64_t>{0}));
   EXPECT_EQ(r.pairer.counters().pairs, 1u);
+  // The drifting clock comes round to alignment a frame period later: still two moments, so the
+  // pairs are not trusted until the sync has held for kSyncSettlePairs pairs in a row; their
+  // masters come out alone.
+  PairingConfig a{30, kSubDelay, 4};
+  a.syncToleranceUs = 1000;
+  a.masterAlone = true;
+  Rig s(a);
+  int alone = 0, paired = 0;
+  for (int k = 0; k < 80; ++k) {
+    const std::int64_t drift = k < 3 ? 0 : k < 6 ? 10'000 : 0;  // lost for three frames
+    s.master(2'000'000 + k * kPeriod);
+    s.sub(2'000'000 + k * kPeriod + kSubDelay + drift);
+    CapturePair p;
+    while (s.pairer.pop(p)) (p.alone() ? alone : paired) += 1;
+  }
+  EXPECT_EQ(s.pairer.counters().unsynced, 30u);
+  EXPECT_GE(alone, 33) << "the three lost frames and the thirty settling ones";
+  EXPECT_GE(paired, 3 + 40) << "before the loss, and after it settled";
   PairingConfig loose{30, kSubDelay, 4};
   EXPECT_EQ(CapturePairer(loose).toleranceUs(), kPeriod / 2) << "free-running: half a frame";
 }

@@ -60,6 +60,7 @@ struct PairingCounters {
   std::uint64_t skippedSubordinate = 0;
   std::uint64_t masterAlone = 0;   // masters handed out without a partner (masterAlone)
   std::uint64_t skippedPairs = 0;  // older masters passed over for a newer pair (Newest)
+  std::uint64_t unsynced = 0;      // wired sync: in-tolerance pairs not trusted after a sync loss
 };
 
 class CapturePairer {
@@ -104,9 +105,15 @@ class CapturePairer {
   bool popNewest(CapturePair& out) noexcept;
   void takeMasterAlone(CapturePair& out) noexcept;
   void takePair(CapturePair& out, std::int64_t skew) noexcept;
+  void noteSkew(std::int64_t skew) noexcept;
 
   PairingConfig m_config;
   std::int64_t m_tolerance;
+  // Wired sync: after a skew beyond the tolerance (the sync lost), this many pairs in a row must
+  // hold within it before one is trusted again; meanwhile their masters come out alone. A clock
+  // running away passes through alignment once a frame period, and such a pair is two moments.
+  static constexpr int kSyncSettlePairs = 30;
+  int m_syncSettle = 0;
   Queue m_q[2];
   PairingCounters m_counters;
 };
