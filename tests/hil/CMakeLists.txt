@@ -2,7 +2,7 @@
 nasion_add_unit_test(tracking SOURCES TrackingTest.cpp LABEL hil TIMEOUT 900
   LIBS nasion::firmware_pipeline nasion::sim_session nasion::hal_camera_recorded nasion_test_alloc)
 nasion_add_unit_test(run SOURCES RunTest.cpp LABEL hil TIMEOUT 600
-  LIBS nasion::sim_session nasion::tracking_eval ARGS $<TARGET_FILE:nasion>)
+  LIBS nasion::sim_session nasion::tracking_eval nasion::hal_gpio_sim ARGS $<TARGET_FILE:nasion>)
 if(TARGET test_run)
   target_compile_definitions(test_run PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

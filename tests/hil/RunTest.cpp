@@ -1,17 +1,22 @@
 // hil: `nasion run --replay` as a process, `nasion echo` in another, over real Cyclone DDS on
-// loopback; SIGTERM shuts the appliance down within a second.
+// loopback; SIGTERM shuts the appliance down within a second; a killed or crashing appliance, watched
+// through the simulated lines' mirror (hal/gpio SimMirror.hpp): the heartbeat stops, so the
+// board's watchdog relay opens within a frame period, and a crash drives the interlock low.
 #include <gtest/gtest.h>
 
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "nasion/hal/gpio/SimMirror.hpp"
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/eval/Eval.hpp"
@@ -255,6 +260,140 @@ TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
   std::fclose(f);
   EXPECT_NE(text.find("low at exit"), std::string::npos) << "the interlock is low when it stops:\n"
                                                          << text;
+}
+
+// What a process's death leaves on the lines, as another process (the relay, the stimulator)
+// sees it.
+struct Death {
+  bool trackedHigh = false;      // the interlock was high before the signal
+  double closedFraction = 0;     // of the interlock-high time, the relay model closed
+  double maxGapMs = 0;           // the longest heartbeat half-period seen while running
+  std::uint64_t edgesBefore = 0; // heartbeat edges before the signal
+  double relayOpenAfterMs = 0;   // the relay model's opening after the signal
+  bool interlockHighAfter = false;
+  double interlockLowAfterMs = -1;  // the interlock's fall after the signal (-1: it did not fall)
+  bool signalled = false;        // the process ended by the signal (re-raised)
+  int termSignal = 0;
+  bool heartbeatAfterDeath = false;  // an edge after the process was reaped
+};
+
+// The relay of board/README.md: a retriggerable monostable of kRelayMs on the heartbeat line in
+// series with the interlock. The stimulator is enabled while both hold.
+constexpr double kRelayMs = 20.0;
+constexpr double kFramePeriodMs = 1000.0 / 30.0;
+
+Death killWhileTracking(int sig, int domain) {
+  Death d;
+  const std::string mirrorPath =
+      ::testing::TempDir() + "/nasion-hil-gpio-" + std::to_string(sig) + ".mirror";
+  std::remove(mirrorPath.c_str());
+  const std::string out = ::testing::TempDir() + "/nasion-hil-kill-" + std::to_string(sig) + ".txt";
+  const pid_t run = spawn("env " + std::string(hal::gpio::kSimMirrorEnv) + "=" + mirrorPath + " " +
+                          g_nasion + " run --replay " + session() + " --loop --quiet --domain " +
+                          std::to_string(domain) + " --dds-config " + kConfig + " > " + out +
+                          " 2>&1");
+  using hal::gpio::monotonicNs;
+  const std::int64_t deadline = monotonicNs() + 30'000'000'000;
+  std::optional<hal::gpio::SimMirror> mirror;
+  hal::gpio::SimMirrorSlot *interlock = nullptr, *heartbeat = nullptr;
+  while (monotonicNs() < deadline && (!interlock || !heartbeat)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    auto m = hal::gpio::SimMirror::open(mirrorPath);
+    if (!m.ok()) continue;
+    mirror.emplace(std::move(*m));
+    interlock = mirror->slot("INTERLOCK");
+    heartbeat = mirror->slot("HEARTBEAT");
+  }
+  if (!interlock || !heartbeat) {
+    ::kill(run, SIGKILL);
+    waitExit(run);
+    ADD_FAILURE() << "no mirror of the lines at " << mirrorPath << ":\n" << slurp(out);
+    return d;
+  }
+  // Sampled every 0.2 ms until the interlock has been high for 1.5 s: the relay model's state and
+  // the heartbeat's half-periods (consecutive changes seen one at a time).
+  std::int64_t highSince = 0, highNs = 0, closedNs = 0, prev = monotonicNs();
+  std::uint64_t lastChanges = heartbeat->changes.load();
+  std::int64_t lastChangedNs = heartbeat->changedNs.load();
+  while (monotonicNs() < deadline) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const std::int64_t now = monotonicNs();
+    const bool high = interlock->level.load() != 0;
+    const std::uint64_t changes = heartbeat->changes.load();
+    const std::int64_t changedNs = heartbeat->changedNs.load();
+    if (changes == lastChanges + 1 && lastChangedNs > 0 && high && highSince > 0)
+      d.maxGapMs = std::max(d.maxGapMs, static_cast<double>(changedNs - lastChangedNs) * 1e-6);
+    lastChanges = changes;
+    lastChangedNs = changedNs;
+    if (high) {
+      if (highSince == 0) highSince = now;
+      highNs += now - prev;
+      if (static_cast<double>(now - changedNs) * 1e-6 < kRelayMs) closedNs += now - prev;
+      if (now - highSince > 1'500'000'000) break;
+    } else {
+      highSince = 0;
+    }
+    prev = now;
+  }
+  d.trackedHigh = highSince > 0;
+  d.closedFraction = highNs ? static_cast<double>(closedNs) / static_cast<double>(highNs) : 0;
+  d.edgesBefore = heartbeat->changes.load();
+  const std::int64_t killNs = monotonicNs();
+  ::kill(run, sig);
+  int status = 0;
+  waitpid(run, &status, 0);
+  d.signalled = WIFSIGNALED(status);
+  d.termSignal = d.signalled ? WTERMSIG(status) : 0;
+  const std::uint64_t changesAtDeath = heartbeat->changes.load();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  d.heartbeatAfterDeath = heartbeat->changes.load() != changesAtDeath;
+  // The monostable opens kRelayMs after the last heartbeat edge, or at once when the line was left
+  // low by a handler (a low line is not an edge; the relay times out all the same).
+  d.relayOpenAfterMs =
+      static_cast<double>(heartbeat->changedNs.load() - killNs) * 1e-6 + kRelayMs;
+  d.interlockHighAfter = interlock->level.load() != 0;
+  if (!d.interlockHighAfter && interlock->changedNs.load() >= killNs)
+    d.interlockLowAfterMs = static_cast<double>(interlock->changedNs.load() - killNs) * 1e-6;
+  std::printf(
+      "[ figure ] signal %d while tracking: heartbeat edges before %llu, longest half-period "
+      "%.1f ms, relay closed %.1f %% of the interlock-high time; after the signal: relay open "
+      "after %.1f ms, interlock %s%s, ended by signal %d\n",
+      sig, static_cast<unsigned long long>(d.edgesBefore), d.maxGapMs, 100.0 * d.closedFraction,
+      d.relayOpenAfterMs, d.interlockHighAfter ? "still high (the line alone holds)" : "low",
+      d.interlockLowAfterMs >= 0
+          ? (" " + std::to_string(d.interlockLowAfterMs) + " ms after the signal").c_str()
+          : "",
+      d.termSignal);
+  return d;
+}
+
+void expectRelayOpensWithinAFramePeriod(const Death& d) {
+  EXPECT_TRUE(d.trackedHigh) << "the interlock never went high: nothing was tested";
+  EXPECT_GT(d.edgesBefore, 100u) << "the heartbeat line was not driven";
+  // Spurious openings are safe but would interrupt a session: a scheduler's hiccup, not more.
+  EXPECT_GT(d.closedFraction, 0.95);
+  EXPECT_FALSE(d.heartbeatAfterDeath);
+  EXPECT_LE(d.relayOpenAfterMs, kFramePeriodMs);
+}
+
+TEST(HilRun, AKilledApplianceStopsTheHeartbeatSoTheRelayOpensWithinAFramePeriod) {
+  const Death d = killWhileTracking(SIGKILL, 71);
+  expectRelayOpensWithinAFramePeriod(d);
+  EXPECT_EQ(d.termSignal, SIGKILL);
+  // No handler runs on SIGKILL: the line stays where it was, which is why the relay is there.
+  EXPECT_TRUE(d.interlockHighAfter);
+}
+
+TEST(HilRun, ACrashDrivesTheInterlockLowBeforeTheProcessDies) {
+  for (const int sig : {SIGSEGV, SIGABRT, SIGBUS}) {
+    SCOPED_TRACE(sig);
+    const Death d = killWhileTracking(sig, 72);
+    expectRelayOpensWithinAFramePeriod(d);
+    EXPECT_EQ(d.termSignal, sig) << "the fail-safe handler re-raises the signal";
+    EXPECT_FALSE(d.interlockHighAfter);
+    EXPECT_GE(d.interlockLowAfterMs, 0.0);
+    EXPECT_LT(d.interlockLowAfterMs, kFramePeriodMs);
+  }
 }
 
 }  // namespace

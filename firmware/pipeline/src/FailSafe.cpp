@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <csignal>
+#include <ctime>
 
 namespace nasion::firmware::failsafe {
 
@@ -23,9 +24,22 @@ void linesLow() noexcept {
   if (hal::gpio::OutputLine* l = g_heartbeat.load()) (void)l->set(false);
 }
 
-void onCrash(int sig) {
+// The gpio thread reads tripped() before it drives the interlock high (GpioStage::drive); one that
+// read it just before the trip could still write high after linesLow(). Held for 1 ms, then low
+// again: that write has landed by then (a few microseconds), and is undone before the process ends.
+void holdLow() noexcept {
   linesLow();
-  g_trippedBy.store(sig);
+  timespec t0{}, t{};
+  ::clock_gettime(CLOCK_MONOTONIC, &t0);
+  do {
+    ::clock_gettime(CLOCK_MONOTONIC, &t);
+  } while ((t.tv_sec - t0.tv_sec) * 1'000'000'000L + (t.tv_nsec - t0.tv_nsec) < 1'000'000L);
+  linesLow();
+}
+
+void onCrash(int sig) {
+  g_trippedBy.store(sig);  // first: from here on the gpio thread holds the lines low
+  holdLow();
   // Default action, re-raised: the core dump and the exit status say what happened.
   struct sigaction dfl {};
   dfl.sa_handler = SIG_DFL;
@@ -35,8 +49,8 @@ void onCrash(int sig) {
 }
 
 void onStop(int sig) {
-  linesLow();
   g_trippedBy.store(sig);
+  linesLow();
   if (std::atomic<bool>* s = g_stop.load()) s->store(true);
 }
 

@@ -1,3 +1,5 @@
+#include <cstdlib>
+
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/hal/gpio/Libgpiod.hpp"
 #include "nasion/hal/gpio/Sim.hpp"
@@ -10,7 +12,14 @@ core::Expected<std::unique_ptr<Backend>> openBackend(BackendKind kind, const std
     case BackendKind::None:
       return std::unique_ptr<Backend>();
     case BackendKind::Sim:
-      return std::unique_ptr<Backend>(std::make_unique<SimBackend>(simLines));
+    {
+      auto sim = std::make_unique<SimBackend>(simLines);
+      // Tests watch the lines from another process (SimMirror.hpp); nothing else sets this.
+      if (const char* mirror = std::getenv(kSimMirrorEnv); mirror && *mirror) {
+        if (auto s = sim->mirrorTo(mirror); !s.ok()) return s.error();
+      }
+      return std::unique_ptr<Backend>(std::move(sim));
+    }
     case BackendKind::Libgpiod:
       return openLibgpiod(chip);
   }

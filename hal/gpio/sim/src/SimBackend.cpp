@@ -65,8 +65,17 @@ core::Expected<std::unique_ptr<OutputLine>> SimBackend::requestOutput(const std:
   if (!exists(line)) return core::makeError("gpio: sim: line '" + line + "': no such line");
   auto& out = m_outputs[line];
   if (!out) out = std::make_unique<SimOutput>();
+  if (m_mirror) out->mirrorTo(m_mirror->slot(line));
   (void)out->set(false);  // outputs start low
   return std::unique_ptr<OutputLine>(std::make_unique<OutputHandle>(*out));
+}
+
+core::Status SimBackend::mirrorTo(const std::string& path) {
+  auto m = SimMirror::create(path, m_names);
+  if (!m.ok()) return m.error();
+  m_mirror.emplace(std::move(*m));
+  for (auto& [name, out] : m_outputs) out->mirrorTo(m_mirror->slot(name));
+  return core::Ok{};
 }
 
 SimInput* SimBackend::input(const std::string& line) const {

@@ -6,10 +6,12 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "nasion/hal/gpio/Gpio.hpp"
+#include "nasion/hal/gpio/SimMirror.hpp"
 
 namespace nasion::hal::gpio {
 
@@ -36,13 +38,17 @@ class SimOutput final : public OutputLine {
   bool set(bool high) noexcept override {
     m_level.store(high);
     m_writes.fetch_add(1);
+    if (SimMirrorSlot* m = m_mirror.load()) SimMirror::record(*m, high);
     return !m_failWrites.load();
   }
   bool level() const noexcept override { return m_level.load(); }
   std::uint64_t writes() const noexcept { return m_writes.load(); }
   void failWrites(bool fail) noexcept { m_failWrites.store(fail); }
+  // Every write also goes to this slot of a mirror (another process watches the line).
+  void mirrorTo(SimMirrorSlot* slot) noexcept { m_mirror.store(slot); }
 
  private:
+  std::atomic<SimMirrorSlot*> m_mirror{nullptr};
   std::atomic<bool> m_level{false};
   std::atomic<bool> m_failWrites{false};
   std::atomic<std::uint64_t> m_writes{0};
@@ -54,6 +60,8 @@ class SimOutput final : public OutputLine {
 class SimBackend final : public Backend {
  public:
   explicit SimBackend(std::vector<std::string> lines) : m_names(std::move(lines)) {}
+  // The outputs' writes also go to a mirror file (SimMirror.hpp), created with a slot per line.
+  core::Status mirrorTo(const std::string& path);
   core::Expected<std::unique_ptr<InputLine>> requestInput(const std::string& line,
                                                           Edge edge) override;
   core::Expected<std::unique_ptr<OutputLine>> requestOutput(const std::string& line) override;
@@ -64,6 +72,7 @@ class SimBackend final : public Backend {
  private:
   bool exists(const std::string& line) const;
   std::vector<std::string> m_names;
+  std::optional<SimMirror> m_mirror;
   std::map<std::string, std::unique_ptr<SimInput>> m_inputs;
   std::map<std::string, std::unique_ptr<SimOutput>> m_outputs;
 };
