@@ -9,6 +9,7 @@ run does not last, or when a pulse is lost.
 usage: soak.py NASION SESSION_DIR OUT_DIR MINUTES
 """
 import json
+import re
 import os
 import signal
 import subprocess
@@ -145,9 +146,18 @@ def main():
         if rows[-1][2] > rows[1][2]:
             print("soak: file descriptors grew")
             ok = False
+    pulses_seen = False
     for line in summary.splitlines():
-        if "pulses" in line and "lost" in line:
+        m = re.search(r"(\d+) TMS pulses \((\d+) without a valid pose, (\d+) lost", line)
+        if m:
+            pulses_seen = True
             print("soak:", line.strip())
+            if int(m.group(1)) == 0 or int(m.group(3)) != 0:
+                print("soak: no pulse may be lost (and the session has one every second)")
+                ok = False
+    if not pulses_seen:
+        print("soak: the run's summary has no pulse line")
+        ok = False
     print("soak:", "passed" if ok else "FAILED", f"({out_dir}/soak.csv, {out_dir}/soak.svg)")
     return 0 if ok else 1
 

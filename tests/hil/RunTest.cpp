@@ -1,6 +1,6 @@
 // hil: `nasion run --replay` as a process, `nasion echo` in another, over real Cyclone DDS on
-// loopback; SIGTERM shuts the appliance down within a second; a killed or crashing appliance, watched
-// through the simulated lines' mirror (hal/gpio SimMirror.hpp): the heartbeat stops, so the
+// loopback; SIGTERM shuts the appliance down within a second; a killed or crashing appliance,
+// watched through the simulated lines' mirror (hal/gpio SimMirror.hpp): the heartbeat stops, so the
 // board's watchdog relay opens within a frame period, and a crash drives the interlock low.
 #include <gtest/gtest.h>
 
@@ -262,17 +262,35 @@ TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
                                                          << text;
 }
 
+// A subject who keeps still: 4 s, looped without a jump.
+const std::string& stillSession() {
+  static const std::string dir = [] {
+    auto det = landmarks::Detector::create();
+    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
+    EXPECT_TRUE(subject.ok());
+    sim::SessionOptions o;
+    o.outDir = ::testing::TempDir() + "/nasion-hil-run-still";
+    o.color = core::ColorResolution::R720p;
+    o.preset = sim::Preset::Still;
+    o.durationS = 4.0;
+    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
+    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
+    return o.outDir;
+  }();
+  return dir;
+}
+
 // What a process's death leaves on the lines, as another process (the relay, the stimulator)
 // sees it.
 struct Death {
-  bool trackedHigh = false;      // the interlock was high before the signal
-  double closedFraction = 0;     // of the interlock-high time, the relay model closed
-  double maxGapMs = 0;           // the longest heartbeat half-period seen while running
-  std::uint64_t edgesBefore = 0; // heartbeat edges before the signal
-  double relayOpenAfterMs = 0;   // the relay model's opening after the signal
+  bool trackedHigh = false;       // the interlock was high before the signal
+  double closedFraction = 0;      // of the interlock-high time, the relay model closed
+  double maxGapMs = 0;            // the longest heartbeat half-period seen while running
+  std::uint64_t edgesBefore = 0;  // heartbeat edges before the signal
+  double relayOpenAfterMs = 0;    // the relay model's opening after the signal
   bool interlockHighAfter = false;
   double interlockLowAfterMs = -1;  // the interlock's fall after the signal (-1: it did not fall)
-  bool signalled = false;        // the process ended by the signal (re-raised)
+  bool signalled = false;           // the process ended by the signal (re-raised)
   int termSignal = 0;
   bool heartbeatAfterDeath = false;  // an edge after the process was reaped
 };
@@ -288,10 +306,10 @@ Death killWhileTracking(int sig, int domain) {
       ::testing::TempDir() + "/nasion-hil-gpio-" + std::to_string(sig) + ".mirror";
   std::remove(mirrorPath.c_str());
   const std::string out = ::testing::TempDir() + "/nasion-hil-kill-" + std::to_string(sig) + ".txt";
-  const pid_t run = spawn("env " + std::string(hal::gpio::kSimMirrorEnv) + "=" + mirrorPath + " " +
-                          g_nasion + " run --replay " + session() + " --loop --quiet --domain " +
-                          std::to_string(domain) + " --dds-config " + kConfig + " > " + out +
-                          " 2>&1");
+  const pid_t run =
+      spawn("env " + std::string(hal::gpio::kSimMirrorEnv) + "=" + mirrorPath + " " + g_nasion +
+            " run --replay " + stillSession() + " --loop --quiet --domain " +
+            std::to_string(domain) + " --dds-config " + kConfig + " > " + out + " 2>&1");
   using hal::gpio::monotonicNs;
   const std::int64_t deadline = monotonicNs() + 30'000'000'000;
   std::optional<hal::gpio::SimMirror> mirror;
@@ -349,8 +367,7 @@ Death killWhileTracking(int sig, int domain) {
   d.heartbeatAfterDeath = heartbeat->changes.load() != changesAtDeath;
   // The monostable opens kRelayMs after the last heartbeat edge, or at once when the line was left
   // low by a handler (a low line is not an edge; the relay times out all the same).
-  d.relayOpenAfterMs =
-      static_cast<double>(heartbeat->changedNs.load() - killNs) * 1e-6 + kRelayMs;
+  d.relayOpenAfterMs = static_cast<double>(heartbeat->changedNs.load() - killNs) * 1e-6 + kRelayMs;
   d.interlockHighAfter = interlock->level.load() != 0;
   if (!d.interlockHighAfter && interlock->changedNs.load() >= killNs)
     d.interlockLowAfterMs = static_cast<double>(interlock->changedNs.load() - killNs) * 1e-6;
@@ -394,6 +411,142 @@ TEST(HilRun, ACrashDrivesTheInterlockLowBeforeTheProcessDies) {
     EXPECT_GE(d.interlockLowAfterMs, 0.0);
     EXPECT_LT(d.interlockLowAfterMs, kFramePeriodMs);
   }
+}
+
+// The box of a clinic (gpio.interlock.target_check: operator) on a session, looped,
+// its simulated lines watched through the mirror; the operator's console is `nasion command`
+// in another process.
+struct OperatorBox {
+  OperatorBox(const std::string& dir, bool allowUnauthenticated, int domain) : domain(domain) {
+    const std::string tag =
+        std::string(allowUnauthenticated ? "open" : "closed") + std::to_string(domain);
+    mirrorPath = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".mirror";
+    out = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".txt";
+    const std::string yaml = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".yaml";
+    std::remove(mirrorPath.c_str());
+    if (std::FILE* f = std::fopen(yaml.c_str(), "w")) {
+      std::fprintf(f,
+                   "board: loopback\nsource:\n  replay: %s\ngpio:\n  backend: sim\n"
+                   "  interlock:\n    target_check: operator\ndds:\n"
+                   "  allow_unauthenticated_commands: %s\n",
+                   dir.c_str(), allowUnauthenticated ? "true" : "false");
+      std::fclose(f);
+    }
+    pid = spawn("env " + std::string(hal::gpio::kSimMirrorEnv) + "=" + mirrorPath + " " + g_nasion +
+                " run --config " + yaml + " --loop --quiet --domain " + std::to_string(domain) +
+                " --dds-config " + kConfig + " > " + out + " 2>&1");
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < end && interlock == nullptr) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      auto m = hal::gpio::SimMirror::open(mirrorPath);
+      if (!m.ok()) continue;
+      mirror.emplace(std::move(*m));
+      interlock = mirror->slot("INTERLOCK");
+    }
+  }
+  ~OperatorBox() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      waitExit(pid);
+    }
+  }
+  bool high() const { return interlock->level.load() != 0; }
+  // Polls the line every 0.2 ms for up to `s` seconds: the seconds until it reads `level`, or -1.
+  double until(bool level, double s) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < s) {
+      if (high() == level)
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    return -1;
+  }
+  // The interlock's rises over `s` seconds of polling.
+  std::uint64_t changesOver(double s) const {
+    const std::uint64_t c0 = interlock->changes.load();
+    std::this_thread::sleep_for(std::chrono::duration<double>(s));
+    return interlock->changes.load() - c0;
+  }
+  int command(const std::string& args) const {
+    return waitExit(spawn(g_nasion + " command " + args + " --domain " + std::to_string(domain) +
+                          " --config " + kConfig + " --timeout-s 10 > /dev/null 2>&1"));
+  }
+  // SIGTERM (an orderly end, with its summary) and the summary's text.
+  std::string stop() {
+    ::kill(pid, SIGTERM);
+    waitExit(pid);
+    pid = -1;
+    return slurp(out);
+  }
+
+  int domain;
+  pid_t pid = -1;
+  std::string mirrorPath, out;
+  std::optional<hal::gpio::SimMirror> mirror;
+  hal::gpio::SimMirrorSlot* interlock = nullptr;
+};
+
+TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
+  OperatorBox box(stillSession(), true, 73);
+  ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // booted, tracking
+  EXPECT_EQ(box.changesOver(1.0), 0u) << "tracked and still, but nobody confirmed: low";
+  EXPECT_FALSE(box.high());
+  ASSERT_EQ(box.command("confirm"), 0);  // the configured limits, 3 mm and 2 deg
+  const double rise = box.until(true, 2.0);
+  EXPECT_GE(rise, 0.0) << "confirmed on nasion/command, tracked and still: high";
+  EXPECT_EQ(box.changesOver(1.0), 0u) << "and it stays high while the head keeps still";
+  EXPECT_TRUE(box.high());
+  ASSERT_EQ(box.command("release"), 0);
+  const double fall = box.until(false, 1.0);
+  EXPECT_GE(fall, 0.0) << "released: low";
+  EXPECT_EQ(box.changesOver(1.0), 0u) << "released: stays low";
+  const std::string summary = box.stop();
+  std::printf(
+      "[ figure ] operator mode, still head: high %.3f s after `nasion command confirm` "
+      "returned, low %.3f s after `release`\n",
+      rise, fall);
+  EXPECT_NE(summary.find("1 confirmations; nasion/command: 2 accepted, 0 refused"),
+            std::string::npos)
+      << summary;
+}
+
+TEST(HilRun, AHeadThatMovesPastTheLimitSpendsTheConfirmation) {
+  OperatorBox box(session(), true, 75);
+  ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_EQ(box.command("confirm --max-motion-mm 3 --max-motion-deg 2"), 0);
+  const double rise = box.until(true, 2.0);
+  EXPECT_GE(rise, 0.0) << "confirmed while tracked: high";
+  // The random motion passes 3 mm within a second or two; the line falls and stays low, even
+  // where the head comes back, until a new confirmation.
+  const double moved = box.until(false, 8.0);
+  EXPECT_GE(moved, 0.0) << "the head moved past 3 mm / 2 deg: low";
+  const std::uint64_t after = box.changesOver(2.0);
+  EXPECT_EQ(after, 0u) << "spent: no rise without a new confirmation";
+  ASSERT_EQ(box.command("confirm --max-motion-mm 3 --max-motion-deg 2"), 0);
+  const double again = box.until(true, 2.0);
+  EXPECT_GE(again, 0.0) << "a new confirmation raises it again";
+  const std::string summary = box.stop();
+  std::printf(
+      "[ figure ] operator mode, moving head: high %.3f s after the confirm, the 3 mm / 2 deg "
+      "limit passed %.2f s later, %llu changes in the 2 s after, high again %.3f s after a new "
+      "confirm\n",
+      rise, moved, static_cast<unsigned long long>(after), again);
+  EXPECT_NE(summary.find("2 confirmations; nasion/command: 2 accepted, 0 refused"),
+            std::string::npos)
+      << summary;
+}
+
+TEST(HilRun, AnUnauthenticatedCommandChangesNothing) {
+  OperatorBox box(stillSession(), false, 74);  // security off, unauthenticated commands not allowed
+  ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_EQ(box.command("confirm --max-motion-mm 50 --max-motion-deg 45"), 0)
+      << "delivered and acknowledged by DDS: refused by the box's policy";
+  EXPECT_LT(box.until(true, 2.0), 0.0) << "a command nobody authenticated raised the interlock";
+  const std::string summary = box.stop();
+  EXPECT_NE(summary.find("nasion/command: 0 accepted, 1 refused"), std::string::npos) << summary;
 }
 
 }  // namespace

@@ -11,8 +11,7 @@ core::Expected<std::unique_ptr<Backend>> openBackend(BackendKind kind, const std
   switch (kind) {
     case BackendKind::None:
       return std::unique_ptr<Backend>();
-    case BackendKind::Sim:
-    {
+    case BackendKind::Sim: {
       auto sim = std::make_unique<SimBackend>(simLines);
       // Tests watch the lines from another process (SimMirror.hpp); nothing else sets this.
       if (const char* mirror = std::getenv(kSimMirrorEnv); mirror && *mirror) {

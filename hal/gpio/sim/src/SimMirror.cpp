@@ -85,9 +85,8 @@ core::Expected<SimMirror> SimMirror::open(const std::string& path) {
   if (std::memcmp(h->magic, kMagic, sizeof kMagic) != 0)
     return core::makeError("gpio: sim mirror " + path + ": offset 0: not a mirror (magic)");
   if (h->slots > kSimMirrorMaxSlots || mirrorSize(h->slots) > size)
-    return core::makeError("gpio: sim mirror " + path + ": offset 8: " +
-                           std::to_string(h->slots) + " slots do not fit in " +
-                           std::to_string(size) + " bytes");
+    return core::makeError("gpio: sim mirror " + path + ": offset 8: " + std::to_string(h->slots) +
+                           " slots do not fit in " + std::to_string(size) + " bytes");
   return m;
 }
 

@@ -4,10 +4,11 @@
 // async-signal-safe (OutputLine::set is lock-free and does not allocate, see hal/gpio/Gpio.hpp);
 // the trip is latched before the write. A crash holds the lines low for 1 ms and writes them low
 // again (a gpio thread that read the latch just before it could have written high in between),
-// hil.run watches that through the lines' mirror in a real `nasion run`. A crash is then re-raised with its default action (core dump, exit status);
-// a stop request sets the stop flag so that the appliance ends in order (every pulse logged). Once
-// tripped, the gpio thread keeps the line low (GpioStage reads tripped()). What no handler can
-// catch (SIGKILL, a hung kernel, power) is the hardware's to handle: board/README.md.
+// hil.run watches that through the lines' mirror in a real `nasion run`. A crash is then re-raised
+// with its default action (core dump, exit status); a stop request sets the stop flag so that the
+// appliance ends in order (every pulse logged). Once tripped, the gpio thread keeps the line low
+// (GpioStage reads tripped()). What no handler can catch (SIGKILL, a hung kernel, power) is the
+// hardware's to handle: board/README.md.
 #pragma once
 
 #include <atomic>

@@ -58,10 +58,14 @@ struct EnrollOptions {
   double cellMm = 1.0;             // template grid (arc length at 90 mm, and height)
   std::uint32_t minCellCount = 4;  // points a template cell needs
   bool estimateBias = true;
-  double minCoverage = 0.75;  // of the face region (as the synthetic subjects' mask)
-  double minTurnDeg = 15.0;   // yaw each way from the first frame
-  double stiffness = 3.0;     // membrane weight against the data term (per edge)
-  double anchor = 0.05;       // pull of every displacement towards 0
+  // Of the face region (as the synthetic subjects' mask, up to 40 mm above the brows, where the
+  // template made from the landmarks' region thins out): complete synthetic scans measure 74-80 %
+  // (hil.enroll's 720p scan: 74 % on this CI machine, over 75 % where it was written), so 0.75
+  // refused good scans. A scan that did not turn is refused by minTurnDeg before this.
+  double minCoverage = 0.65;
+  double minTurnDeg = 15.0;  // yaw each way from the first frame
+  double stiffness = 3.0;    // membrane weight against the data term (per edge)
+  double anchor = 0.05;      // pull of every displacement towards 0
   int refineIterations = 4;
   FitOptions fit;
 };

@@ -18,12 +18,12 @@
 namespace nasion::hal::gpio {
 
 struct SimMirrorSlot {
-  char name[32];                       // NUL-terminated line name
-  std::atomic<std::uint32_t> level;    // 0 low, 1 high
+  char name[32];                     // NUL-terminated line name
+  std::atomic<std::uint32_t> level;  // 0 low, 1 high
   std::uint32_t reserved;
-  std::atomic<std::uint64_t> writes;   // every set() call
-  std::atomic<std::uint64_t> changes;  // level changes
-  std::atomic<std::int64_t> changedNs; // CLOCK_MONOTONIC of the last change, 0 never
+  std::atomic<std::uint64_t> writes;    // every set() call
+  std::atomic<std::uint64_t> changes;   // level changes
+  std::atomic<std::int64_t> changedNs;  // CLOCK_MONOTONIC of the last change, 0 never
 };
 static_assert(std::atomic<std::uint64_t>::is_always_lock_free &&
                   std::atomic<std::uint32_t>::is_always_lock_free,
