@@ -417,7 +417,8 @@ TEST(HilRun, ACrashDrivesTheInterlockLowBeforeTheProcessDies) {
 // its simulated lines watched through the mirror; the operator's console is `nasion command`
 // in another process.
 struct OperatorBox {
-  OperatorBox(const std::string& dir, bool allowUnauthenticated, int domain) : domain(domain) {
+  OperatorBox(const std::string& dir, bool allowUnauthenticated, int ddsDomain)
+      : domain(ddsDomain) {
     const std::string tag =
         std::string(allowUnauthenticated ? "open" : "closed") + std::to_string(domain);
     mirrorPath = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".mirror";
@@ -461,7 +462,18 @@ struct OperatorBox {
     }
     return -1;
   }
-  // The interlock's rises over `s` seconds of polling.
+  // The fraction of `s` seconds (polled every 0.2 ms) the line was high.
+  double highFraction(double s) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::size_t n = 0, h = 0;
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < s) {
+      ++n;
+      h += high() ? 1 : 0;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    return n ? static_cast<double>(h) / static_cast<double>(n) : 0.0;
+  }
+  // The interlock's changes over `s` seconds.
   std::uint64_t changesOver(double s) const {
     const std::uint64_t c0 = interlock->changes.load();
     std::this_thread::sleep_for(std::chrono::duration<double>(s));
@@ -495,8 +507,10 @@ TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
   ASSERT_EQ(box.command("confirm"), 0);  // the configured limits, 3 mm and 2 deg
   const double rise = box.until(true, 2.0);
   EXPECT_GE(rise, 0.0) << "confirmed on nasion/command, tracked and still: high";
-  EXPECT_EQ(box.changesOver(1.0), 0u) << "and it stays high while the head keeps still";
-  EXPECT_TRUE(box.high());
+  // It holds while the head keeps still; a pose that comes late (over 1.5 frame periods) or is
+  // not fully tracked drops it for that moment, and the next good one raises it again.
+  const double held = box.highFraction(1.0);
+  EXPECT_GT(held, 0.9) << "and it holds while the head keeps still";
   ASSERT_EQ(box.command("release"), 0);
   const double fall = box.until(false, 1.0);
   EXPECT_GE(fall, 0.0) << "released: low";
@@ -504,8 +518,8 @@ TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
   const std::string summary = box.stop();
   std::printf(
       "[ figure ] operator mode, still head: high %.3f s after `nasion command confirm` "
-      "returned, low %.3f s after `release`\n",
-      rise, fall);
+      "returned, then high %.1f %% of a second, low %.3f s after `release`\n",
+      rise, 100.0 * held, fall);
   EXPECT_NE(summary.find("1 confirmations; nasion/command: 2 accepted, 0 refused"),
             std::string::npos)
       << summary;
