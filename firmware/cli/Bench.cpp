@@ -112,20 +112,22 @@ void accuracyOptions(CLI::App& b, BenchArgs& a) {
              "session of the same rig (cached in --dir) instead of the true one");
 }
 
-}  // namespace
-
-Run addBench(CLI::App& cmd) {
-  cmd.footer("Benchmarks print figures and never fail on speed.");
+// The benchmarks as subcommands of `nasion bench`: each with its options and what runs it.
+struct Benches {
+  CLI::App& cmd;
   std::vector<std::pair<CLI::App*, Run>> runs;
-  // A benchmark: its subcommand, its options and what runs it.
-  const auto bench = [&](const char* name, const char* what,
-                         const std::function<void(CLI::App&, BenchArgs&)>& options,
-                         int (*run)(const BenchArgs&)) {
+  void operator()(const char* name, const char* what,
+                  const std::function<void(CLI::App&, BenchArgs&)>& options,
+                  int (*run)(const BenchArgs&)) {
     auto a = std::make_shared<BenchArgs>();
     CLI::App* b = cmd.add_subcommand(name, what);
     options(*b, *a);
     runs.emplace_back(b, [a, run] { return run(*a); });
-  };
+  }
+};
+
+// One part at a time: the library calls, decode, playback, DDS, OpenIGTLink, the generator.
+void addComponentBenches(Benches& bench) {
   bench(
       "core", "camera model and SE(3) operations of tracking/core (ns per call)",
       [](CLI::App& b, BenchArgs& a) { iterationsOption(b, a, 200000); },
@@ -167,6 +169,10 @@ Run addBench(CLI::App& cmd) {
         dirOption(b, a, "/tmp");
       },
       [](const BenchArgs& a) { return benchSynth(a.iterations, a.dir); });
+}
+
+// The tracker and the box as a whole: accuracy, the pipeline, budgets, enrollment, robustness.
+void addSystemBenches(Benches& bench) {
   bench("accuracy",
         "every method on --subjects protocol sessions cached in --dir, exact and perturbed PHM: "
         "the study's Table II, JSON and a per-DoF plot",
@@ -272,9 +278,18 @@ Run addBench(CLI::App& cmd) {
         dirOption(b, a, "/tmp/nasion-bench");
       },
       [](const BenchArgs& a) { return benchEnroll(a.subjects, a.from, a.durationS, a.dir); });
+}
+
+}  // namespace
+
+Run addBench(CLI::App& cmd) {
+  cmd.footer("Benchmarks print figures and never fail on speed.");
+  Benches bench{cmd, {}};
+  addComponentBenches(bench);
+  addSystemBenches(bench);
   // Not require_subcommand(): CLI11 would then report a missing benchmark before naming a wrong
   // one ("nasion bench frob").
-  return [runs] {
+  return [runs = std::move(bench.runs)] {
     std::string names;
     for (const auto& [b, run] : runs) {
       if (b->parsed()) return run();

@@ -53,7 +53,8 @@ class Measurer {
         for (int u = 0; u < K.width; ++u) {
           Vec2 xy;
           if (core::unprojectNormalized(K, Vec2(u, v), xy))
-            m_rays[c][static_cast<std::size_t>(v * K.width + u)] = Vec3(xy.x(), xy.y(), 1.0);
+            m_rays[c][static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) +
+                      static_cast<std::size_t>(u)] = Vec3(xy.x(), xy.y(), 1.0);
         }
       }
       m_full[c].resize(static_cast<std::size_t>(color[c].K.width) *
@@ -143,12 +144,13 @@ class Measurer {
     const auto& K = m_depth[c].K;
     const core::Se3 ref_T_cam = m_depth[c].cam_T_ref.inverse();
     const core::Mat3 R = ref_T_cam.rotationMatrix();
-    const Vec3 t = ref_T_cam.translation();
+    const Vec3& t = ref_T_cam.translation();
     const Vec3 centreCam = m_depth[c].cam_T_ref * m_centre;
     constexpr double kRadiusMm = 150.0;
     for (int v = 0; v < K.height; v += 2) {
       for (int u = 0; u < K.width; u += 2) {
-        const std::size_t k = static_cast<std::size_t>(v * K.width + u);
+        const std::size_t k = static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) +
+                              static_cast<std::size_t>(u);
         const std::uint16_t z = depth[k];
         if (z == 0 || std::abs(z - centreCam.z()) > kRadiusMm) continue;
         const Vec3 p = m_rays[c][k] * z;

@@ -20,7 +20,12 @@ std::size_t mirrorSize(std::uint32_t slots) {
 }
 
 core::Error sysError(const std::string& path, const char* what) {
-  return core::makeError("gpio: sim mirror " + path + ": " + what + ": " + std::strerror(errno));
+  std::string m = "gpio: sim mirror " + path;
+  m += ": ";
+  m += what;
+  m += ": ";
+  m += std::strerror(errno);
+  return core::makeError(m);
 }
 
 }  // namespace
