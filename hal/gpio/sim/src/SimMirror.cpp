@@ -41,8 +41,13 @@ core::Expected<SimMirror> SimMirror::create(const std::string& path,
   if (lines.size() > kSimMirrorMaxSlots)
     return core::makeError("gpio: sim mirror " + path + ": more than 16 lines");
   for (const std::string& l : lines) {
-    if (l.size() >= sizeof(SimMirrorSlot::name))
-      return core::makeError("gpio: sim mirror " + path + ": line name '" + l + "' too long");
+    if (l.size() >= sizeof(SimMirrorSlot::name)) {
+      std::string m = "gpio: sim mirror " + path;
+      m += ": line name '";
+      m += l;
+      m += "' too long";
+      return core::makeError(m);
+    }
   }
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return sysError(path, "open");
