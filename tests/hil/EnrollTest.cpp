@@ -5,7 +5,9 @@
 // error. And a scan in which the subject does not turn, refused.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "nasion/firmware/TrackStage.hpp"
 #include "nasion/firmware/session/Enroll.hpp"
@@ -84,6 +86,62 @@ TEST(HilEnroll, FaceScanToEnrolledModelToTracking) {
       "%.1f max %.1f mm (F3 %.1f, F4 %.1f)\n",
       err->faceRmsMm, err->landmarks.medianMm, err->tenTwenty.medianMm, err->tenTwenty.maxMm,
       err->f3Mm, err->f4Mm);
+  {
+    // Where the model's error comes from: the template (the measurement) against the true head,
+    // placed as the model is registered, then by its own point-to-plane ICP.
+    const enroll::Surface truthSurface = enroll::surfaceOf(subject->model);
+    std::vector<core::Vec3> tpl;
+    for (const auto& v : enrolled->result.scan.vertices) tpl.push_back(v.cast<double>());
+    const auto rms = [&](const core::Se3& head_T_model, std::size_t& near) {
+      double sse = 0;
+      near = 0;
+      for (const auto& p : tpl) {
+        core::Vec3 q, n;
+        const core::Vec3 x = head_T_model * p;
+        if (!truthSurface.closest(x, 20.0, q, n)) continue;
+        sse += (q - x).squaredNorm();
+        ++near;
+      }
+      return near ? std::sqrt(sse / static_cast<double>(near)) : -1.0;
+    };
+    std::size_t n0 = 0, n1 = 0;
+    const double placed = rms(err->registration.head_T_model, n0);
+    const auto icp = enroll::icpPointToPlane(tpl, truthSurface, err->registration.head_T_model);
+    const double own = rms(icp.target_T_source, n1);
+    // The true face's vertices to the model, split by whether the template covers them.
+    {
+      const enroll::Surface tplSurface(enrolled->result.scan.vertices,
+                                       enrolled->result.scan.triangles);
+      const enroll::Surface modelSurface = enroll::surfaceOf(model);
+      const core::Se3 model_T_head = err->registration.head_T_model.inverse();
+      double sIn = 0, sOut = 0;
+      std::size_t nIn = 0, nOut = 0;
+      const auto& tv = subject->model.vertices;
+      for (std::size_t i = 0; i < tv.size(); ++i) {
+        if (i >= subject->model.faceMask.size() || !subject->model.faceMask[i]) continue;
+        const core::Vec3 p = model_T_head * tv[i].cast<double>();
+        core::Vec3 q, n;
+        if (!modelSurface.closest(p, 20.0, q, n)) continue;
+        core::Vec3 q2, n2;
+        if (tplSurface.closest(p, 3.0, q2, n2)) {
+          sIn += (q - p).squaredNorm();
+          ++nIn;
+        } else {
+          sOut += (q - p).squaredNorm();
+          ++nOut;
+        }
+      }
+      std::printf(
+          "[ figure ] the true face to the model: RMS %.2f mm where the template covers it (%zu "
+          "vertices), %.2f mm elsewhere (%zu)\n",
+          nIn ? std::sqrt(sIn / static_cast<double>(nIn)) : -1.0, nIn,
+          nOut ? std::sqrt(sOut / static_cast<double>(nOut)) : -1.0, nOut);
+    }
+    std::printf(
+        "[ figure ] the template against the true head: RMS %.2f mm placed as the model is "
+        "registered (%zu of %zu points within 20 mm), %.2f mm after its own ICP (%zu)\n",
+        placed, n0, tpl.size(), own, n1);
+  }
   // The model against the truth is printed, not asserted: the targets (face RMS <= 0.8
   // mm, landmarks median <= 2) are not met yet (tracking/enroll/README.md, Limits).
   EXPECT_GT(enrolled->result.report.framesUsed, 60u);

@@ -415,6 +415,18 @@ void subdivide(std::vector<Eigen::Vector3f>& v, std::vector<Triangle>& tris) {
 double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Triangle>& tris,
                           const Surface& data, double stiffness, double anchor, int iterations,
                           double maxDistanceMm) {
+  RefineSchedule s;
+  s.iterations = iterations;
+  s.startStiffness = s.endStiffness = stiffness;
+  s.startDistanceMm = s.endDistanceMm = maxDistanceMm;
+  s.anchor = anchor;
+  return refineAlongNormals(v, tris, data, s);
+}
+
+double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Triangle>& tris,
+                          const Surface& data, const RefineSchedule& sched) {
+  const int iterations = sched.iterations;
+  const double anchor = sched.anchor;
   const std::size_t n = v.size();
   // The membrane: stiffness / 2 per triangle edge (an inner edge is in two triangles).
   std::vector<Eigen::Triplet<double>> lap;
@@ -423,7 +435,7 @@ double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Tri
     for (int e = 0; e < 3; ++e) {
       const int a = static_cast<int>(t[static_cast<std::size_t>(e)]);
       const int b = static_cast<int>(t[static_cast<std::size_t>((e + 1) % 3)]);
-      const double w = 0.5 * stiffness;
+      const double w = 0.5;
       lap.emplace_back(a, a, w);
       lap.emplace_back(b, b, w);
       lap.emplace_back(a, b, -w);
@@ -433,6 +445,14 @@ double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Tri
   double rms = 0;
   const int nn = static_cast<int>(n);
   for (int it = 0; it <= iterations; ++it) {
+    // Coarse to fine (Amberg et al. 2007's schedule): far correspondences and a stiff membrane
+    // first, then nearer ones and a softer one; geometric steps from start to end.
+    const double f =
+        iterations > 1 ? std::min(1.0, static_cast<double>(it) / (iterations - 1)) : 1.0;
+    const double maxDistanceMm =
+        sched.startDistanceMm * std::pow(sched.endDistanceMm / sched.startDistanceMm, f);
+    const double stiffness =
+        sched.startStiffness * std::pow(sched.endStiffness / sched.startStiffness, f);
     const auto normals = vertexNormals(v, tris);
     Eigen::VectorXd w = Eigen::VectorXd::Zero(nn), r = Eigen::VectorXd::Zero(nn);
     double ss = 0;
@@ -446,7 +466,9 @@ double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Tri
       const Vec3 d = q - p;
       // The data's tangent plane at q met along the vertex normal; a closest point far to the
       // side (beyond the data's edge) is no correspondence.
-      if ((d - ni * ni.dot(d)).norm() > 2.0) continue;
+      if ((d - ni * ni.dot(d)).norm() >
+          sched.sidewaysMm + sched.sidewaysRatio * std::abs(ni.dot(d)))
+        continue;
       const double ri = std::clamp(qn.dot(d) / cosA, -maxDistanceMm, maxDistanceMm);
       w[static_cast<int>(i)] = 1.0;
       r[static_cast<int>(i)] = ri;
@@ -456,6 +478,7 @@ double refineAlongNormals(std::vector<Eigen::Vector3f>& v, const std::vector<Tri
     rms = m ? std::sqrt(ss / static_cast<double>(m)) : 0.0;
     if (it == iterations) break;
     std::vector<Eigen::Triplet<double>> trip = lap;
+    for (auto& x : trip) x = Eigen::Triplet<double>(x.row(), x.col(), x.value() * stiffness);
     for (int i = 0; i < nn; ++i) trip.emplace_back(i, i, w[i] + anchor);
     Eigen::SparseMatrix<double> A(nn, nn);
     A.setFromTriplets(trip.begin(), trip.end());
@@ -505,7 +528,16 @@ core::Expected<EnrollResult> enrollFromFrames(const LinearHead& prior,
   phm::HeadModel& m = out.model;
   m = std::move(fit->model);
   subdivide(m.vertices, m.triangles);
-  refineAlongNormals(m.vertices, m.triangles, data, o.stiffness, o.anchor, o.refineIterations);
+  RefineSchedule sched;
+  sched.iterations = o.refineIterations;
+  sched.startStiffness = o.stiffness;
+  sched.endStiffness = o.endStiffness;
+  sched.startDistanceMm = o.refineStartDistanceMm;
+  sched.endDistanceMm = o.refineEndDistanceMm;
+  sched.anchor = o.anchor;
+  sched.sidewaysMm = o.refineSidewaysMm;
+  sched.sidewaysRatio = o.refineSidewaysRatio;
+  refineAlongNormals(m.vertices, m.triangles, data, sched);
   if (auto s = annotateHead(m, scan.landmarks, data); !s.ok()) return s.error();
   // The report's residuals on the final surface.
   const Surface final(m.vertices, m.triangles);
@@ -539,9 +571,11 @@ core::Expected<EnrollResult> enrollFromFrames(const LinearHead& prior,
   std::snprintf(extra, sizeof extra,
                 ",\"enroll\":{\"frames_used\":%zu,\"frames_given\":%zu,\"skin_bias_mm\":%.3f,"
                 "\"template_rms_mm\":%.4f,\"refined_face_rms_mm\":%.4f,\"coverage\":%.4f,"
-                "\"refinement\":\"normal displacement, membrane %.2f, anchor %.3f\"}}",
+                "\"refinement\":\"normal displacement, %d iterations, membrane %.2f to %.2f, "
+                "correspondences within %.1f to %.1f mm, anchor %.3f\"}}",
                 rep.framesUsed, rep.framesGiven, rep.skinBiasMm, rep.templateRmsMm, rep.faceRmsMm,
-                rep.coverage, o.stiffness, o.anchor);
+                rep.coverage, o.refineIterations, o.stiffness, o.endStiffness,
+                o.refineStartDistanceMm, o.refineEndDistanceMm, o.anchor);
   if (!m.provenance.empty() && m.provenance.back() == '}') m.provenance.pop_back();
   m.provenance += extra;
   out.scan = std::move(scan);

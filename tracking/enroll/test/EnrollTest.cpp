@@ -145,5 +145,44 @@ TEST(Enroll, NormalDisplacementReachesTheDataAndStaysSmoothBeyond) {
   EXPECT_LT(worstBack, 0.3);    // the unseen side stays near where the prior put it
 }
 
+TEST(Enroll, TheCoarseToFineScheduleReachesDataBeyondTheFinalDistance) {
+  // The prior 8 mm inside the data (a nose or a brow the parametric fit missed): with
+  // correspondences within 4 mm nothing moves; from 15 mm down to 3 mm the cap is reached.
+  const auto make = [] {
+    return test::icosphere(5, [](const Eigen::Vector3d& d) { return 82.0 * d; });
+  };
+  test::Mesh cap = test::icosphere(5, [](const Eigen::Vector3d& d) { return 90.0 * d; });
+  std::vector<Triangle> capTris;
+  for (const auto& t : cap.t)
+    if (cap.v[t[0]].y() > 40 && cap.v[t[1]].y() > 40 && cap.v[t[2]].y() > 40) capTris.push_back(t);
+  const Surface data(cap.v, capTris);
+  const auto worstFront = [](const test::Mesh& m) {
+    double w = 0;
+    for (const auto& v : m.v)
+      if (v.y() > 60) w = std::max(w, std::abs(v.norm() - 90.0));
+    return w;
+  };
+  test::Mesh fixed = make();
+  refineAlongNormals(fixed.v, fixed.t, data, 3.0, 0.05, 8);
+  EXPECT_GT(worstFront(fixed), 7.5) << "the fixed 4 mm schedule finds no correspondence";
+  test::Mesh coarse = make();
+  RefineSchedule s;
+  s.iterations = 8;
+  s.startStiffness = 12.0;
+  s.endStiffness = 0.5;
+  s.startDistanceMm = 15.0;
+  s.endDistanceMm = 3.0;
+  s.sidewaysRatio = 0.5;
+  const double rms = refineAlongNormals(coarse.v, coarse.t, data, s);
+  EXPECT_LT(rms, 0.2);
+  EXPECT_LT(worstFront(coarse), 0.3);
+  double worstBack = 0;
+  for (const auto& v : coarse.v)
+    if (v.y() < -40) worstBack = std::max(worstBack, std::abs(v.norm() - 82.0));
+  // The membrane carries a fraction of the front's 8 mm round to the back (2.4 mm measured), as
+  // the fixed schedule carries 0.3 of 2 mm: smooth, not a bulge.
+  EXPECT_LT(worstBack, 3.0) << "the unseen side stays near where the prior put it";
+}
+
 }  // namespace
 }  // namespace nasion::enroll

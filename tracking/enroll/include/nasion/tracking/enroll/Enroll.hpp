@@ -58,15 +58,25 @@ struct EnrollOptions {
   double cellMm = 1.0;             // template grid (arc length at 90 mm, and height)
   std::uint32_t minCellCount = 4;  // points a template cell needs
   bool estimateBias = true;
-  // Of the face region (as the synthetic subjects' mask, up to 40 mm above the brows, where the
-  // template made from the landmarks' region thins out): complete synthetic scans measure 74-80 %
-  // (hil.enroll's 720p scan: 74 % on this CI machine, over 75 % where it was written), so 0.75
-  // refused good scans. A scan that did not turn is refused by minTurnDeg before this.
+  // Of the face region (as the synthetic subjects' mask: chin to 40 mm above the brows, 10 mm
+  // beside the eyes' outer corners); the template has holes at the eyes, the temples and under
+  // the jaw, so complete synthetic scans measure 74-80 % (hil.enroll's 720p scan: 74 % on this
+  // CI machine, over 75 % where it was written): 0.75 refused good scans. A scan in which the
+  // head did not turn is refused by minTurnDeg before this.
   double minCoverage = 0.65;
   double minTurnDeg = 15.0;  // yaw each way from the first frame
-  double stiffness = 3.0;    // membrane weight against the data term (per edge)
-  double anchor = 0.05;      // pull of every displacement towards 0
-  int refineIterations = 4;
+  // The non-rigid refinement's schedule (refineAlongNormals, coarse to fine): the membrane's
+  // weight against the data term (per edge) from stiffness to endStiffness, correspondences
+  // from within refineStartDistanceMm to refineEndDistanceMm. hil.enroll, the true face to the
+  // model where the template covers it: 2.92 mm RMS with a fixed 3.0 / 4 mm over 4 iterations
+  // (the MakeHuman fit misses a nose or a brow by more than 4 mm: no correspondence there), 0.75
+  // mm with this one.
+  double stiffness = 12.0;
+  double endStiffness = 0.2;
+  double refineStartDistanceMm = 20.0, refineEndDistanceMm = 2.0;
+  double refineSidewaysMm = 2.0, refineSidewaysRatio = 1.0;
+  double anchor = 0.05;  // pull of every displacement towards 0
+  int refineIterations = 12;
   FitOptions fit;
 };
 
@@ -126,5 +136,19 @@ double refineAlongNormals(std::vector<Eigen::Vector3f>& vertices,
                           const std::vector<Triangle>& triangles, const Surface& data,
                           double stiffness, double anchor, int iterations,
                           double maxDistanceMm = 4.0);
+
+// The same, coarse to fine: iteration k of N takes correspondences within a distance and weighs
+// the membrane by a stiffness each going geometrically from start to end; a closest point more
+// than sidewaysMm + sidewaysRatio * |along the normal| to the side is beyond the data's edge.
+struct RefineSchedule {
+  int iterations = 4;
+  double startStiffness = 3.0, endStiffness = 3.0;
+  double startDistanceMm = 4.0, endDistanceMm = 4.0;
+  double anchor = 0.05;
+  double sidewaysMm = 2.0, sidewaysRatio = 0.0;
+};
+double refineAlongNormals(std::vector<Eigen::Vector3f>& vertices,
+                          const std::vector<Triangle>& triangles, const Surface& data,
+                          const RefineSchedule& schedule);
 
 }  // namespace nasion::enroll
