@@ -7,4 +7,4 @@ nasion_add_library(tracking_enroll
   PUBLIC_DEPS nasion::tracking_core nasion::tracking_phm nasion::tracking_eval)
 nasion_add_unit_test(enroll SOURCES test/TenTwentyTest.cpp test/HeadRegistrationTest.cpp
   test/MakeHumanTest.cpp test/FaceFitTest.cpp test/TemplateMergeTest.cpp test/EnrollTest.cpp
-  LIBS nasion::tracking_enroll)
+  LIBS nasion::tracking_enroll TIMEOUT 900)  # minutes under clang ASan+UBSan (the fuzz preset)

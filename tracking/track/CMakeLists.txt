@@ -5,4 +5,5 @@ nasion_add_library(tracking_track
               nasion::tracking_fusion nasion::tracking_filter
   PRIVATE_DEPS nasion::tracking_stereo)
 nasion_add_unit_test(track SOURCES test/TrackTest.cpp
-  LIBS nasion::tracking_track nasion::tracking_testing nasion_test_alloc)
+  LIBS nasion::tracking_track nasion::tracking_testing nasion_test_alloc
+  TIMEOUT 900)  # 250 s under clang ASan+UBSan (the fuzz preset) beside another test
