@@ -126,8 +126,14 @@ Scenario scenario(const BoardSpec& b, int views, std::uint64_t seed) {
   s.ref_T_sub = Se3(core::expSo3(Vec3(0.4, -0.3, 0.2) * kDeg), Vec3(355.0, 0.6, -0.8));
   core::SplitMix64 r{seed};
   for (int v = 0; v < views; ++v) {
-    const Vec3 rot(r.symmetric() * 35 * kDeg, r.symmetric() * 35 * kDeg, r.symmetric() * 15 * kDeg);
-    const Vec3 centre(177.5 + r.symmetric() * 150, r.symmetric() * 120, 550 + r.uniform() * 550);
+    // Drawn in sequence, in the order gcc evaluated the constructors' (unsequenced) arguments,
+    // the last first: the same scenario on every compiler.
+    const double rz = r.symmetric() * 15 * kDeg, ry = r.symmetric() * 35 * kDeg,
+                 rx = r.symmetric() * 35 * kDeg;
+    const Vec3 rot(rx, ry, rz);
+    const double cz = 550 + r.uniform() * 550, cy = r.symmetric() * 120,
+                 cx = 177.5 + r.symmetric() * 150;
+    const Vec3 centre(cx, cy, cz);
     const Se3 centred(core::Quat::Identity(), Vec3(-b.widthMm() / 2, -b.heightMm() / 2, 0));
     s.boards.push_back(Se3(core::expSo3(rot), centre) * centred);
   }
@@ -142,7 +148,8 @@ BoardCorners projectCorners(const BoardSpec& b, const core::Intrinsics& K, const
     if (!core::project(K, cam_T_board * b.corner(id), uv)) continue;
     if (uv.x() < 0 || uv.y() < 0 || uv.x() > K.width - 1 || uv.y() > K.height - 1) continue;
     c.ids.push_back(id);
-    c.px.push_back(uv + noisePx * Vec2(gauss(r), gauss(r)));
+    const double ny = gauss(r), nx = gauss(r);  // in sequence (gcc's order), as above
+    c.px.push_back(uv + noisePx * Vec2(nx, ny));
   }
   return c;
 }
@@ -376,8 +383,8 @@ TEST(StereoPair, RecoversBothCamerasAndTheExtrinsic) {
         const auto& p = img[static_cast<std::size_t>(id)];
         if (p.x < 0 || p.y < 0 || p.x > 1279 || p.y > 719) continue;
         pr[static_cast<std::size_t>(c)].ids.push_back(id);
-        pr[static_cast<std::size_t>(c)].px.push_back(Vec2(p.x, p.y) +
-                                                     0.1 * Vec2(gauss(r), gauss(r)));
+        const double ny = gauss(r), nx = gauss(r);  // in sequence (gcc's order), as above
+        pr[static_cast<std::size_t>(c)].px.push_back(Vec2(p.x, p.y) + 0.1 * Vec2(nx, ny));
       }
     }
     pairs.push_back(pr);

@@ -33,7 +33,9 @@ struct Scene {
         Vec2 uv;
         EXPECT_TRUE(core::project(rig.color[c].K,
                                   rig.color[c].cam_T_ref * (truth * mesh.landmarks[i]), uv));
-        obs.push_back({c, i, uv + noisePx * Vec2(rng.symmetric(), rng.symmetric())});
+        // In sequence (the order gcc gave Vec2's unsequenced arguments): the same on any compiler.
+        const double ny = rng.symmetric(), nx = rng.symmetric();
+        obs.push_back({c, i, uv + noisePx * Vec2(nx, ny)});
       }
     }
   }

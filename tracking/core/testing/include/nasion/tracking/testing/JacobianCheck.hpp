@@ -21,20 +21,25 @@ inline double uniform(double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng());
 }
 
+// The draws are sequenced statements: a function's arguments (and the operands of `*`) are
+// evaluated in an unspecified order (gcc: the last first; clang: the first first), which made the
+// "same" random values differ between the gcc and the clang builds. The order below is gcc's.
 inline Vec3 randomUnitVector() {
   std::normal_distribution<double> n;
-  Vec3 v(n(rng()), n(rng()), n(rng()));
-  return v.normalized();
+  const double z = n(rng()), y = n(rng()), x = n(rng());
+  return Vec3(x, y, z).normalized();
 }
 
 // A random rotation vector with angle in [0, maxAngle).
 inline Vec3 randomRotationVector(double maxAngle = 3.14159) {
-  return randomUnitVector() * uniform(0.0, maxAngle);
+  const double angle = uniform(0.0, maxAngle);
+  return randomUnitVector() * angle;
 }
 
 inline Se3 randomSe3(double maxTranslationMm = 1000.0, double maxAngle = 3.14159) {
-  return {expSo3(randomRotationVector(maxAngle)),
-          randomUnitVector() * uniform(0, maxTranslationMm)};
+  const Quat q = expSo3(randomRotationVector(maxAngle));
+  const double d = uniform(0, maxTranslationMm);
+  return {q, randomUnitVector() * d};
 }
 
 // d f / d x at x = 0 by central differences; f maps R^N -> R^M.
