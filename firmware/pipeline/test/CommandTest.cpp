@@ -7,10 +7,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
 
+#include "AllocationCounter.hpp"
 #include "nasion/firmware/GpioStage.hpp"
 #include "nasion/firmware/PulseIoStage.hpp"
 #include "nasion/hal/gpio/Sim.hpp"
@@ -165,6 +167,48 @@ TEST(Command, ACommandWithValuesNoConfigurationCouldHaveIsRefused) {
   m.targetInHeadMm = core::Vec3(0, std::nan(""), 0);
   EXPECT_NE(commandProblem(m), nullptr) << "a NaN target";
   EXPECT_EQ(commandProblem(confirm(3.0)), nullptr);
+}
+
+TEST(Command, TakingAndApplyingCommandsAllocatesNothing) {
+  Rig r(true);
+  const std::int64_t t0 = 1'000'000'000;
+  r.pose(t0, 0.0);
+  r.stage->step(t0 + 1'000'000);
+  r.send(confirm());  // the first take sizes whatever the reader sizes once
+  r.logged();
+  // Delivered to the box's reader (acknowledged) before the count starts: what is counted is
+  // the pulse.io stage's take, its policy, the queue and the gpio stage applying the commands.
+  constexpr int kCommands = 8;
+  for (int k = 0; k < kCommands; ++k) {
+    comms::CommandMsg m = k % 2 == 0 ? confirm(5.0) : comms::CommandMsg{};
+    if (k % 2 == 1) m.kind = comms::CommandKind::Release;
+    ASSERT_TRUE(r.writer->send(m).ok());
+  }
+  ASSERT_TRUE(r.writer->waitForAcks(2'000'000'000).ok());
+  std::size_t taken = 0;
+  test::MallocCounts c;
+  std::uint64_t news = 0;
+  {
+    const test::AllocationScope scope;
+    for (int i = 0; i < 200 && taken < kCommands; ++i) {
+      taken += r.io->takeCommands();
+      r.pose(t0 + (i + 1) * kPeriodNs, 0.0);
+      r.stage->step(t0 + (i + 1) * kPeriodNs + 1'000'000);
+      if (taken < kCommands) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    news = scope.count();
+    c = scope.c();
+  }
+  std::printf(
+      "[ figure ] %zu commands taken and applied: %llu operator new, C allocator %llu malloc + "
+      "%llu realloc, %llu free%s\n",
+      taken, static_cast<unsigned long long>(news), static_cast<unsigned long long>(c.malloc),
+      static_cast<unsigned long long>(c.realloc), static_cast<unsigned long long>(c.free),
+      test::mallocCountingAvailable() ? "" : " (not counted under ASan)");
+  EXPECT_EQ(taken, static_cast<std::size_t>(kCommands));
+  EXPECT_EQ(news, 0u);
+  EXPECT_EQ(c.allocations(), 0u) << "the take fills the preallocated samples";
+  EXPECT_EQ(r.stage->counters().confirms + r.stage->counters().releases, 1u + kCommands);
 }
 
 }  // namespace
