@@ -82,7 +82,7 @@ MkvReader::~MkvReader() {
 
 bool MkvReader::readBytes(std::uint64_t pos, void* dst, std::size_t n) noexcept {
   if (pos + n > m_fileSize || pos + n < pos) return false;
-  if (n == 0) return true;  // an empty element: dst may be an empty vector's null data()
+  if (n == 0) return true;    // an empty element: dst may be an empty vector's null data()
   if (n > kCacheBytes / 2) {  // large payloads go straight to the destination
     auto* d = static_cast<std::uint8_t*>(dst);
     std::size_t done = 0;
