@@ -19,23 +19,27 @@ import time
 
 
 def proc_figures(pid):
-    rss_kb = threads = 0
+    rss_kb = anon_kb = threads = 0
     with open(f"/proc/{pid}/status") as f:
         for line in f:
             if line.startswith("VmRSS:"):
                 rss_kb = int(line.split()[1])
+            elif line.startswith("RssAnon:"):
+                anon_kb = int(line.split()[1])
             elif line.startswith("Threads:"):
                 threads = int(line.split()[1])
     fds = len(os.listdir(f"/proc/{pid}/fd"))
     with open(f"/proc/{pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
     cpu_s = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    return rss_kb / 1024.0, fds, threads, cpu_s
+    return rss_kb / 1024.0, anon_kb / 1024.0, fds, threads, cpu_s
 
 
 def svg(rows, path):
-    """Three small panels: RSS (MB), descriptors, latency p99 (ms) against minutes."""
-    panels = [("RSS, MB", 1), ("open file descriptors", 2), ("latency p99, ms", 5)]
+    """Small panels: RSS and its anonymous part (MB), descriptors, latency p99 (ms) against
+    minutes."""
+    panels = [("RSS, MB", 1), ("anonymous RSS, MB", 7), ("open file descriptors", 2),
+              ("latency p99, ms", 6)]
     w, h, pad = 640, 170, 40
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h * len(panels)}" '
            'font-family="sans-serif" font-size="11">']
@@ -78,7 +82,7 @@ def main():
     run = subprocess.Popen(
         [nasion, "run", "--replay", session, "--loop", "--quiet", "--domain", domain,
          "--dds-config", profile, "--pulse-log", os.path.join(out_dir, "pulses.csv"),
-         "--duration-s", str(minutes * 60 + 5)],
+         "--duration-s", str(minutes * 60 + 30)],  # past the last sample (t0 + 10 s + minutes)
         stdout=run_log, stderr=subprocess.STDOUT)
     echo = subprocess.Popen(
         [nasion, "echo", "device_status", "--json", "--domain", domain, "--config", profile],
@@ -96,8 +100,8 @@ def main():
     rows = []
     t0 = time.monotonic()
     cpu0 = None
-    print(f"{'min':>5} {'RSS MB':>8} {'fds':>5} {'threads':>7} {'CPU %':>6} {'p50 ms':>7} "
-          f"{'p99 ms':>7}")
+    print(f"{'min':>5} {'RSS MB':>8} {'anon MB':>8} {'fds':>5} {'threads':>7} {'CPU %':>6} "
+          f"{'p50 ms':>7} {'p99 ms':>7}")
     ok = True
     try:
         for k in range(int(minutes) + 1):
@@ -106,15 +110,15 @@ def main():
                 time.sleep(0.5)
             if run.poll() is not None:
                 break
-            rss, fds, threads, cpu_s = proc_figures(run.pid)
+            rss, anon, fds, threads, cpu_s = proc_figures(run.pid)
             now = time.monotonic() - t0
             cpu = 0.0 if cpu0 is None else 100 * (cpu_s - cpu0[1]) / (now - cpu0[0])
             cpu0 = (now, cpu_s)
             rows.append((now / 60, rss, fds, threads, cpu, float(status.get("latency_p50_ms", 0)),
-                         float(status.get("latency_p99_ms", 0))))
+                         float(status.get("latency_p99_ms", 0)), anon))
             r = rows[-1]
-            print(f"{r[0]:5.1f} {r[1]:8.1f} {r[2]:5d} {r[3]:7d} {r[4]:6.1f} {r[5]:7.2f} "
-                  f"{r[6]:7.2f}", flush=True)
+            print(f"{r[0]:5.1f} {r[1]:8.1f} {r[7]:8.1f} {r[2]:5d} {r[3]:7d} {r[4]:6.1f} "
+                  f"{r[5]:7.2f} {r[6]:7.2f}", flush=True)
     finally:
         if run.poll() is None:
             run.send_signal(signal.SIGTERM)
@@ -122,7 +126,8 @@ def main():
         echo.terminate()
         run_log.close()
     with open(os.path.join(out_dir, "soak.csv"), "w") as f:
-        f.write("minute,rss_mb,fds,threads,cpu_percent,latency_p50_ms,latency_p99_ms\n")
+        f.write("minute,rss_mb,fds,threads,cpu_percent,latency_p50_ms,latency_p99_ms,"
+                "rss_anon_mb\n")
         for r in rows:
             f.write(",".join(f"{v:.3f}" if isinstance(v, float) else str(v) for v in r) + "\n")
     if len(rows) >= 2:
@@ -136,12 +141,15 @@ def main():
         print(f"soak: the run ended after {len(rows)} of {int(minutes) + 1} samples")
         ok = False
     if len(rows) >= 3:
-        # After the first minute (pools, DDS and caches warm), nothing grows.
-        growth = rows[-1][1] - rows[1][1]
+        # After the first minute (pools, DDS and caches warm), nothing grows. Judged on the
+        # anonymous memory (heap, stacks): VmRSS also counts pages of the binary and its
+        # libraries the first time a rare path touches them, which is not a leak.
+        growth = rows[-1][7] - rows[1][7]
         print(f"soak: RSS {rows[1][1]:.1f} MB at minute 1 -> {rows[-1][1]:.1f} MB at the end "
-              f"({growth:+.1f} MB); fds {rows[1][2]} -> {rows[-1][2]}")
+              f"({rows[-1][1] - rows[1][1]:+.1f} MB), of it anonymous {rows[1][7]:.1f} -> "
+              f"{rows[-1][7]:.1f} MB ({growth:+.1f} MB); fds {rows[1][2]} -> {rows[-1][2]}")
         if growth > 8.0:
-            print("soak: resident memory grew")
+            print("soak: anonymous memory grew")
             ok = False
         if rows[-1][2] > rows[1][2]:
             print("soak: file descriptors grew")
