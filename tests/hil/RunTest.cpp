@@ -27,20 +27,31 @@ namespace {
 std::string g_nasion;
 const std::string kConfig = std::string(NASION_SOURCE_DIR) + "/board/loopback/cyclonedds.xml";
 
+// Subject 4 rendered into the session o describes (720p, 4 s unless o says otherwise), with its
+// PHM: the session directory.
+std::string render(sim::SessionOptions o) {
+  auto det = landmarks::Detector::create();
+  auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
+  EXPECT_TRUE(subject.ok());
+  EXPECT_TRUE(sim::writeSession(o, *subject).ok());
+  EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
+  return o.outDir;
+}
+
+sim::SessionOptions options(const char* name, sim::Preset preset) {
+  sim::SessionOptions o;
+  o.outDir = ::testing::TempDir() + "/" + name;
+  o.color = core::ColorResolution::R720p;
+  o.preset = preset;
+  o.durationS = 4.0;
+  return o;
+}
+
 const std::string& session() {
   static const std::string dir = [] {
-    auto det = landmarks::Detector::create();
-    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
-    EXPECT_TRUE(subject.ok());
-    sim::SessionOptions o;
-    o.outDir = ::testing::TempDir() + "/nasion-hil-run";
-    o.color = core::ColorResolution::R720p;
-    o.preset = sim::Preset::Random;
-    o.durationS = 4.0;
+    sim::SessionOptions o = options("nasion-hil-run", sim::Preset::Random);
     o.triggerTimesS = {1.0, 2.0, 3.0};
-    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
-    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
-    return o.outDir;
+    return render(o);
   }();
   return dir;
 }
@@ -89,18 +100,10 @@ TEST(HilRun, PosesReachAnotherProcessOverDdsAndMatchTheTruth) {
 
 TEST(HilRun, ADeviceDropForTwoSecondsIsDegradedAndRecovers) {
   static const std::string dir = [] {
-    auto det = landmarks::Detector::create();
-    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
-    EXPECT_TRUE(subject.ok());
-    sim::SessionOptions o;
-    o.outDir = ::testing::TempDir() + "/nasion-hil-run-drop";
-    o.color = core::ColorResolution::R720p;
-    o.preset = sim::Preset::Random;
+    sim::SessionOptions o = options("nasion-hil-run-drop", sim::Preset::Random);
     o.durationS = 5.0;
     o.drops.push_back({1, 1.5, 2.0});  // the subordinate's frames, 1.5 s .. 3.5 s
-    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
-    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
-    return o.outDir;
+    return render(o);
   }();
   const std::string poses = ::testing::TempDir() + "/nasion-hil-run-drop.csv";
   const pid_t run = spawn(g_nasion + " run --replay " + dir + " --quiet --domain 68 --dds-config " +
@@ -264,19 +267,7 @@ TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
 
 // A subject who keeps still: 4 s, looped without a jump.
 const std::string& stillSession() {
-  static const std::string dir = [] {
-    auto det = landmarks::Detector::create();
-    auto subject = sim::makeSubject(sim::defaultAssets(), 4, **det);
-    EXPECT_TRUE(subject.ok());
-    sim::SessionOptions o;
-    o.outDir = ::testing::TempDir() + "/nasion-hil-run-still";
-    o.color = core::ColorResolution::R720p;
-    o.preset = sim::Preset::Still;
-    o.durationS = 4.0;
-    EXPECT_TRUE(sim::writeSession(o, *subject).ok());
-    EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
-    return o.outDir;
-  }();
+  static const std::string dir = render(options("nasion-hil-run-still", sim::Preset::Still));
   return dir;
 }
 
