@@ -6,6 +6,7 @@
 #include <time.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <iterator>
@@ -199,6 +200,11 @@ void printText(const Sample& s) {
   }
 }
 
+volatile std::sig_atomic_t g_stop = 0;  // SIGINT/SIGTERM: end after the samples in hand
+void onStopSignal(int) {
+  g_stop = 1;
+}
+
 struct EchoArgs {
   std::vector<std::string> topicNames;
   bool json = false, watch = false;
@@ -243,7 +249,9 @@ int runEcho(const EchoArgs& args) {
       timeoutS > 0 ? start + static_cast<std::int64_t>(timeoutS * 1e9) : INT64_MAX;
   long received = 0;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // one line per sample, even into a pipe
-  while (count < 0 || received < count) {
+  std::signal(SIGINT, onStopSignal);
+  std::signal(SIGTERM, onStopSignal);
+  while ((count < 0 || received < count) && g_stop == 0) {
     const std::int64_t now = monotonicNs();
     if (now >= deadline) {
       std::fprintf(stderr, "nasion echo: timeout after %.1f s with %ld of %ld samples\n", timeoutS,
@@ -282,8 +290,8 @@ Run addEcho(CLI::App& cmd) {
   auto a = std::make_shared<EchoArgs>();
   cmd.footer(
       "Subscribes to the box's topics and prints the samples, like `ros2 topic echo`.\n"
-      "Exit 0 once --count samples arrived; 1 when --timeout-s passes first. JSON keys:\n"
-      "comms/README.md.");
+      "Exit 0 once --count samples arrived or at SIGINT/SIGTERM; 1 when --timeout-s passes\n"
+      "first. JSON keys: comms/README.md.");
   std::vector<std::string> names;
   for (Topic t : kAllTopics) names.emplace_back(topicKey(t));
   names.emplace_back("all");

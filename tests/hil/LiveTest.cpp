@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -113,8 +114,8 @@ TEST(HilLive, TwoDevicesThroughLibk4aTrackAtTheirPaceAndMatchTheTruth) {
   const std::string out = l.dir + "/live-run.txt";
   const std::string echoOut = l.dir + "/live-echo.jsonl";
   const pid_t echo =
-      spawn(g_nasion + " echo device_status head_model ros_diagnostics --json --count 8 " +
-            "--timeout-s 30 --domain 69 --config " + kDds + " > " + echoOut + " 2>/dev/null");
+      spawn(g_nasion + " echo device_status head_model ros_diagnostics --json --timeout-s 60 " +
+            "--domain 69 --config " + kDds + " > " + echoOut + " 2>/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   const int code = run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
                        " K4A_DOUBLE_TEMPERATURE_C=31.5 K4A_DOUBLE_LOG=" + log + " " + g_nasion +
@@ -144,7 +145,10 @@ TEST(HilLive, TwoDevicesThroughLibk4aTrackAtTheirPaceAndMatchTheTruth) {
   EXPECT_LT(r.overall.failureRatePct, 2.0);
 
   // What the box said about itself: the head model at start, then DeviceStatus at 1 Hz with
-  // what was measured (the double delivers 30 fps per device).
+  // what was measured (the double delivers 30 fps per device). The echo runs until the run ended
+  // (a count would race the run's last 1 Hz status) and ends cleanly at SIGINT.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(echo, SIGINT);
   EXPECT_EQ(waitExit(echo), 0) << readText(echoOut);
   std::istringstream lines(readText(echoOut));
   std::string line;
@@ -238,8 +242,8 @@ TEST(HilLive, TheSubordinateUnpluggedAndReplugged) {
   std::remove(log.c_str());
   constexpr double kUnplugS = 0.8, kReplugS = 2.0;
   const pid_t echo =
-      spawn(g_nasion + " echo device_status ros_diagnostics --json --count 10 " +
-            "--timeout-s 40 --domain 68 --config " + kDds + " > " + echoOut + " 2>/dev/null");
+      spawn(g_nasion + " echo device_status ros_diagnostics --json --timeout-s 60 --domain 68 " +
+            "--config " + kDds + " > " + echoOut + " 2>/dev/null");
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   const int code =
       run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
@@ -284,6 +288,8 @@ TEST(HilLive, TheSubordinateUnpluggedAndReplugged) {
   EXPECT_LE(backS - kReplugS, 2.0) << "TRACKING again within 2 s of the replug";
 
   // DeviceStatus: which camera, and why, while it was away; its loss and reopen counted after.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(echo, SIGINT);
   EXPECT_EQ(waitExit(echo), 0) << readText(echoOut);
   std::istringstream lines(readText(echoOut));
   std::string line;

@@ -692,6 +692,21 @@ struct Subscriber::Impl {
   dds_entity_t guard = 0;
   mutable int alive[kTopicCount] = {};
   mutable int lost[kTopicCount] = {};
+  // The last sample taken on each transient-local topic (its writer and source time): Cyclone may
+  // deliver a late joiner the writer's history and the same sample live (cyclonedds#146), so a
+  // head model written once arrived twice (hil.live). A repeat of what was taken is dropped.
+  dds_instance_handle_t lastWriter[kTopicCount] = {};
+  dds_time_t lastSourceTime[kTopicCount] = {};
+
+  bool repeat(std::size_t i, const dds_sample_info_t& info) noexcept {
+    const auto t = static_cast<Topic>(i);
+    if (t != Topic::HeadModel && t != Topic::DeviceStatus) return false;
+    if (info.publication_handle == lastWriter[i] && info.source_timestamp <= lastSourceTime[i])
+      return true;
+    lastWriter[i] = info.publication_handle;
+    lastSourceTime[i] = info.source_timestamp;
+    return false;
+  }
 
   void updateLiveliness(std::size_t i) const noexcept {
     dds_liveliness_changed_status_t st{};
@@ -867,7 +882,7 @@ core::Expected<std::size_t> Subscriber::take(std::span<Sample> out, std::int64_t
     const dds_return_t k = dds_take(s.readers[i], buffers, infos, want, want);  // loans
     if (k < 0) return makeError(ddsError("take", k));
     for (dds_return_t j = 0; j < k; ++j) {
-      if (!infos[j].valid_data) continue;
+      if (!infos[j].valid_data || s.repeat(i, infos[j])) continue;
       Sample& o = out[got++];
       o.topic = static_cast<Topic>(i);
       switch (o.topic) {
