@@ -27,7 +27,8 @@ inline constexpr BoardSpec kGenericX86_64{
                  {ThreadId::Usb, -1, 0},
                  {ThreadId::PulseIo, -1, 0},
 
-                 {ThreadId::Igtl, -1, 0}}},
+                 {ThreadId::Igtl, -1, 0},
+                 {ThreadId::Record, -1, 0}}},
     .ddsProfile = "generic-x86-64/cyclonedds.xml",
     .notes =
         "Sync out needs a 5 V level shifter (the FT232H drives 3.3 V) to meet the Kinect's Sync "

@@ -27,7 +27,8 @@ inline constexpr BoardSpec kJetsonOrinNano{
                  {ThreadId::Usb, 0, 0},
                  {ThreadId::PulseIo, 0, 0},
 
-                 {ThreadId::Igtl, 0, 0}}},
+                 {ThreadId::Igtl, 0, 0},
+                 {ThreadId::Record, 0, 0}}},
     .ddsProfile = "jetson-orin-nano/cyclonedds.xml",
     .notes =
         "Header GPIO is 3.3 V: Sync In needs a 5 V level shifter. Use the four USB 3.2 ports "

@@ -29,7 +29,8 @@ inline constexpr BoardSpec kLoopback{
                  {ThreadId::Usb, -1, 0},
                  {ThreadId::PulseIo, -1, 0},
 
-                 {ThreadId::Igtl, -1, 0}}},
+                 {ThreadId::Igtl, -1, 0},
+                 {ThreadId::Record, -1, 0}}},
     .ddsProfile = "loopback/cyclonedds.xml",
     .notes = "Not a box: the GPIO chip 'sim' exists only inside nasion.",
 };

@@ -26,7 +26,8 @@ inline constexpr BoardSpec kRaspberryPi5{
                  {ThreadId::Usb, 0, 0},
                  {ThreadId::PulseIo, 0, 0},
 
-                 {ThreadId::Igtl, 0, 0}}},
+                 {ThreadId::Igtl, 0, 0},
+                 {ThreadId::Record, 0, 0}}},
     .ddsProfile = "raspberry-pi-5/cyclonedds.xml",
     .notes =
         "GPIO is 3.3 V: the Kinect's Sync In needs a 5 V level shifter; the trigger input an "

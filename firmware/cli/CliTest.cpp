@@ -248,6 +248,18 @@ TEST(CliBadInput, ARigOfOtherDevicesOrSwappedRoles) {
                 dir + "/rig.json: ref_T_sub.t_mm: baseline 35.022");
 }
 
+TEST(CliBadInput, ARecordingAlongsideThatCannotBeMadeOrWouldOverwriteTheReplay) {
+  const std::string dir = session("record-bad");
+  spit(dir + "/a-file", "x");
+  expectRefused("run --replay " + dir + " --fast --quiet --record " + dir + "/a-file/rec",
+                "output.record: " + dir + "/a-file/rec: ");
+  expectRefused("run --replay " + dir + " --fast --quiet --record " + dir,
+                "output.record: " + dir + " is the session being replayed");
+  EXPECT_TRUE(fs::exists(dir + "/master.mkv"));
+  EXPECT_EQ(fs::file_size(dir + "/master.mkv"),
+            fs::file_size(kData + "/mkv/color-imu-trigger.mkv"));
+}
+
 TEST(CliBadInput, EvalRefusesWhatItCannotAlign) {
   const std::string dir = ::testing::TempDir();
   std::string rows = "t_us,seq,valid,status,tx_mm,ty_mm,tz_mm,qw,qx,qy,qz\n";

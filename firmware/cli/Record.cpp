@@ -15,9 +15,9 @@
 #include "Commands.hpp"
 #include "nasion/board/Board.hpp"
 #include "nasion/firmware/Appliance.hpp"
+#include "nasion/firmware/RecordStage.hpp"
 #include "nasion/firmware/Threads.hpp"
 #include "nasion/hal/camera/OpenSource.hpp"
-#include "nasion/hal/camera/TriggerTrack.hpp"
 #include "nasion/hal/camera/mkv/MkvWriter.hpp"
 
 namespace nasion::cli {
@@ -100,15 +100,10 @@ int openDevices(const firmware::ApplianceConfig& cfg, const std::string& out,
     }
     dev[d].source = std::move(s.value());
     const hal::SourceInfo& info = dev[d].source->info();
-    hal::mkv::RecordingSpec rs;
-    rs.config = info.config;
-    rs.device = info.device;
-    rs.calibrationJson = info.calibrationJson;
-    // The master's recording carries the TMS trigger track, as the box's sessions do (its edges
-    // come from the appliance's trigger line; a recording alone has none).
-    if (d == 0) rs.customTracks.push_back({hal::kTriggerTrackName, hal::kTriggerCodecId, {}});
+    // The master's trigger track stays empty: the edges come from the appliance's trigger line
+    // (`nasion run --record`); a recording alone has none.
     dev[d].path = out + "/" + names[d];
-    auto w = hal::mkv::MkvWriter::create(dev[d].path, rs);
+    auto w = hal::mkv::MkvWriter::create(dev[d].path, firmware::recordingSpecOf(info, d == 0));
     if (!w.ok()) {
       std::fprintf(stderr, "nasion record: %s\n", w.error().message.c_str());
       return 1;

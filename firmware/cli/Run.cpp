@@ -18,7 +18,7 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 struct RunArgs {
-  std::string configPath, replay, posesOut, ddsConfig, pulseLog;
+  std::string configPath, replay, posesOut, ddsConfig, pulseLog, recordDir;
   bool fast = false, quiet = false, loop = false;
   CLI::Option* duration = nullptr;
   CLI::Option* domain = nullptr;
@@ -45,6 +45,7 @@ int runAppliance(const RunArgs& a) {
   if (!a.posesOut.empty()) cfg.posesCsv = a.posesOut;
   if (!a.ddsConfig.empty()) cfg.ddsProfile = a.ddsConfig;
   if (!a.pulseLog.empty()) cfg.gpio.pulseLog = a.pulseLog;
+  if (!a.recordDir.empty()) cfg.recordDir = a.recordDir;
   if (a.domain->count() > 0) cfg.ddsDomain = a.ddsDomain;
   if (a.duration->count() > 0) cfg.input.durationS = a.durationS;
   if (a.igtlPort->count() > 0) {
@@ -127,6 +128,10 @@ Run addRun(CLI::App& cmd) {
                     ->check(within(0, 1e9));
   cmd.add_option("--pulse-log", a->pulseLog, "CSV of every TMS pulse (gpio.pulse_log)")
       ->type_name("CSV");
+  cmd.add_option("--record", a->recordDir,
+                 "record the session alongside tracking, TMS pulses included, without delaying "
+                 "it (output.record)")
+      ->type_name("SESSION_DIR");
   a->igtlPort = cmd.add_option("--igtl-port", a->igtlPortNumber,
                                "serve OpenIGTLink on this TCP port (igtl.enabled, igtl.port; "
                                "18944 is the protocol's)")

@@ -6,8 +6,9 @@ nasion_add_library(firmware_pipeline
           src/Topology.cpp src/TriggerStage.cpp src/SyncOutput.cpp src/TrackStage.cpp
           src/StateMachine.cpp src/Threads.cpp src/Config.cpp src/Appliance.cpp src/IgtlStage.cpp
           src/PulseIoStage.cpp src/FailSafe.cpp src/LoopingSource.cpp src/InstallPaths.cpp
+          src/RecordStage.cpp
   PUBLIC_DEPS nasion::firmware_session nasion::hal_gpio nasion::comms_dds nasion::comms_igtl nasion::hal_camera
-              nasion::hal_camera_jpeg
+              nasion::hal_camera_jpeg nasion::hal_camera_mkv
               nasion::hal_clock nasion::hal_usb nasion::tracking_track nasion::tracking_eval nasion::board
   PRIVATE_DEPS nasion::hal_camera_sources nasion::hal_gpio_backends yaml-cpp)
 # A build tree's data (the boards' DDS profiles, the BlazeFace model) is found in the source tree;

@@ -18,7 +18,8 @@ if(TARGET test_faults)
 endif()
 if(TARGET k4a_double)
   nasion_add_unit_test(live SOURCES LiveTest.cpp LABEL hil TIMEOUT 300
-    LIBS nasion::sim_session nasion::tracking_eval nasion::hal_camera_recorded nlohmann_json::nlohmann_json
+    LIBS nasion::sim_session nasion::tracking_eval nasion::hal_camera_recorded nasion::hal_gpio_sim
+    nlohmann_json::nlohmann_json
     ARGS $<TARGET_FILE:nasion> $<TARGET_FILE:k4a_double>)
   if(TARGET test_live)
     target_compile_definitions(test_live PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

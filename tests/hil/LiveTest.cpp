@@ -15,12 +15,15 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "nasion/hal/camera/TriggerTrack.hpp"
 #include "nasion/hal/camera/recorded/RecordedSource.hpp"
+#include "nasion/hal/gpio/SimMirror.hpp"
 #include "nasion/sim/session/Session.hpp"
 #include "nasion/sim/subject/Subject.hpp"
 #include "nasion/tracking/core/PoseCsv.hpp"
@@ -74,6 +77,7 @@ const Live& live() {
     o.color = core::ColorResolution::R720p;
     o.preset = sim::Preset::Random;
     o.durationS = 3.5;
+    o.triggerTimesS = {0.7, 1.3, 1.9, 2.5};  // for `run --record` of a replay (a live run has none)
     EXPECT_TRUE(sim::writeSession(o, *subject).ok());
     EXPECT_TRUE(phm::savePhm(subject->model, o.outDir + "/subject.phm").ok());
     x.dir = o.outDir;
@@ -321,6 +325,94 @@ TEST(HilLive, TheSubordinateUnpluggedAndReplugged) {
   EXPECT_GE(diagnosticsError, 1) << readText(echoOut);
 }
 
+// The master unplugged while tracking: the interlock (watched through the simulated lines'
+// mirror) goes low within one frame period of the unplug; the master is restarted and the
+// interlock is high again once the box tracks.
+TEST(HilLive, TheMasterUnpluggedDropsTheInterlockWithinAFramePeriod) {
+  const Live& l = live();
+  const std::string log = l.dir + "/master-double.log";
+  const std::string out = l.dir + "/master-run.txt";
+  const std::string poses = l.dir + "/master-poses.csv";
+  const std::string mirrorPath = l.dir + "/master-gpio.mirror";
+  std::remove(log.c_str());
+  std::remove(mirrorPath.c_str());
+  // The interlock high on tracking alone (the clinical default waits for the operator's confirm),
+  // and kept high while this session's head moves (it would be spent past 3 mm / 2 deg).
+  std::string yaml = readText(l.config);
+  const std::string gpio = "gpio:\n  backend: sim\n";
+  ASSERT_NE(yaml.find(gpio), std::string::npos) << yaml;
+  yaml.replace(yaml.find(gpio), gpio.size(),
+               gpio +
+                   "  interlock:\n    target_check: on-tracking\n    max_motion_mm: 50\n"
+                   "    max_motion_deg: 45\n");
+  const std::string config = l.dir + "/master-unplug.yaml";
+  std::ofstream(config) << yaml;
+  constexpr double kUnplugS = 1.2, kAwayS = 0.8, kFramePeriodMs = 1000.0 / 30.0;
+  const pid_t box = spawn("env NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
+                          " K4A_DOUBLE_FAULTS=unplug:master:" + std::to_string(kUnplugS) + ":" +
+                          std::to_string(kAwayS) + " K4A_DOUBLE_LOG=" + log + " " +
+                          hal::gpio::kSimMirrorEnv + "=" + mirrorPath + " " + g_nasion +
+                          " run --config " + config + " --quiet --domain 67 --dds-config " + kDds +
+                          " --poses-out " + poses + " > " + out + " 2>&1");
+  // The interlock's changes, as the box wrote them (level, CLOCK_MONOTONIC), sampled every
+  // 0.2 ms until the box has exited.
+  std::vector<std::pair<bool, std::int64_t>> changes;
+  std::optional<hal::gpio::SimMirror> mirror;
+  hal::gpio::SimMirrorSlot* interlock = nullptr;
+  std::uint64_t seen = 0;
+  int status = 0;
+  while (waitpid(box, &status, WNOHANG) == 0) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    if (interlock == nullptr) {
+      auto m = hal::gpio::SimMirror::open(mirrorPath);
+      if (!m.ok()) continue;
+      mirror.emplace(std::move(*m));
+      interlock = mirror->slot("INTERLOCK");
+      continue;
+    }
+    if (const std::uint64_t c = interlock->changes.load(); c != seen) {
+      seen = c;
+      changes.emplace_back(interlock->level.load() != 0, interlock->changedNs.load());
+    }
+  }
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << readText(out);
+  ASSERT_NE(interlock, nullptr) << "no mirror of the lines at " << mirrorPath;
+  const std::string events = readText(log);
+  const std::size_t at = events.find("unplug " + l.master + " from_ns=");
+  ASSERT_NE(at, std::string::npos) << events;
+  const std::int64_t unplugNs =
+      std::stoll(events.substr(at + ("unplug " + l.master + " from_ns=").size()));
+  bool highBefore = false;
+  double lowAfterMs = -1, highAgainAfterMs = -1;
+  for (const auto& [high, ns] : changes) {
+    if (ns < unplugNs) highBefore = high;
+    if (ns >= unplugNs && !high && lowAfterMs < 0)
+      lowAfterMs = static_cast<double>(ns - unplugNs) * 1e-6;
+    if (lowAfterMs >= 0 && high && highAgainAfterMs < 0)
+      highAgainAfterMs = static_cast<double>(ns - unplugNs) * 1e-6;
+  }
+  // The restart: the master found again and started in its role (the subordinate stayed started,
+  // waiting for the master's pulses: hal/camera/k4a K4aSource.hpp).
+  const std::size_t master = events.find("start " + l.master + " MASTER", at);
+  std::printf(
+      "[ figure ] live master unplugged %.1f-%.1f s through libk4a_double: interlock low %.1f ms "
+      "after the unplug (a frame period is %.1f ms), high again %.0f ms after it (%.0f ms after "
+      "the "
+      "replug); %zu interlock changes\n",
+      kUnplugS, kUnplugS + kAwayS, lowAfterMs, kFramePeriodMs, highAgainAfterMs,
+      highAgainAfterMs - kAwayS * 1e3, changes.size());
+  std::string timeline;
+  for (const auto& [high, ns] : changes)
+    timeline += (high ? " high at " : " low at ") +
+                std::to_string(static_cast<double>(ns - unplugNs) * 1e-6) + " ms;";
+  ASSERT_TRUE(highBefore) << "the interlock was not high when the master went: nothing was tested"
+                          << timeline;
+  ASSERT_GE(lowAfterMs, 0) << readText(out);
+  EXPECT_LE(lowAfterMs, kFramePeriodMs) << timeline << "\n" << readText(out);
+  EXPECT_NE(master, std::string::npos) << events;
+  EXPECT_GT(highAgainAfterMs, kAwayS * 1e3) << "high again only once the master is back";
+}
+
 TEST(HilLive, NasionDevicesListsTheDoublesDevicesAndNone) {
   const Live& l = live();
   const std::string out = l.dir + "/devices.json";
@@ -439,6 +531,137 @@ TEST(HilLive, ARecordingMadeThroughTheDoubleReplaysToTheSamePoses) {
   EXPECT_GE(matched, mine.size() * 9 / 10);
   EXPECT_LT(worstMm, 0.05);
   EXPECT_LT(worstDeg, 0.01);
+}
+
+// Each capture and the TMS trigger track's edges of a recording (device times, us).
+struct Contents {
+  std::vector<std::int64_t> captures;
+  std::vector<std::pair<std::uint32_t, std::int64_t>> pulses;  // index, rising edge's time
+};
+
+Contents contentsOf(const std::string& path) {
+  Contents c;
+  auto s = hal::RecordedSource::open(path);
+  EXPECT_TRUE(s.ok()) << path;
+  if (!s.ok()) return c;
+  hal::PooledCapture pc;
+  hal::DataEvent ev[8];
+  const auto drain = [&] {
+    for (std::size_t n; (n = (*s)->drainEvents(ev)) > 0;) {
+      for (std::size_t i = 0; i < n; ++i) {
+        hal::TriggerRecord r;
+        if (hal::decodeTrigger({ev[i].payload, ev[i].size}, r) && r.edge == 1)
+          c.pulses.emplace_back(r.index, ev[i].deviceTimestampUs);
+      }
+    }
+  };
+  while ((*s)->next(pc) == hal::ReadStatus::Ok) {
+    c.captures.push_back(pc.capture.deviceTimestampUs);
+    pc.frame.reset();
+    drain();
+  }
+  drain();
+  return c;
+}
+
+double latencyP50Of(const std::string& runOutput) {
+  const std::size_t at = runOutput.find("latency p50 ");
+  return at == std::string::npos ? -1 : std::stod(runOutput.substr(at + 12));
+}
+
+// `nasion run --record` of a live run through the double: both devices recorded alongside the
+// tracking, which replays to the poses of the session the double played.
+TEST(HilLive, ALiveRunRecordedAlongsideReplaysToTheSamePoses) {
+  const Live& l = live();
+  const std::string rec = l.dir + "/run-recorded";
+  std::filesystem::remove_all(rec);
+  const std::string out = l.dir + "/run-record.txt";
+  ASSERT_EQ(run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir + " " + g_nasion +
+                " run --config " + l.config + " --quiet --domain 70 --dds-config " + kDds +
+                " --record " + rec + " > " + out + " 2>&1"),
+            0)
+      << readText(out);
+  const std::string report = readText(out);
+  EXPECT_NE(report.find("nasion run: recorded to " + rec), std::string::npos) << report;
+  const Contents m = contentsOf(rec + "/master.mkv");
+  const Contents s = contentsOf(rec + "/subordinate.mkv");
+  EXPECT_TRUE(std::filesystem::exists(rec + "/rig.json"));
+  EXPECT_TRUE(std::filesystem::exists(rec + "/subject.phm"));
+  const auto mine = replayPoses(rec, l.dir + "/run-recorded-poses.csv", "");
+  const auto theirs = replayPoses(l.dir, l.dir + "/run-original-poses.csv", " --duration-s 3.1");
+  std::size_t matched = 0;
+  double worstMm = 0, worstDeg = 0;
+  // The run's end stops the two capture threads apart: the recording's last master capture may
+  // have lost its partner (a degraded pose there), so the last is not compared.
+  const std::int64_t last = mine.empty() ? 0 : mine.rbegin()->first;
+  for (const auto& [t, T] : mine) {
+    const auto it = theirs.find(t);
+    if (it == theirs.end() || t == last) continue;
+    ++matched;
+    worstMm = std::max(worstMm, (T.translation() - it->second.translation()).norm());
+    worstDeg = std::max(worstDeg, T.rotation().angularDistance(it->second.rotation()) * 180 / M_PI);
+  }
+  std::printf(
+      "[ figure ] nasion run --record, live through libk4a_double (720p, 3 s): %zu/%zu captures "
+      "recorded, tracker latency p50 %.1f ms while recording; %zu valid poses replayed, %zu at "
+      "the original's device times, largest difference %.2e mm, %.2e deg\n",
+      m.captures.size(), s.captures.size(), latencyP50Of(report), mine.size(), matched, worstMm,
+      worstDeg);
+  EXPECT_GE(m.captures.size(), 85u) << report;  // 90 in 3 s: the recorder keeps up
+  EXPECT_GE(s.captures.size(), 85u) << report;
+  EXPECT_TRUE(m.pulses.empty()) << "a live run here has no trigger edges";
+  EXPECT_GE(matched, 80u);
+  EXPECT_GE(matched, mine.size() * 9 / 10);
+  EXPECT_LT(worstMm, 0.05);
+  EXPECT_LT(worstDeg, 0.01);
+}
+
+// `nasion run --replay --record`: the TMS pulses the box saw go into the new recording's trigger
+// track at the device times the box gave them (its pulse log's), so that it replays with them.
+TEST(HilLive, TheRecordingAlongsideCarriesThePulsesTheBoxSaw) {
+  const Live& l = live();
+  const std::string rec = l.dir + "/replay-recorded";
+  std::filesystem::remove_all(rec);
+  const std::string out = l.dir + "/replay-record.txt";
+  const std::string pulseLog = l.dir + "/replay-record-pulses.csv";
+  std::remove(pulseLog.c_str());
+  ASSERT_EQ(run(g_nasion + " run --replay " + l.dir + " --quiet --domain 71 --dds-config " + kDds +
+                " --record " + rec + " --pulse-log " + pulseLog + " > " + out + " 2>&1"),
+            0)
+      << readText(out);
+  // POSE,seq,kernel_ns,wall_ns,device_us,...
+  std::vector<std::int64_t> logged;
+  std::istringstream lines(readText(pulseLog));
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("POSE,", 0) != 0) continue;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (f.size() > 4) logged.push_back(std::stoll(f[4]));
+  }
+  const Contents original = contentsOf(l.dir + "/master.mkv");
+  const Contents recorded = contentsOf(rec + "/master.mkv");
+  ASSERT_EQ(original.pulses.size(), 4u);
+  ASSERT_EQ(logged.size(), original.pulses.size()) << readText(out);
+  ASSERT_EQ(recorded.pulses.size(), original.pulses.size()) << readText(out);
+  double worstUs = 0;
+  for (std::size_t i = 0; i < original.pulses.size(); ++i) {
+    EXPECT_EQ(recorded.pulses[i].first, i);
+    EXPECT_EQ(recorded.pulses[i].second, logged[i]) << "pulse " << i;
+    worstUs = std::max(worstUs, static_cast<double>(std::llabs(recorded.pulses[i].second -
+                                                               original.pulses[i].second)));
+  }
+  // Every capture, in order, at its device time (a paced replay: the recorder keeps up).
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < std::min(original.captures.size(), recorded.captures.size()); ++i)
+    same += original.captures[i] == recorded.captures[i];
+  std::printf(
+      "[ figure ] nasion run --replay --record: %zu of %zu captures at the same device times, %zu "
+      "pulses at the pulse log's device times, %.0f us at most from the original edges (the "
+      "box's host-to-device clock mapping)\n",
+      same, original.captures.size(), recorded.pulses.size(), worstUs);
+  EXPECT_GE(same, original.captures.size() - 2) << readText(out);
+  EXPECT_LT(worstUs, 100'000.0) << "a pulse recorded at another moment of the session";
 }
 }  // namespace
 }  // namespace nasion

@@ -10,6 +10,7 @@
 //                                    first read once a master runs: the recordings' device time
 //                                    since their first capture)
 //   K4A_DOUBLE_LOG=FILE              appends one line per open/start/stop/close/unplug, for tests
+//                                    (an unplug's with its CLOCK_MONOTONIC start, from_ns=)
 #include <k4a/k4a.h>
 #include <time.h>
 
@@ -569,7 +570,17 @@ K4A_EXPORT k4a_wait_result_t k4a_device_get_capture(k4a_device_t h, k4a_capture_
   for (;;) {
     if (!d.started) return K4A_WAIT_RESULT_FAILED;
     if (d.lost || unplugged(s, d)) {
-      if (!d.lost) logLine("unplug " + d.serial);
+      if (!d.lost) {
+        // When the fault began (CLOCK_MONOTONIC), and when this read noticed it: a test times
+        // the box's reaction from the first.
+        std::int64_t fromNs = nowNs();
+        for (const Fault& f : s.faults) {
+          if (f.kind == FaultKind::Unplug && names(f, d))
+            fromNs = s.masterStartNs + static_cast<std::int64_t>(f.startS * 1e9);
+        }
+        logLine("unplug " + d.serial + " from_ns=" + std::to_string(fromNs) +
+                " seen_ns=" + std::to_string(nowNs()));
+      }
       d.lost = true;  // the handle is dead until closed and the device opened again
       return K4A_WAIT_RESULT_FAILED;
     }

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <thread>
 #include <vector>
 
@@ -57,6 +58,7 @@ struct Parts {
   comms::HeadModelMsg headModel;            // the PHM's named points, published once at start
   phm::HeadModel model;                     // the tracker's, kept for the OpenIGTLink model
   std::unique_ptr<comms::IgtlServer> igtl;  // igtl.enabled only
+  std::unique_ptr<RecordStage> record;      // output.record only
   std::unique_ptr<hal::gpio::Backend> ownedGpio;
   hal::gpio::Backend* gpio = nullptr;
   std::unique_ptr<hal::gpio::InputLine> trigger;
@@ -279,6 +281,31 @@ core::Status openOutputs(const ApplianceConfig& cfg, Parts& p) {
   return core::Ok{};
 }
 
+// output.record: the directory, the rig and head model the run uses copied in (a session as
+// `nasion record` makes), and the two recordings opened.
+core::Status openRecording(const ApplianceConfig& cfg, Parts& p) {
+  if (cfg.recordDir.empty()) return core::Ok{};
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(cfg.recordDir, ec);
+  if (ec) return core::makeError("output.record: " + cfg.recordDir + ": " + ec.message());
+  ec.clear();
+  const std::string& dir = cfg.input.replayDir;
+  const std::pair<std::string, const char*> copies[] = {
+      {orDefault(cfg.rigPath, dir + "/rig.json"), "/rig.json"},
+      {orDefault(cfg.phmPath, dir + "/subject.phm"), "/subject.phm"}};
+  if (!dir.empty() && fs::equivalent(dir, cfg.recordDir, ec))
+    return core::makeError("output.record: " + cfg.recordDir + " is the session being replayed");
+  for (const auto& [from, name] : copies) {
+    fs::copy_file(from, cfg.recordDir + name, fs::copy_options::overwrite_existing, ec);
+    if (ec) return core::makeError("output.record: " + from + ": " + ec.message());
+  }
+  auto r = RecordStage::create(cfg.recordDir, p.sources[0]->info(), p.sources[1]->info());
+  if (!r.ok()) return r.error();
+  p.record = std::move(r.value());
+  return core::Ok{};
+}
+
 // Live devices only: the USB monitor and, where the board has the line, the sync output.
 core::Status openLive(const ApplianceConfig& cfg, Parts& p) {
   if (!cfg.input.replayDir.empty()) return core::Ok{};
@@ -311,6 +338,7 @@ core::Status boot(const ApplianceConfig& cfg, const ApplianceHooks& hooks, State
   if (core::Status s = openGpio(cfg, hooks.gpio, p); !s.ok() || stopped()) return s;
   if (core::Status s = openOutputs(cfg, p); !s.ok() || stopped()) return s;
   if (core::Status s = openLive(cfg, p); !s.ok() || stopped()) return s;
+  if (core::Status s = openRecording(cfg, p); !s.ok() || stopped()) return s;
   sm.devicesReady();
   p.bootS[0] = static_cast<double>(t1 - t0) * 1e-9;
   p.bootS[1] = static_cast<double>(t2 - t1) * 1e-9;
@@ -335,6 +363,7 @@ TopologyParts topologyParts(const ApplianceConfig& cfg, Parts& p, StateMachine& 
   t.syncTrain.periodNs = 1'000'000'000 / p.sources[0]->info().config.fps;
   t.usb = p.usb.get();
   t.igtl = p.igtl.get();
+  t.record = p.record.get();
   t.serials[0] = cfg.input.masterSerial;
   t.serials[1] = cfg.input.subordinateSerial;
   return t;
@@ -476,6 +505,10 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
     r.igtl = p.igtl->counters();
     r.igtlQueueDrops = top.igtl.queueDrops();
   }
+  if (p.record) {
+    r.recordDir = p.record->dir();
+    r.record = p.record->counters();
+  }
   auto truth = eval::loadSamples(cfg.input.replayDir + "/truth.csv");
   if (truth.ok()) {
     const eval::Report e = top.stats.compare(*truth);
@@ -595,6 +628,16 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
         buf, sizeof buf,
         "nasion run: devices lost/reopened: master %llu/%llu, subordinate %llu/%llu\n",
         u(r.deviceLosses[0]), u(r.deviceReopens[0]), u(r.deviceLosses[1]), u(r.deviceReopens[1]));
+    s.append(buf, static_cast<std::size_t>(std::max(0, n)));
+  }
+  if (!r.recordDir.empty()) {
+    n = std::snprintf(buf, sizeof buf,
+                      "nasion run: recorded to %s: %llu/%llu captures (%llu/%llu the recorder "
+                      "was behind for), %llu TMS pulses (%llu missed)%s%s\n",
+                      r.recordDir.c_str(), u(r.record.written[0]), u(r.record.written[1]),
+                      u(r.record.dropped[0]), u(r.record.dropped[1]), u(r.record.pulses),
+                      u(r.record.pulsesMissed),
+                      r.record.error.empty() ? "" : "; STOPPED: ", r.record.error.c_str());
     s.append(buf, static_cast<std::size_t>(std::max(0, n)));
   }
   if (r.haveTruth) {

@@ -38,6 +38,7 @@ void CaptureStage::run(const std::atomic<bool>& stop) noexcept {
     if (m_config.replay && !m_config.fast) waitUntil(m_clock.laidNs(t), stop);
     pc.capture.hostTimestampNs = monotonicNs();
     forwardTriggers(pc.capture);
+    if (m_record != nullptr) (void)m_record->offer(pc.capture);  // counted when it is behind
     last.deviceTimestampUs = pc.capture.deviceTimestampUs;
     last.hostTimestampNs = pc.capture.hostTimestampNs;
     handOver(pc, stop);

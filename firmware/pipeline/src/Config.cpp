@@ -335,6 +335,11 @@ const Key kKeys[] = {
                         "never appended to"),
     text<&A::posesCsv>("output.poses_csv", "a file", "—",
                        "every published pose (Pose CSV + `state`, `latency_ms`)"),
+    text<&A::recordDir>("output.record", "a directory", "—",
+                        "the session recorded alongside tracking (master.mkv with the TMS "
+                        "pulses, subordinate.mkv, rig.json, subject.phm), replayable by "
+                        "`nasion run --replay`; it never delays the tracker: a disk too slow "
+                        "loses captures from the recording, counted"),
     flag<&A::liveView>("output.live_view", "the one-line terminal view"),
     number<&A::stallS>("watchdog.stall_s", 0.1, 60,
                        "heartbeat timeout per stage, s: a silent stage is a FAULT"),

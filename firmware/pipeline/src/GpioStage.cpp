@@ -114,6 +114,14 @@ void GpioStage::takePoses() noexcept {
   }
 }
 
+void GpioStage::checkCameras() noexcept {
+  for (const hal::CaptureSource* c : m_cameras) {
+    if (c == nullptr) continue;
+    const hal::SourceHealth h = c->health();
+    if (!h.connected) m_interlock.cameraLost(h.lostAtNs);
+  }
+}
+
 void GpioStage::drive(std::int64_t nowNs) noexcept {
   if (m_lines.interlock) {
     const bool before = m_lines.interlock->level();
@@ -138,6 +146,7 @@ void GpioStage::drive(std::int64_t nowNs) noexcept {
 
 void GpioStage::step(std::int64_t nowNs) noexcept {
   takePoses();
+  checkCameras();
   readConfirm();
   readCommands(nowNs);
   if (m_lines.trigger) m_triggers.run(*m_lines.trigger, m_clock, m_history, nowNs, m_config.holdNs);

@@ -38,8 +38,17 @@ std::size_t PulseIoStage::drain() noexcept {
         m_failed.store(true);
       }
     }
-    for (std::size_t i = 0; i < n; ++i)
-      if (m_batch[i].kind == hal::gpio::PulseLog::Record::Pose) publish(m_batch[i].pulse);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (m_batch[i].kind != hal::gpio::PulseLog::Record::Pose) continue;
+      publish(m_batch[i].pulse);
+      if (m_record != nullptr) {
+        // The track's index counts from 0; the box's pulse seq from 1.
+        const std::uint64_t seq = m_batch[i].pulse.seq;
+        RecordedPulse r{static_cast<std::uint32_t>(seq > 0 ? seq - 1 : 0),
+                        m_batch[i].pulse.deviceUs};
+        (void)m_record->tryPush(r);  // full: the recorder is gone or far behind (it counts none)
+      }
+    }
     // Alive after each batch: a slow disk with pulses always queued keeps this loop busy, and
     // only a flush that itself hangs past the watchdog's stall time is a stall.
     m_heartbeat.beat();

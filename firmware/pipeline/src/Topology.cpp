@@ -7,12 +7,15 @@ PublishStageConfig withIgtl(PublishStageConfig c, IgtlStage* igtl) {
   c.igtl = igtl->enabled() ? igtl : nullptr;
   return c;
 }
+RecordTap* tapOf(const TopologyParts& p, int device) {
+  return p.record != nullptr ? &p.record->tap(device) : nullptr;
+}
 }  // namespace
 
 Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t startNs)
     : clock(c.capture.fast, startNs),
-      capture{{*p.sources[0], captureQueues[0], clock, c.capture, p.replayedTriggers},
-              {*p.sources[1], captureQueues[1], clock, c.capture, nullptr}},
+      capture{{*p.sources[0], captureQueues[0], clock, c.capture, p.replayedTriggers, tapOf(p, 0)},
+              {*p.sources[1], captureQueues[1], clock, c.capture, nullptr, tapOf(p, 1)}},
       pairing(captureQueues[0], captureQueues[1], capture[0].heartbeat(), capture[1].heartbeat(),
               c.pairing),
       pose(pairing, *p.track, *p.states, poses, stats, c.pose),
@@ -28,6 +31,8 @@ Topology::Topology(const TopologyParts& p, const TopologyConfig& c, std::int64_t
       usb(p.serials[0], p.serials[1]),
       watchdog(c.stallNs),
       m_parts(p) {
+  gpio.watchCameras(p.sources[0], p.sources[1]);
+  if (p.record != nullptr) pulseIo.recordPulsesTo(&p.record->pulses());
   if (p.syncLine != nullptr)
     m_sync = std::make_unique<SyncOutput>(*p.syncLine, p.syncTrain, *p.board);
   watchdog.watch(capture[0].heartbeat(), "capture.master stage stalled");
@@ -63,7 +68,17 @@ void Topology::start() {
     gpio.run(m_publishDone);
     m_gpioDone.store(true);
   });
-  thread(ThreadId::PulseIo, [this] { pulseIo.run(m_gpioDone); });
+  thread(ThreadId::PulseIo, [this] {
+    pulseIo.run(m_gpioDone);
+    m_pulseIoDone.store(true);
+  });
+  if (m_parts.record != nullptr) {
+    // Not watched: a slow disk stops the recording, never the box. It ends after every producer.
+    thread(ThreadId::Record, [this] {
+      m_parts.record->run(
+          [this] { return m_pulseIoDone.load() && capture[0].done() && capture[1].done(); });
+    });
+  }
   if (m_parts.usb != nullptr) thread(ThreadId::Usb, [this] { usb.run(*m_parts.usb, m_stop); });
   if (igtl.enabled()) thread(ThreadId::Igtl, [this] { igtl.run(m_publishDone); });
   if (m_sync) m_sync->start();  // ThreadId::SyncOut, started by SyncOutput itself

@@ -14,6 +14,8 @@ const char* toString(InterlockReason r) noexcept {
       return "pose invalid";
     case InterlockReason::PoseStale:
       return "pose stale";
+    case InterlockReason::CameraLost:
+      return "a camera is lost";
     case InterlockReason::Moved:
       return "head moved since the target check";
     case InterlockReason::Fault:
@@ -27,6 +29,7 @@ void Interlock::onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool
   m_newestNs = captureNs;
   m_valid = valid;
   if (!valid) return;
+  if (m_cameraLost && captureNs > m_lostAtNs) m_cameraLost = false;  // captured since the return
   m_lastValidNs = captureNs;
   m_current = ref_T_head;
   if (m_haveCheck) {
@@ -52,6 +55,7 @@ void Interlock::targetCheck() noexcept {
 InterlockReason Interlock::reason(std::int64_t nowNs) const noexcept {
   if (m_fault) return InterlockReason::Fault;
   if (!m_valid) return InterlockReason::PoseInvalid;
+  if (m_cameraLost) return InterlockReason::CameraLost;
   if (nowNs - m_lastValidNs > m_c.maxPoseAgeNs) return InterlockReason::PoseStale;
   if (!m_haveCheck) return InterlockReason::NoTargetCheck;
   if (m_movedAway) return InterlockReason::Moved;

@@ -46,6 +46,23 @@ TEST(Interlock, LowWithinOneFramePeriodWhenPosesStop) {
   EXPECT_EQ(il.reason(t + kPeriod + 1), InterlockReason::PoseStale);
 }
 
+// A camera lost: low at once, though the last pose is fresh; high again only with a pose captured
+// after the loss (one captured before it and delivered late does not count).
+TEST(Interlock, ACameraLostDropsTheLineAtOnceUntilAPoseFromAfterItsReturn) {
+  Interlock il(config());
+  const std::int64_t t = 5'000'000'000;
+  il.onPose(t, head(0), true);
+  il.targetCheck();
+  ASSERT_TRUE(il.allowed(t + 1'000'000));
+  il.cameraLost(t + 2'000'000);
+  EXPECT_EQ(il.reason(t + 2'000'000), InterlockReason::CameraLost);
+  il.onPose(t + 1'500'000, head(0), true);  // captured before the loss
+  EXPECT_EQ(il.reason(t + 3'000'000), InterlockReason::CameraLost);
+  il.onPose(t + 900'000'000, head(0.2), true);  // after the camera's return
+  EXPECT_TRUE(il.allowed(t + 900'000'000));
+  EXPECT_STREQ(toString(InterlockReason::CameraLost), "a camera is lost");
+}
+
 TEST(Interlock, APoseIsJudgedByItsCaptureTimeNotItsArrival) {
   Interlock il(config());
   const std::int64_t t = 5'000'000'000;

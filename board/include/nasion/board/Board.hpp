@@ -20,8 +20,10 @@ enum class ThreadId : std::uint8_t {
   SyncOut,
   Usb,
   PulseIo,
-  Igtl,  // the OpenIGTLink server (comms/igtl); SCHED_OTHER on every board: it never preempts
-         // the tracker or the gpio thread
+  Igtl,    // the OpenIGTLink server (comms/igtl); SCHED_OTHER on every board: it never preempts
+           // the tracker or the gpio thread
+  Record,  // `nasion run --record`: the recording's writer; SCHED_OTHER, never pinned to the
+           // tracker's CPU on a box that pins
   Count
 };
 inline constexpr std::size_t kThreadCount = static_cast<std::size_t>(ThreadId::Count);

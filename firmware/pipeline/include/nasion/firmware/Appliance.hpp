@@ -19,6 +19,7 @@
 #include "nasion/comms/Messages.hpp"
 #include "nasion/comms/igtl/IgtlServer.hpp"
 #include "nasion/firmware/Config.hpp"
+#include "nasion/firmware/RecordStage.hpp"
 #include "nasion/hal/camera/CapturePairer.hpp"
 #include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
@@ -62,6 +63,9 @@ struct ApplianceReport {
   std::uint16_t igtlPort = 0;
   comms::IgtlCounters igtl;
   std::uint64_t igtlQueueDrops = 0;
+  // output.record: what went into the recording (recordDir empty: none).
+  std::string recordDir;
+  RecordCounters record;
   std::uint64_t steadyDrops() const noexcept {
     return captureDrops[0] + captureDrops[1] + skippedTracking + publishDrops;
   }

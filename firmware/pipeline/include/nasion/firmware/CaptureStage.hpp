@@ -4,12 +4,14 @@
 // waits for room in the queue instead. Live, or paced, a full queue drops the capture and counts
 // it: the tracker is behind and latency wins. The master's stage also forwards the recording's
 // TMS trigger edges (its TMS_TRIGGER track) to the trigger line's EdgeSink, at their device
-// times mapped to the host clock.
+// times mapped to the host clock. With output.record, a copy of each capture goes to the
+// recorder (RecordStage.hpp) before the hand-over.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 
+#include "nasion/firmware/RecordStage.hpp"
 #include "nasion/firmware/Stage.hpp"
 #include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
@@ -25,8 +27,14 @@ struct CaptureStageConfig {
 class CaptureStage {
  public:
   CaptureStage(hal::CaptureSource& source, CaptureQueue& out, RunClock& clock,
-               const CaptureStageConfig& config, hal::gpio::EdgeSink* triggers = nullptr)
-      : m_source(source), m_out(out), m_clock(clock), m_config(config), m_triggers(triggers) {}
+               const CaptureStageConfig& config, hal::gpio::EdgeSink* triggers = nullptr,
+               RecordTap* record = nullptr)
+      : m_source(source),
+        m_out(out),
+        m_clock(clock),
+        m_config(config),
+        m_triggers(triggers),
+        m_record(record) {}
 
   // The thread's body: until the source ends or stop is set.
   void run(const std::atomic<bool>& stop) noexcept;
@@ -47,6 +55,7 @@ class CaptureStage {
   RunClock& m_clock;
   CaptureStageConfig m_config;
   hal::gpio::EdgeSink* m_triggers;
+  RecordTap* m_record;  // output.record: a copy of each capture for the recorder
   Heartbeat m_heartbeat;
   std::atomic<std::uint64_t> m_drops{0}, m_edges{0};
 };

@@ -98,9 +98,10 @@ struct ApplianceConfig {
   bool allowUnauthenticatedCommands = false;
   IgtlSettings igtl;
   GpioConfig gpio;
-  std::string posesCsv;  // every published pose; empty: none
-  bool liveView = true;  // the one-line terminal view
-  double stallS = 2.0;   // a stage silent this long is stalled: FAULT
+  std::string posesCsv;   // every published pose; empty: none
+  std::string recordDir;  // the session recorded alongside (RecordStage.hpp); empty: none
+  bool liveView = true;   // the one-line terminal view
+  double stallS = 2.0;    // a stage silent this long is stalled: FAULT
 };
 
 // Defaults for a replay of DIR on the loopback board: the simulated trigger, the interlock

@@ -16,6 +16,7 @@
 #include "nasion/firmware/PulseIoStage.hpp"
 #include "nasion/firmware/Stage.hpp"
 #include "nasion/firmware/TriggerStage.hpp"
+#include "nasion/hal/camera/CaptureSource.hpp"
 #include "nasion/hal/clock/ClockMapper.hpp"
 #include "nasion/hal/gpio/Gpio.hpp"
 #include "nasion/hal/gpio/Interlock.hpp"
@@ -73,9 +74,17 @@ class GpioStage {
   bool done() const noexcept { return m_heartbeat.finished(); }
   GpioStageCounters counters() const noexcept;
   bool interlockLow() const noexcept { return !m_lines.interlock || !m_lines.interlock->level(); }
+  // The devices whose loss drops the interlock at once (their health, read each pass), instead
+  // of a stale pose's maxPoseAgeNs later.
+  void watchCameras(const hal::CaptureSource* master,
+                    const hal::CaptureSource* subordinate) noexcept {
+    m_cameras[0] = master;
+    m_cameras[1] = subordinate;
+  }
 
  private:
   void takePoses() noexcept;
+  void checkCameras() noexcept;
   void drive(std::int64_t nowNs) noexcept;
   void checkFaults() noexcept;
   void readConfirm() noexcept;
@@ -93,6 +102,7 @@ class GpioStage {
   bool m_checked = false;
   std::int64_t m_lastNs = 0;
   PulseIoStage* m_io;
+  const hal::CaptureSource* m_cameras[2] = {nullptr, nullptr};
   std::atomic<const char*> m_faultReason{nullptr};
   std::int64_t m_lastToggleNs = 0;
   std::int64_t m_lastConfirmNs = std::numeric_limits<std::int64_t>::min() / 2;

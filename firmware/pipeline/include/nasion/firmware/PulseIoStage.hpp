@@ -14,6 +14,7 @@
 #include <functional>
 
 #include "nasion/comms/Bus.hpp"
+#include "nasion/firmware/RecordStage.hpp"
 #include "nasion/firmware/SpscQueue.hpp"
 #include "nasion/firmware/Stage.hpp"
 #include "nasion/hal/gpio/PulsePose.hpp"
@@ -77,9 +78,13 @@ class PulseIoStage {
   // Reads what nasion/command brought, without waiting; returns the commands accepted.
   std::size_t takeCommands() noexcept;
 
+  // output.record: each pulse (its index and device time) also to the recording's trigger track.
+  void recordPulsesTo(RecordPulseQueue* q) noexcept { m_record = q; }
+
  private:
   void publish(const hal::gpio::PulsePose& p) noexcept;
   PulseQueue& m_in;
+  RecordPulseQueue* m_record = nullptr;
   comms::Publisher* m_publisher;
   hal::gpio::PulseLog* m_log;
   std::function<void()> m_beforeSync;

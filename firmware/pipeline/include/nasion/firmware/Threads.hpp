@@ -32,6 +32,7 @@ inline constexpr std::array<ThreadSpec, board::kThreadCount> kThreads = {{
     {ThreadId::Usb, "usb", "UsbMonitorStage (Kinect hotplug)"},
     {ThreadId::PulseIo, "pulse.io", "PulseIoStage (pulse log, TriggerEvent, nasion/command)"},
     {ThreadId::Igtl, "igtl", "IgtlStage (OpenIGTLink server, where igtl.enabled)"},
+    {ThreadId::Record, "record", "RecordStage (the session to disk, where output.record)"},
 }};
 
 constexpr bool validThreadTable() {

@@ -14,6 +14,8 @@
 //   igtl            IgtlStage ◄ IgtlQueue ◄ PublishStage (OpenIGTLink, where enabled)
 //   sync.out        SyncOutput (live, where the board has a sync line)
 //   usb             UsbMonitorStage (live: Kinect hotplug)
+//   record          RecordStage ◄ copies from both capture stages, pulses from pulse.io
+//                        (output.record: the session to disk alongside)
 //   main thread     Watchdog over every heartbeat above
 #pragma once
 
@@ -52,6 +54,7 @@ struct TopologyParts {
   hal::gpio::SyncPulseTrain syncTrain;
   hal::usb::KinectMonitor* usb = nullptr;  // nullptr: no USB devices to follow (a replay)
   comms::IgtlServer* igtl = nullptr;       // nullptr: no OpenIGTLink server
+  RecordStage* record = nullptr;           // nullptr: no recording alongside
   std::string serials[2];                  // the roles' serials (empty: the first units seen)
 };
 
@@ -103,6 +106,7 @@ class Topology {
  private:
   const TopologyParts m_parts;
   std::atomic<bool> m_stop{false}, m_trackDone{false}, m_publishDone{false}, m_gpioDone{false};
+  std::atomic<bool> m_pulseIoDone{false};
   std::unique_ptr<SyncOutput> m_sync;
   std::array<std::thread, board::kThreadCount> m_threads;
 };

@@ -3,9 +3,9 @@
 // otherwise. Freshness is the pose's age, judged by when its images were captured (host clock),
 // not by when the pose arrived: a pose that is late (a slow tracker, a queue that backed up)
 // keeps the line low, and the line goes low maxPoseAgeNs after the capture of the last valid
-// pose (a stalled tracker counts as lost). Fail-safe also on every fault (latched until
-// cleared), and when its output is destroyed (the libgpiod backend drives the line low before
-// releasing it). Pure logic.
+// pose (a stalled tracker counts as lost); low at once when a camera is lost. Fail-safe also on
+// every fault (latched until cleared), and when its output is destroyed (the libgpiod backend
+// drives the line low before releasing it). Pure logic.
 #pragma once
 
 #include <cstdint>
@@ -30,6 +30,7 @@ enum class InterlockReason : std::uint8_t {
   NoTargetCheck,
   PoseInvalid,
   PoseStale,
+  CameraLost,
   Moved,
   Fault
 };
@@ -57,6 +58,12 @@ class Interlock {
   }
   const InterlockConfig& config() const noexcept { return m_c; }
   void fault() noexcept { m_fault = true; }
+  // A camera the pose needs is gone (unplugged, its reads failing): low at once, not after
+  // maxPoseAgeNs, until a valid pose from after its return (newer than afterNs, the loss).
+  void cameraLost(std::int64_t atNs) noexcept {
+    m_cameraLost = true;
+    m_lostAtNs = atNs;
+  }
   void clearFault() noexcept { m_fault = false; }
 
   // The level the line must have now, and why.
@@ -74,6 +81,8 @@ class Interlock {
   bool m_haveCheck = false;
   bool m_movedAway = false;  // past a limit since the check (latched until the next check)
   bool m_valid = false;
+  bool m_cameraLost = false;
+  std::int64_t m_lostAtNs = 0;
   std::int64_t m_newestNs =
       std::numeric_limits<std::int64_t>::min();  // capture time of the newest pose
   std::int64_t m_lastValidNs = 0;
