@@ -6,6 +6,8 @@
 //   K4A_DOUBLE_DEVICES=SESSION_DIR   master.mkv and subordinate.mkv are the devices (index 0, 1)
 //   K4A_DOUBLE_FAULTS=F[,F...]       unplug:DEV:START_S:DURATION_S  stall:DEV:START_S:DURATION_S
 //                                    jump:DEV:START_S:OFFSET_US     drop:DEV:PROBABILITY
+//                                    jacks:DEV:START_S:none|in|out|both (the sync cables from
+//                                    then on, as k4a_device_get_sync_jack reads them)
 //                                    (DEV: master, subordinate or a serial; times from time 0, the
 //                                    first read once a master runs: the recordings' device time
 //                                    since their first capture)
@@ -57,13 +59,18 @@ void complain(const std::string& what) {
   std::fprintf(stderr, "libk4a_double: %s\n", what.c_str());
 }
 
-enum class FaultKind : std::uint8_t { Unplug, Stall, Jump, Drop };
+enum class FaultKind : std::uint8_t { Unplug, Stall, Jump, Drop, Jacks };
 struct Fault {
   FaultKind kind;
   std::string device;
   double startS = 0, durationS = 0;  // unplug, stall
   std::int64_t offsetUs = 0;         // jump
   double probability = 0;            // drop
+  bool in = false, out = false;      // jacks: the cables from startS on
+};
+
+struct SyncCables {
+  bool in = false, out = false;
 };
 
 struct Image;
@@ -159,6 +166,17 @@ bool parseFaults(const char* spec, std::vector<Fault>& out, std::string& error) 
         error = "K4A_DOUBLE_FAULTS: '" + item + "': not a number";
         return false;
       }
+    } else if (f[0] == "jacks" && f.size() == 4 &&
+               (f[3] == "none" || f[3] == "in" || f[3] == "out" || f[3] == "both")) {
+      x.kind = FaultKind::Jacks;
+      x.device = f[1];
+      x.startS = num(f[2]);
+      x.in = f[3] == "in" || f[3] == "both";
+      x.out = f[3] == "out" || f[3] == "both";
+      if (std::isnan(x.startS)) {
+        error = "K4A_DOUBLE_FAULTS: '" + item + "': not a number";
+        return false;
+      }
     } else if (f[0] == "drop" && f.size() == 3) {
       x.kind = FaultKind::Drop;
       x.device = f[1];
@@ -169,8 +187,8 @@ bool parseFaults(const char* spec, std::vector<Fault>& out, std::string& error) 
       }
     } else {
       error = "K4A_DOUBLE_FAULTS: '" + item +
-              "': expected unplug|stall:DEV:START_S:DURATION_S, jump:DEV:START_S:OFFSET_US or "
-              "drop:DEV:PROBABILITY";
+              "': expected unplug|stall:DEV:START_S:DURATION_S, jump:DEV:START_S:OFFSET_US, "
+              "jacks:DEV:START_S:none|in|out|both or drop:DEV:PROBABILITY";
       return false;
     }
     out.push_back(x);
@@ -257,8 +275,20 @@ std::int64_t framePeriodUs(k4a_fps_t f) {
   return f == K4A_FRAMES_PER_SECOND_5 ? 200'000 : f == K4A_FRAMES_PER_SECOND_15 ? 66'666 : 33'333;
 }
 
+// The device's sync cables now: the recording's role's, or as a jacks fault moved them (the last
+// one begun wins). The caller holds the mutex.
+SyncCables cablesOf(const Double& s, const Device& d) {
+  SyncCables c{d.syncIn, d.syncOut};
+  const double t = sessionS(s);
+  for (const Fault& f : s.faults) {
+    if (f.kind == FaultKind::Jacks && names(f, d) && t >= f.startS) c = {f.in, f.out};
+  }
+  return c;
+}
+
 // The SDK's validate_configuration (src/sdk/k4a.c), with its messages.
-bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c) {
+bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c,
+                           const SyncCables& cables) {
   const auto fail = [&](const std::string& m) {
     complain(d.serial + ": " + m);
     return false;
@@ -279,12 +309,12 @@ bool validSdkConfiguration(const Device& d, const k4a_device_configuration_t& c)
   if (c.wired_sync_mode < K4A_WIRED_SYNC_MODE_STANDALONE ||
       c.wired_sync_mode > K4A_WIRED_SYNC_MODE_SUBORDINATE)
     return fail("The configured wired_sync_mode is not a valid k4a_wired_sync_mode_t value.");
-  if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_SUBORDINATE && !d.syncIn)
+  if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_SUBORDINATE && !cables.in)
     return fail(
         "Failure to detect presence of sync in cable with wired sync mode "
         "K4A_WIRED_SYNC_MODE_SUBORDINATE.");
   if (c.wired_sync_mode == K4A_WIRED_SYNC_MODE_MASTER) {
-    if (!d.syncOut)
+    if (!cables.out)
       return fail(
           "Failure to detect presence of sync out cable with wired sync mode "
           "K4A_WIRED_SYNC_MODE_MASTER.");
@@ -508,8 +538,11 @@ K4A_EXPORT k4a_buffer_result_t k4a_device_get_raw_calibration(k4a_device_t h, ui
 
 K4A_EXPORT k4a_result_t k4a_device_get_sync_jack(k4a_device_t h, bool* in, bool* out) {
   if (h == nullptr) return K4A_RESULT_FAILED;
-  if (in) *in = device(h)->syncIn;
-  if (out) *out = device(h)->syncOut;
+  Double& s = state();
+  std::lock_guard lock(s.mutex);
+  const SyncCables c = cablesOf(s, *device(h));
+  if (in) *in = c.in;
+  if (out) *out = c.out;
   return K4A_RESULT_SUCCEEDED;
 }
 
@@ -523,7 +556,8 @@ K4A_EXPORT k4a_result_t k4a_device_start_cameras(k4a_device_t h,
     complain(d.serial + ": k4a_device_start_cameras called while one of the sensors are running");
     return K4A_RESULT_FAILED;
   }
-  if (d.lost || !validSdkConfiguration(d, *c) || !matchesRecording(d, *c)) return K4A_RESULT_FAILED;
+  if (d.lost || !validSdkConfiguration(d, *c, cablesOf(s, d)) || !matchesRecording(d, *c))
+    return K4A_RESULT_FAILED;
   d.config = *c;
   d.subShiftUs = c->wired_sync_mode == K4A_WIRED_SYNC_MODE_SUBORDINATE
                      ? static_cast<std::int64_t>(c->subordinate_delay_off_master_usec) -

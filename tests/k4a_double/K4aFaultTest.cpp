@@ -42,7 +42,9 @@ TEST(K4aDoubleFaults, UnplugStallJumpAndDropAsTheBackendSeesThem) {
   setenv("NASION_K4A_LIBRARY", NASION_K4A_DOUBLE, 1);
   const std::string faults =
       "unplug:subordinate:1.0:0.5,stall:master:1.3:0.3,jump:" + std::string(test::kMasterSerial) +
-      ":2.0:5000,drop:subordinate:0.3";
+      ":2.0:5000,drop:subordinate:0.3,"
+      // While it is away a cable goes into its Sync Out too (a third device daisy-chained).
+      "jacks:subordinate:1.2:both";
   setenv("K4A_DOUBLE_FAULTS", faults.c_str(), 1);
   std::remove((dir + "/double.log").c_str());
   setenv("K4A_DOUBLE_LOG", (dir + "/double.log").c_str(), 1);
@@ -64,6 +66,7 @@ TEST(K4aDoubleFaults, UnplugStallJumpAndDropAsTheBackendSeesThem) {
   });
   // The subordinate: read through the unplug; the source finds the device again by itself.
   std::unique_ptr<K4aSource> s = std::move(sub.value());
+  const SourceHealth atOpen = s->health();
   PooledCapture c;
   double lostS = -1, backS = -1, firstAfterS = -1;
   std::uint64_t okBefore = 0, droppedBefore = 0;
@@ -115,6 +118,14 @@ TEST(K4aDoubleFaults, UnplugStallJumpAndDropAsTheBackendSeesThem) {
   EXPECT_TRUE(h.connected);
   EXPECT_GT(h.lostAtNs, 0);
   EXPECT_GT(h.reopenedAtNs, h.lostAtNs);
+  // The sync jacks: as read at the open, then again at the reopen (the cable added while away).
+  EXPECT_TRUE(atOpen.syncJacks.known);
+  EXPECT_TRUE(atOpen.syncJacks.in);
+  EXPECT_FALSE(atOpen.syncJacks.out);
+  EXPECT_TRUE(h.syncJacks.known);
+  EXPECT_TRUE(h.syncJacks.in);
+  EXPECT_TRUE(h.syncJacks.out) << "the jacks are read again when the device is reopened";
+  EXPECT_FALSE(s->info().syncJacks.out) << "info() keeps what the open read";
   // The double's log: the handle closed at the loss, the device opened and started again.
   const std::string log = test::readText(dir + "/double.log");
   const std::string serial = test::kSubordinateSerial;

@@ -149,11 +149,12 @@ void PublishStage::sendStatus(const PoseOut& p) noexcept {
     comms::setText(cam.serial, info.device.serial.c_str());
     comms::setText(cam.colorFirmware, info.device.colorFirmware.c_str());
     comms::setText(cam.depthFirmware, info.device.depthFirmware.c_str());
-    cam.syncJacksKnown = info.syncJacks.known;
-    cam.syncInCable = info.syncJacks.in;
-    cam.syncOutCable = info.syncJacks.out;
     cam.role = d == 0 ? comms::CameraRole::Master : comms::CameraRole::Subordinate;
     const hal::SourceHealth h = src->health();
+    const hal::SyncJacks& jacks = h.syncJacks.known ? h.syncJacks : info.syncJacks;
+    cam.syncJacksKnown = jacks.known;
+    cam.syncInCable = jacks.in;
+    cam.syncOutCable = jacks.out;
     cam.losses = static_cast<std::uint32_t>(h.losses);
     cam.reopens = static_cast<std::uint32_t>(h.reopens);
     cam.temperatureC = h.temperatureC;

@@ -215,6 +215,8 @@ core::Expected<std::unique_ptr<K4aSource>> K4aSource::open(const K4aSourceOption
                      ", " + std::to_string(c.fps) + " fps");
   }
   s->m_device->started = true;
+  s->m_syncIn.store(s->m_info.syncJacks.in);
+  s->m_syncOut.store(s->m_info.syncJacks.out);
   FrameSizes sizes;
   if (c.colorEnabled) sizes.colorBytes = maxColorBytes(c);
   if (c.depthEnabled) sizes.depthBytes = depthBytes(c);
@@ -234,6 +236,7 @@ SourceHealth K4aSource::health() const noexcept {
   h.lostAtNs = m_lostAtNs.load();
   h.reopenedAtNs = m_reopenedAtNs.load();
   h.temperatureC = m_temperatureC.load();
+  h.syncJacks = {true, m_syncIn.load(), m_syncOut.load()};
   return h;
 }
 
@@ -278,6 +281,12 @@ ReadStatus K4aSource::reopen() noexcept {
     }
     dev.handle = d;
     dev.started = true;
+    // The cables may have moved while it was away (DeviceStatus's sync state reads these).
+    bool in = false, out = false;
+    if (dev.api->device_get_sync_jack(d, &in, &out) == K4A_RESULT_SUCCEEDED) {
+      m_syncIn.store(in);
+      m_syncOut.store(out);
+    }
   } catch (...) {
     return ReadStatus::NotReady;
   }

@@ -60,6 +60,9 @@ struct SourceHealth {
   std::int64_t lostAtNs = 0;      // CLOCK_MONOTONIC of the last loss (0: never)
   std::int64_t reopenedAtNs = 0;  // CLOCK_MONOTONIC of the last reopen (0: never)
   float temperatureC = NAN;       // the device's, at its last capture (NAN: unknown)
+  // The cables as read at the last open or reopen (a cable moved while the device was away shows
+  // here, not in info()); known false: the source cannot tell, info().syncJacks holds.
+  SyncJacks syncJacks;
 };
 
 // Failure counters; each shows up in DeviceStatus.

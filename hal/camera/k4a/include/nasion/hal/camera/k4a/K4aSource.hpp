@@ -69,13 +69,16 @@ class K4aSource final : public CaptureSource {
   std::atomic<std::uint64_t> m_losses{0}, m_reopens{0}, m_timeouts{0};
   std::atomic<std::int64_t> m_lostAtNs{0}, m_reopenedAtNs{0};
   std::atomic<float> m_temperatureC{NAN};
+  // The sync jacks read at open and at each reopen (info() keeps those of the open: it is read
+  // from other threads without a lock).
+  std::atomic<bool> m_syncIn{false}, m_syncOut{false};
 
   ReadStatus lost(const char* why) noexcept;
   ReadStatus reopen() noexcept;
 
  public:
-  bool syncInConnected() const noexcept { return m_info.syncJacks.in; }
-  bool syncOutConnected() const noexcept { return m_info.syncJacks.out; }
+  bool syncInConnected() const noexcept { return m_syncIn.load(); }
+  bool syncOutConnected() const noexcept { return m_syncOut.load(); }
 };
 
 }  // namespace nasion::hal
