@@ -36,7 +36,8 @@ class K4aSource final : public CaptureSource {
   // on each next() looks for the serial again (every reopenIntervalMs, sleeping in between) and,
   // when libk4a lists it, opens and restarts it in the same modes and role. A subordinate that
   // stays started while its master is away simply waits for the master's pulses again; a
-  // master that comes back restarts the pulses, so neither restart needs the other.
+  // master that comes back restarts the pulses, so neither restart needs the other. A reopen
+  // reads the sync jacks again (health().syncJacks; info() keeps those of the first open).
   static core::Expected<std::unique_ptr<K4aSource>> open(const K4aSourceOptions& options);
   // Whether libk4a loads and has every function this backend calls; the error says why not.
   static core::Status libraryStatus();
