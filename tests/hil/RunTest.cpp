@@ -248,7 +248,14 @@ TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
   const std::string out = ::testing::TempDir() + "/nasion-hil-sigterm.txt";
   const pid_t run = spawn(g_nasion + " run --replay " + dir + " --quiet --domain 67 --dds-config " +
                           kConfig + " > " + out + " 2>&1");
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // running: mid-session
+  // Running, mid-session: once it tracks (a fixed wait could land in BOOT on a loaded machine,
+  // where a stop waits for the step under way, e.g. the models' loading), and a little more.
+  const auto give = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (slurp(out).find("[state] TRACKING") == std::string::npos &&
+         std::chrono::steady_clock::now() < give)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(slurp(out).find("[state] TRACKING"), std::string::npos) << slurp(out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(kill(run, SIGTERM), 0);
   const int rc = waitExit(run);
