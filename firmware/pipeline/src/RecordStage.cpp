@@ -105,8 +105,9 @@ void RecordStage::writePulsesUpTo(std::int64_t deviceUs) noexcept {
       continue;
     }
     const auto block = hal::encodeTrigger({m_pulse.index, 1, 0});
-    if (core::Status s = m_writers[0]->writeCustom(0, m_pulse.deviceUs, block); !s.ok()) {
-      fail(m_dir + "/master.mkv: " + s.error().message);
+    // A pulse the writer refuses (older than what it has written) is missed, counted; the
+    // recording goes on.
+    if (!m_writers[0]->writeCustom(0, m_pulse.deviceUs, block).ok()) {
       ++m_counters.pulsesMissed;
       continue;
     }
