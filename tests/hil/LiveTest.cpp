@@ -570,6 +570,23 @@ double latencyP50Of(const std::string& runOutput) {
   return at == std::string::npos ? -1 : std::stod(runOutput.substr(at + 12));
 }
 
+// The run summary's line about the recording alongside: "recorded to DIR: M/S captures (DM/DS
+// the recorder was behind for), ...".
+struct RecordSummary {
+  bool found = false;
+  unsigned long long counted[2] = {0, 0}, behind[2] = {0, 0};
+};
+
+RecordSummary recordSummary(const std::string& report, const std::string& rec) {
+  RecordSummary r;
+  const std::string tag = "nasion run: recorded to " + rec + ": ";
+  const std::size_t at = report.find(tag);
+  r.found = at != std::string::npos &&
+            std::sscanf(report.c_str() + at + tag.size(), "%llu/%llu captures (%llu/%llu",
+                        &r.counted[0], &r.counted[1], &r.behind[0], &r.behind[1]) == 4;
+  return r;
+}
+
 // `nasion run --record` of a live run through the double: both devices recorded alongside the
 // tracking, which replays to the poses of the session the double played.
 TEST(HilLive, ALiveRunRecordedAlongsideReplaysToTheSamePoses) {
@@ -584,15 +601,10 @@ TEST(HilLive, ALiveRunRecordedAlongsideReplaysToTheSamePoses) {
             0)
       << readText(out);
   const std::string report = readText(out);
-  // "recorded to DIR: M/S captures (DM/DS the recorder was behind for), ..."
-  const std::string tag = "nasion run: recorded to " + rec + ": ";
-  const std::size_t at = report.find(tag);
-  ASSERT_NE(at, std::string::npos) << report;
-  unsigned long long counted[2] = {0, 0}, behind[2] = {0, 0};
-  ASSERT_EQ(std::sscanf(report.c_str() + at + tag.size(), "%llu/%llu captures (%llu/%llu",
-                        &counted[0], &counted[1], &behind[0], &behind[1]),
-            4)
-      << report;
+  const RecordSummary sum = recordSummary(report, rec);
+  ASSERT_TRUE(sum.found) << report;
+  const unsigned long long(&counted)[2] = sum.counted;
+  const unsigned long long(&behind)[2] = sum.behind;
   const Contents m = contentsOf(rec + "/master.mkv");
   const Contents s = contentsOf(rec + "/subordinate.mkv");
   EXPECT_TRUE(std::filesystem::exists(rec + "/rig.json"));
@@ -682,14 +694,10 @@ TEST(HilLive, TheRecordingAlongsideCarriesThePulsesTheBoxSaw) {
   // The captures: each at an original device time, in order; those missing are the ones the
   // summary says the recorder was behind for (a loaded machine: it yields to the tracker).
   const std::string report = readText(out);
-  const std::string tag = "nasion run: recorded to " + rec + ": ";
-  const std::size_t at = report.find(tag);
-  ASSERT_NE(at, std::string::npos) << report;
-  unsigned long long counted[2] = {0, 0}, behind[2] = {0, 0};
-  ASSERT_EQ(std::sscanf(report.c_str() + at + tag.size(), "%llu/%llu captures (%llu/%llu",
-                        &counted[0], &counted[1], &behind[0], &behind[1]),
-            4)
-      << report;
+  const RecordSummary sum = recordSummary(report, rec);
+  ASSERT_TRUE(sum.found) << report;
+  const unsigned long long(&counted)[2] = sum.counted;
+  const unsigned long long(&behind)[2] = sum.behind;
   std::size_t same = 0;
   for (const std::int64_t t : recorded.captures)
     same += std::binary_search(original.captures.begin(), original.captures.end(), t);
