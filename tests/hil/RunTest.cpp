@@ -154,6 +154,14 @@ std::string slurp(const std::string& path) {
   return text;
 }
 
+// Polls `path` (a spawned process's output, removed before the spawn) for `line`, up to 30 s.
+bool waitForLine(const std::string& path, const std::string& line) {
+  const auto give = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (slurp(path).find(line) == std::string::npos && std::chrono::steady_clock::now() < give)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  return slurp(path).find(line) != std::string::npos;
+}
+
 // The N of "pairs formed N" in a command's output, -1 when it is not there.
 long pairsFormed(const std::string& text) {
   const std::size_t at = text.find("pairs formed ");
@@ -246,15 +254,12 @@ TEST(HilRun, EveryPathTracksEveryPairTheRecordingsAllow) {
 TEST(HilRun, SigtermStopsTheApplianceWithinASecond) {
   const std::string dir = session();
   const std::string out = ::testing::TempDir() + "/nasion-hil-sigterm.txt";
+  std::remove(out.c_str());  // a previous run's "[state] TRACKING" must not be read as this one's
   const pid_t run = spawn(g_nasion + " run --replay " + dir + " --quiet --domain 67 --dds-config " +
                           kConfig + " > " + out + " 2>&1");
   // Running, mid-session: once it tracks (a fixed wait could land in BOOT on a loaded machine,
   // where a stop waits for the step under way, e.g. the models' loading), and a little more.
-  const auto give = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (slurp(out).find("[state] TRACKING") == std::string::npos &&
-         std::chrono::steady_clock::now() < give)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_NE(slurp(out).find("[state] TRACKING"), std::string::npos) << slurp(out);
+  ASSERT_TRUE(waitForLine(out, "[state] TRACKING")) << slurp(out);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(kill(run, SIGTERM), 0);
@@ -423,6 +428,7 @@ struct OperatorBox {
     out = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".txt";
     const std::string yaml = ::testing::TempDir() + "/nasion-hil-operator-" + tag + ".yaml";
     std::remove(mirrorPath.c_str());
+    std::remove(out.c_str());
     if (std::FILE* f = std::fopen(yaml.c_str(), "w")) {
       std::fprintf(f,
                    "board: loopback\nsource:\n  replay: %s\ngpio:\n  backend: sim\n"
@@ -442,6 +448,7 @@ struct OperatorBox {
       mirror.emplace(std::move(*m));
       interlock = mirror->slot("INTERLOCK");
     }
+    tracking = waitForLine(out, "[state] TRACKING");
   }
   ~OperatorBox() {
     if (pid > 0) {
@@ -494,12 +501,13 @@ struct OperatorBox {
   std::string mirrorPath, out;
   std::optional<hal::gpio::SimMirror> mirror;
   hal::gpio::SimMirrorSlot* interlock = nullptr;
+  bool tracking = false;  // booted and tracking (its output said so within 30 s)
 };
 
 TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
   OperatorBox box(stillSession(), true, 73);
   ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // booted, tracking
+  ASSERT_TRUE(box.tracking) << slurp(box.out);
   EXPECT_EQ(box.changesOver(1.0), 0u) << "tracked and still, but nobody confirmed: low";
   EXPECT_FALSE(box.high());
   ASSERT_EQ(box.command("confirm"), 0);  // the configured limits, 3 mm and 2 deg
@@ -526,7 +534,7 @@ TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
 TEST(HilRun, AHeadThatMovesPastTheLimitSpendsTheConfirmation) {
   OperatorBox box(session(), true, 75);
   ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
-  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_TRUE(box.tracking) << slurp(box.out);
   ASSERT_EQ(box.command("confirm --max-motion-mm 3 --max-motion-deg 2"), 0);
   const double rise = box.until(true, 2.0);
   EXPECT_GE(rise, 0.0) << "confirmed while tracked: high";
@@ -553,7 +561,7 @@ TEST(HilRun, AHeadThatMovesPastTheLimitSpendsTheConfirmation) {
 TEST(HilRun, AnUnauthenticatedCommandChangesNothing) {
   OperatorBox box(stillSession(), false, 74);  // security off, unauthenticated commands not allowed
   ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
-  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_TRUE(box.tracking) << slurp(box.out);
   ASSERT_EQ(box.command("confirm --max-motion-mm 50 --max-motion-deg 45"), 0)
       << "delivered and acknowledged by DDS: refused by the box's policy";
   EXPECT_LT(box.until(true, 2.0), 0.0) << "a command nobody authenticated raised the interlock";
