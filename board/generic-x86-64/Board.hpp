@@ -1,5 +1,5 @@
 // A generic x86-64 mini PC (4+ cores, two USB 3 controllers), with a USB GPIO adapter for the
-// trigger, interlock and LED (an FT232H in MPSSE GPIO mode: the gpio-mpsse / ftdi driver names
+// trigger, interlock, LED, sync out, heartbeat and pedal (an FT232H in MPSSE GPIO mode: the gpio-mpsse / ftdi driver names
 // its lines ADBUS0.. / ACBUS0..). Line names are this board's; check them with `gpioinfo`.
 #pragma once
 
@@ -12,12 +12,12 @@ inline constexpr BoardSpec kGenericX86_64{
     .description = "x86-64 mini PC with an FT232H USB GPIO adapter",
     .cpuCount = 4,
     .gpioChip = "ftdi-mpsse",
-    .triggerLine = "ADBUS4",
-    .interlockLine = "ADBUS5",
-    .ledLine = "ADBUS6",
-    .syncLine = "ADBUS7",
-    .heartbeatLine = "",  // choose a free ADBUS/ACBUS pin for the watchdog relay (board/README.md)
-    .confirmLine = "",
+    .triggerLine = "ADBUS4",    // D4, through an opto-isolator from the stimulator
+    .interlockLine = "ADBUS5",  // D5, to the stimulator's enable input
+    .ledLine = "ADBUS6",        // D6
+    .syncLine = "ADBUS7",       // D7, to the master Kinect's Sync In
+    .heartbeatLine = "ACBUS0",  // C0, to the interlock's watchdog relay
+    .confirmLine = "ACBUS1",    // C1, the operator's foot pedal
     .threads = {{{ThreadId::CaptureMaster, 0, 40},
                  {ThreadId::CaptureSubordinate, 1, 40},
                  {ThreadId::Track, 2, 30},

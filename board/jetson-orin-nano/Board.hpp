@@ -1,6 +1,9 @@
 // NVIDIA Jetson Orin Nano developer kit (6x Cortex-A78AE). GPIO through the main Tegra234
 // controller (libgpiod chip label "tegra234-gpio"); lines use the SoC port names of the 40-pin
-// header (pin 7 = PAC.06, pin 15 = PN.01, pin 29 = PQ.05, pin 31 = PQ.06).
+// header (pin 7 = PAC.06, pin 15 = PN.01, pin 29 = PQ.05, pin 31 = PQ.06, pin 32 = PG.06,
+// pin 33 = PH.00; NVIDIA's Jetson.GPIO pin table for the Orin Nano / NX carrier). JetPack 6
+// leaves header pins in their special function until jetson-io (or a device-tree overlay) makes
+// them GPIO: do that for the six pins used here.
 #pragma once
 
 #include "nasion/board/Board.hpp"
@@ -12,12 +15,12 @@ inline constexpr BoardSpec kJetsonOrinNano{
     .description = "NVIDIA Jetson Orin Nano developer kit",
     .cpuCount = 6,
     .gpioChip = "tegra234-gpio",
-    .triggerLine = "PQ.05",
-    .interlockLine = "PQ.06",
-    .ledLine = "PN.01",
-    .syncLine = "PAC.06",
-    .heartbeatLine = "",  // choose a free header pin for the watchdog relay (board/README.md)
-    .confirmLine = "",
+    .triggerLine = "PQ.05",    // header pin 29, through an opto-isolator from the stimulator
+    .interlockLine = "PQ.06",  // header pin 31, to the stimulator's enable input
+    .ledLine = "PN.01",        // header pin 15
+    .syncLine = "PAC.06",      // header pin 7, to the master Kinect's Sync In
+    .heartbeatLine = "PG.06",  // header pin 32, to the interlock's watchdog relay
+    .confirmLine = "PH.00",    // header pin 33, the operator's foot pedal
     .threads = {{{ThreadId::CaptureMaster, 1, 40},
                  {ThreadId::CaptureSubordinate, 2, 40},
                  {ThreadId::Track, 3, 30},

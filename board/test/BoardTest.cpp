@@ -25,6 +25,10 @@ TEST(Boards, EveryBoardValidatesAndItsProfileExists) {
     s << in.rdbuf();
     EXPECT_NE(s.str().find("<CycloneDDS"), std::string::npos) << b.ddsProfile;
     EXPECT_NE(s.str().find("<LeaseDuration>1s</LeaseDuration>"), std::string::npos) << b.ddsProfile;
+    // A dead process cannot hold the interlock high only where the relay has a heartbeat to
+    // watch, and the clinical mode needs the operator's pedal: every board has both lines.
+    EXPECT_FALSE(b.heartbeatLine.empty()) << b.name;
+    EXPECT_FALSE(b.confirmLine.empty()) << b.name;
   }
   EXPECT_EQ(findBoard("no-such-board"), nullptr);
 }
