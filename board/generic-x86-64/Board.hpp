@@ -1,6 +1,7 @@
 // A generic x86-64 mini PC (4+ cores, two USB 3 controllers), with a USB GPIO adapter for the
-// trigger, interlock, LED, sync out, heartbeat and pedal (an FT232H in MPSSE GPIO mode: the gpio-mpsse / ftdi driver names
-// its lines ADBUS0.. / ACBUS0..). Line names are this board's; check them with `gpioinfo`.
+// trigger, interlock, LED, sync out, heartbeat and pedal (an FT232H in MPSSE GPIO mode: the
+// gpio-mpsse / ftdi driver names its lines ADBUS0.. / ACBUS0..). Line names are this board's; check
+// them with `gpioinfo`.
 #pragma once
 
 #include "nasion/board/Board.hpp"
