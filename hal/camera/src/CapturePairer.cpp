@@ -41,6 +41,8 @@ void CapturePairer::push(int device, PooledCapture&& c) noexcept {
   }
   q.haveLast = true;
   q.last = t;
+  if (m_config.resyncFromHostTimes && m_config.syncToleranceUs > 0)
+    noteArrival(device, t, c.capture.hostTimestampNs);
   if (q.size == m_config.queueDepth) {
     if (m_config.policy == PairPolicy::Newest && device == 0) {
       releaseFront(0);  // a newer master is here: the oldest is skipped, as pop() would
@@ -60,7 +62,55 @@ PooledCapture& CapturePairer::at(int device, std::size_t i) noexcept {
 
 std::int64_t CapturePairer::skewAt(std::size_t master, std::size_t sub) noexcept {
   return at(1, sub).capture.deviceTimestampUs -
-         (at(0, master).capture.deviceTimestampUs + m_config.subordinateDelayUs);
+         (at(0, master).capture.deviceTimestampUs + m_config.subordinateDelayUs + m_offsetUs);
+}
+
+void CapturePairer::noteArrival(int device, std::int64_t deviceUs, std::int64_t hostNs) noexcept {
+  const std::int64_t period = framePeriodUs(m_config.fps);
+  // The other device's capture that arrived nearest this one, within a third of a frame period:
+  // the same trigger's (the earlier of the two finds none, the later one its partner).
+  const int other = 1 - device;
+  const Arrival* partner = nullptr;
+  std::int64_t best = period * 1000 / 3;
+  for (std::size_t i = 0; i < m_arrivalCount[other]; ++i) {
+    const std::int64_t apart = std::abs(m_arrivals[other][i].hostNs - hostNs);
+    if (apart < best) {
+      best = apart;
+      partner = &m_arrivals[other][i];
+    }
+  }
+  Arrival* mine = m_arrivals[device];
+  std::copy_backward(mine, mine + kArrivals - 1, mine + kArrivals);
+  mine[0] = {deviceUs, hostNs};
+  m_arrivalCount[device] = std::min(kArrivals, m_arrivalCount[device] + 1);
+  if (partner == nullptr || hostNs == 0 || partner->hostNs == 0) return;
+  const std::int64_t masterUs = device == 0 ? deviceUs : partner->deviceUs;
+  const std::int64_t subUs = device == 0 ? partner->deviceUs : deviceUs;
+  const std::int64_t skew = subUs - (masterUs + m_config.subordinateDelayUs + m_offsetUs);
+  if (std::abs(skew) <= m_tolerance) {
+    m_candidateRun = 0;  // in sync on the offset in use
+    return;
+  }
+  if (m_candidateRun > 0 && std::abs(skew - m_candidateUs) <= m_tolerance) {
+    ++m_candidateRun;
+  } else {
+    m_candidateUs = skew;
+    m_candidateRun = 1;
+  }
+  if (m_candidateRun >= kResyncPairs) {
+    m_offsetUs += m_candidateUs;
+    m_candidateRun = 0;
+    m_syncSettle = 0;  // the run just shown is the settling
+    ++m_counters.resyncs;
+  }
+}
+
+bool CapturePairer::arrivedApart(std::int64_t masterHostNs,
+                                 std::int64_t subordinateHostNs) const noexcept {
+  if (!m_config.resyncFromHostTimes || m_config.syncToleranceUs <= 0 || masterHostNs == 0 ||
+      subordinateHostNs == 0)
+    return false;
+  return std::abs(masterHostNs - subordinateHostNs) > framePeriodUs(m_config.fps) * 750;
 }
 
 void CapturePairer::releaseFront(int device) noexcept {
@@ -78,8 +128,10 @@ void CapturePairer::noteSkew(std::int64_t skew) noexcept {
 }
 
 void CapturePairer::takePair(CapturePair& out, std::int64_t skew) noexcept {
-  if (m_syncSettle > 0 && m_config.masterAlone) {
-    --m_syncSettle;
+  const bool apart =
+      arrivedApart(front(0).capture.hostTimestampNs, front(1).capture.hostTimestampNs);
+  if ((m_syncSettle > 0 || apart) && m_config.masterAlone) {
+    if (m_syncSettle > 0) --m_syncSettle;
     ++m_counters.unsynced;
     releaseFront(1);
     takeMasterAlone(out);

@@ -83,6 +83,107 @@ TEST(CapturePairer, InWiredSyncASkewBeyondTheSyncToleranceIsNoPair) {
   EXPECT_EQ(CapturePairer(loose).toleranceUs(), kPeriod / 2) << "free-running: half a frame";
 }
 
+// Live wired sync: both devices expose on the master's pulse, so the two captures of one trigger
+// arrive at the host together (here within 2 ms, either first) whatever the device clocks read.
+struct LiveRig {
+  explicit LiveRig(PairPolicy policy = PairPolicy::Newest) : r([&] {
+    PairingConfig c{30, kSubDelay, 4};
+    c.syncToleranceUs = 1000;
+    c.masterAlone = true;
+    c.policy = policy;
+    c.resyncFromHostTimes = true;
+    return c;
+  }()) {}
+  // Frame k of both devices: the subordinate's clock reads `subOffsetUs` more from then on.
+  void frame(int k, std::int64_t subOffsetUs) {
+    const std::int64_t hostNs = 50'000'000'000 + k * kPeriod * 1000;
+    const std::int64_t jitterNs = (k % 3 - 1) * 2'000'000;
+    PooledCapture m = r.make(r.masterPool, 1'000'000 + k * kPeriod);
+    m.capture.hostTimestampNs = hostNs;
+    PooledCapture s = r.make(r.subPool, 1'000'000 + k * kPeriod + kSubDelay + subOffsetUs);
+    s.capture.hostTimestampNs = hostNs + jitterNs;
+    if (jitterNs < 0) {
+      r.pairer.pushSubordinate(std::move(s));
+      r.pairer.pushMaster(std::move(m));
+    } else {
+      r.pairer.pushMaster(std::move(m));
+      r.pairer.pushSubordinate(std::move(s));
+    }
+    CapturePair p;
+    while (r.pairer.pop(p)) {
+      if (p.alone()) {
+        ++alone;
+      } else {
+        ++paired;
+        // A pair is one trigger's two captures: the same frame index on both devices.
+        EXPECT_EQ(p.subordinate.capture.deviceTimestampUs - subOffsetUs - kSubDelay,
+                  p.master.capture.deviceTimestampUs)
+            << "frame " << k;
+        if (firstPairAfter < 0 && k >= jumpAt) firstPairAfter = k;
+      }
+    }
+  }
+  Rig r;
+  int alone = 0, paired = 0, jumpAt = 1 << 30, firstPairAfter = -1;
+};
+
+TEST(CapturePairer, LiveAClockJumpIsResynchronisedFromArrivalTimes) {
+  // +250 ms: 7.5 frame periods, so no capture of the other device is within the tolerance.
+  // +2 frames exactly: device times line up captures of two moments 67 ms apart, which the
+  // pairer still holds; their arrivals do not, and they are never paired (frame() checks).
+  // -7 frames: the subordinate's next 7 captures go back in time and are dropped (counted).
+  for (const std::int64_t jump :
+       {std::int64_t{250'000}, std::int64_t{2 * kPeriod}, std::int64_t{-7 * kPeriod}}) {
+    for (const PairPolicy policy : {PairPolicy::Newest, PairPolicy::Every}) {
+      LiveRig l(policy);
+      for (int k = 0; k < 30; ++k) l.frame(k, 0);
+      EXPECT_EQ(l.paired, 30) << jump;
+      l.jumpAt = 30;
+      for (int k = 30; k < 120; ++k) l.frame(k, jump);
+      const PairingCounters& c = l.r.pairer.counters();
+      EXPECT_EQ(c.resyncs, 1u) << jump;
+      EXPECT_EQ(l.r.pairer.clockOffsetUs(), jump);
+      // Re-synchronised on the thirtieth capture matched by arrival after the jump; every later
+      // frame pairs again.
+      const auto back = static_cast<int>(c.backwardsSubordinate);
+      EXPECT_EQ(back, jump < 0 ? 7 : 0);
+      EXPECT_GE(l.firstPairAfter, 30 + back + CapturePairer::kResyncPairs - 1) << jump;
+      EXPECT_LE(l.firstPairAfter, 30 + back + CapturePairer::kResyncPairs + 2) << jump;
+      if (jump == 2 * kPeriod) {
+        EXPECT_GT(c.unsynced, 0u) << "lined up by device time, not by arrival";
+      }
+      EXPECT_GE(l.paired, 30 + 120 - l.firstPairAfter - 2) << jump;
+    }
+  }
+}
+
+TEST(CapturePairer, LiveNoResyncWithoutAConstantOffsetOrFromReplays) {
+  // Sync lost (a drifting clock): the arrival-matched offsets never agree for a second.
+  LiveRig drift;
+  for (int k = 0; k < 120; ++k) drift.frame(k, k < 30 ? 0 : (k - 30) * 2000 + 5000);
+  EXPECT_EQ(drift.r.pairer.counters().resyncs, 0u);
+  EXPECT_EQ(drift.paired, 30);
+  // A replay (resyncFromHostTimes off): the jump leaves the master alone, as before.
+  PairingConfig c{30, kSubDelay, 4};
+  c.syncToleranceUs = 1000;
+  c.masterAlone = true;
+  c.policy = PairPolicy::Newest;
+  Rig r(c);
+  int paired = 0;
+  for (int k = 0; k < 120; ++k) {
+    PooledCapture m = r.make(r.masterPool, 1'000'000 + k * kPeriod);
+    m.capture.hostTimestampNs = 50'000'000'000 + k * kPeriod * 1000;
+    PooledCapture s = r.make(r.subPool, 1'000'000 + k * kPeriod + kSubDelay + (k < 30 ? 0 : 250'000));
+    s.capture.hostTimestampNs = m.capture.hostTimestampNs;
+    r.pairer.pushMaster(std::move(m));
+    r.pairer.pushSubordinate(std::move(s));
+    CapturePair p;
+    while (r.pairer.pop(p)) paired += p.alone() ? 0 : 1;
+  }
+  EXPECT_EQ(r.pairer.counters().resyncs, 0u);
+  EXPECT_EQ(paired, 30);
+}
+
 TEST(CapturePairer, UnmatchedCapturesAreCountedNeverPaired) {
   Rig r;
   const std::int64_t t0 = 5'000'000;

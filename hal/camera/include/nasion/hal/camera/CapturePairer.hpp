@@ -41,6 +41,17 @@ struct PairingConfig {
   // sync is lost (a cable out, a clock that jumped): the two images were not taken together and
   // are not paired. 0: free-running devices, half a frame period.
   std::int64_t syncToleranceUs = 0;
+  // Wired sync on live devices, whose host arrival times are real time: the two captures of one
+  // trigger arrive within a few milliseconds of each other, whatever their device clocks read.
+  // Then (1) a pair whose host arrivals are more than 3/4 of a frame period apart is not one
+  // moment (a device clock that jumped by whole frames lines up other frames) and its master
+  // goes alone; (2) after a device clock jumps (a firmware reset of the timestamp, a
+  // subordinate restarted), kResyncPairs captures in a row matched by arrival that agree on one
+  // new offset, to within the tolerance, re-synchronise the pairing on it. A subordinate in wired
+  // sync exposes only on the master's pulse, so captures that keep arriving with the master's and
+  // a constant offset are being triggered together: only the clock moved. Replays lay device
+  // time on the host clock, where arrival says nothing new: off.
+  bool resyncFromHostTimes = false;
 };
 
 struct CapturePair {
@@ -61,6 +72,7 @@ struct PairingCounters {
   std::uint64_t masterAlone = 0;   // masters handed out without a partner (masterAlone)
   std::uint64_t skippedPairs = 0;  // older masters passed over for a newer pair (Newest)
   std::uint64_t unsynced = 0;      // wired sync: in-tolerance pairs not trusted after a sync loss
+  std::uint64_t resyncs = 0;       // the clock offset re-estimated from arrival (resyncFromHostTimes)
 };
 
 class CapturePairer {
@@ -87,6 +99,9 @@ class CapturePairer {
 
   const PairingCounters& counters() const noexcept { return m_counters; }
   std::int64_t toleranceUs() const noexcept { return m_tolerance; }
+  // The subordinate's clock minus the master's beyond the delay, as the last re-sync found it.
+  std::int64_t clockOffsetUs() const noexcept { return m_offsetUs; }
+  static constexpr int kResyncPairs = 30;  // a second at 30 Hz
 
  private:
   struct Queue {
@@ -106,6 +121,8 @@ class CapturePairer {
   void takeMasterAlone(CapturePair& out) noexcept;
   void takePair(CapturePair& out, std::int64_t skew) noexcept;
   void noteSkew(std::int64_t skew) noexcept;
+  void noteArrival(int device, std::int64_t deviceUs, std::int64_t hostNs) noexcept;
+  bool arrivedApart(std::int64_t masterHostNs, std::int64_t subordinateHostNs) const noexcept;
 
   PairingConfig m_config;
   std::int64_t m_tolerance;
@@ -114,6 +131,17 @@ class CapturePairer {
   // running away passes through alignment once a frame period, and such a pair is two moments.
   static constexpr int kSyncSettlePairs = 30;
   int m_syncSettle = 0;
+  // resyncFromHostTimes: the last captures' device and host times per device, the offset in use,
+  // and the run of arrival-matched captures that agree on a different one.
+  struct Arrival {
+    std::int64_t deviceUs = 0, hostNs = 0;
+  };
+  static constexpr std::size_t kArrivals = 4;
+  Arrival m_arrivals[2][kArrivals] = {};
+  std::size_t m_arrivalCount[2] = {0, 0};
+  std::int64_t m_offsetUs = 0;
+  std::int64_t m_candidateUs = 0;
+  int m_candidateRun = 0;
   Queue m_q[2];
   PairingCounters m_counters;
 };
