@@ -326,6 +326,53 @@ TEST(HilLive, TheSubordinateUnpluggedAndReplugged) {
   EXPECT_GE(diagnosticsError, 1) << readText(echoOut);
 }
 
+// The subordinate's clock jumps while tracking (a device's timestamp reset, as firmware does after
+// a hiccup): by 7.5 frame periods, so no capture lines up; and by exactly 2 frames, so device time
+// lines up captures of two moments 67 ms apart. Both devices still expose on the master's pulse,
+// so their captures keep arriving together: the pairing refuses what did not arrive together,
+// goes on with the master alone (DEGRADED), and re-synchronises on the new offset a second later.
+TEST(HilLive, TheSubordinatesClockJumpsAndThePairingResynchronises) {
+  const Live& l = live();
+  constexpr double kJumpS = 0.8;
+  for (const long jumpUs : {250'000L, 66'667L}) {
+    const std::string tag = "jump-" + std::to_string(jumpUs);
+    const std::string poses = l.dir + "/" + tag + "-poses.csv";
+    const std::string out = l.dir + "/" + tag + "-run.txt";
+    const int code = run("NASION_K4A_LIBRARY=" + g_double + " K4A_DOUBLE_DEVICES=" + l.dir +
+                         " K4A_DOUBLE_FAULTS=jump:subordinate:" + std::to_string(kJumpS) + ":" +
+                         std::to_string(jumpUs) + " " + g_nasion + " run --config " + l.config +
+                         " --quiet --domain 70 --dds-config " + kDds + " --poses-out " + poses +
+                         " > " + out + " 2>&1");
+    ASSERT_EQ(code, 0) << readText(out);
+    const std::string report = readText(out);
+    EXPECT_NE(report.find("clock re-synchronised 1x"), std::string::npos) << report;
+    const std::vector<Row> rows = readRows(poses, l.firstUs);
+    ASSERT_GT(rows.size(), 60u) << report;
+    double degradedS = -1, backS = -1;
+    for (const Row& r : rows) {
+      if (degradedS < 0 && r.tS >= kJumpS - 0.001 && r.state == "DEGRADED") degradedS = r.tS;
+      if (backS < 0 && degradedS > 0 && r.state == "TRACKING") backS = r.tS;
+    }
+    auto est = eval::loadSamples(poses);
+    auto truth = eval::loadSamples(l.dir + "/truth.csv");
+    ASSERT_TRUE(est.ok() && truth.ok());
+    const eval::Report r = eval::compare(*est, *truth);
+    std::printf(
+        "[ figure ] live, the subordinate's clock jumps %+ld us at %.1f s: DEGRADED from %.3f s, "
+        "TRACKING again at %.3f s (%.2f s after the jump); %zu poses, translation RMSD %.3f mm, "
+        "rotation %.3f deg, failures %.2f %%\n",
+        jumpUs, kJumpS, degradedS, backS, backS - kJumpS, est->size(), r.overall.translationRmsdMm,
+        r.overall.rotationRmsdDeg, r.overall.failureRatePct);
+    ASSERT_GT(degradedS, 0) << report;
+    EXPECT_LE(degradedS - kJumpS, 0.034) << "the master alone from the jump on";
+    ASSERT_GT(backS, 0) << report;
+    EXPECT_LE(backS - kJumpS, 1.6) << "re-synchronised about a second after the jump";
+    EXPECT_LT(r.overall.translationRmsdMm, 1.5) << "no pair of two moments was fused";
+    EXPECT_LT(r.overall.rotationRmsdDeg, 0.8);
+    EXPECT_LT(r.overall.failureRatePct, 2.0);
+  }
+}
+
 // The master unplugged while tracking: the interlock (watched through the simulated lines'
 // mirror) goes low within one frame period of the unplug; the master is restarted and the
 // interlock is high again once the box tracks.

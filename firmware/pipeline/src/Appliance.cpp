@@ -382,6 +382,9 @@ TopologyConfig topologyConfig(const ApplianceConfig& cfg, const ApplianceHooks& 
   const bool wired = p.sources[0]->info().config.syncMode == hal::WiredSyncMode::Master &&
                      p.sources[1]->info().config.syncMode == hal::WiredSyncMode::Subordinate;
   t.pairing.syncToleranceUs = wired ? 1000 : 0;
+  // Live, arrival is real time: a device clock that jumped is re-synchronised from it, and
+  // captures that arrived apart are never one pair (hal::PairingConfig).
+  t.pairing.resyncFromHostTimes = wired && cfg.input.replayDir.empty();
   // Of a device's kPoolDepth buffers: the queue's 8, the pair being tracked and the one being
   // read; the pairer holds the rest. As fast as possible, a full pool would drop a capture.
   t.pairing.holdPerDevice = kPoolDepth - CaptureQueue::capacity() - 2;

@@ -9,6 +9,7 @@ hal::PairingConfig pairingConfig(const PairingStageConfig& c) {
   p.subordinateDelayUs = c.subordinateDelayUs;
   p.queueDepth = c.holdPerDevice;
   p.syncToleranceUs = c.syncToleranceUs;
+  p.resyncFromHostTimes = c.resyncFromHostTimes;
   p.policy = c.fast ? hal::PairPolicy::Every : hal::PairPolicy::Newest;
   p.masterAlone = true;
   return p;

@@ -302,6 +302,8 @@ std::string describePairing(const PairingCounters& c) {
       u(c.masterAlone), u(c.unmatchedSubordinate), c.unmatchedMaster ? " (masters dropped " : "");
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
   if (c.unmatchedMaster) s += std::to_string(c.unmatchedMaster) + ")";
+  if (c.unsynced) s += ", not one moment (wired sync) " + std::to_string(c.unsynced);
+  if (c.resyncs) s += ", clock re-synchronised " + std::to_string(c.resyncs) + "x";
   return s;
 }
 

@@ -86,14 +86,15 @@ TEST(CapturePairer, InWiredSyncASkewBeyondTheSyncToleranceIsNoPair) {
 // Live wired sync: both devices expose on the master's pulse, so the two captures of one trigger
 // arrive at the host together (here within 2 ms, either first) whatever the device clocks read.
 struct LiveRig {
-  explicit LiveRig(PairPolicy policy = PairPolicy::Newest) : r([&] {
-    PairingConfig c{30, kSubDelay, 4};
-    c.syncToleranceUs = 1000;
-    c.masterAlone = true;
-    c.policy = policy;
-    c.resyncFromHostTimes = true;
-    return c;
-  }()) {}
+  explicit LiveRig(PairPolicy policy = PairPolicy::Newest)
+      : r([&] {
+          PairingConfig c{30, kSubDelay, 4};
+          c.syncToleranceUs = 1000;
+          c.masterAlone = true;
+          c.policy = policy;
+          c.resyncFromHostTimes = true;
+          return c;
+        }()) {}
   // Frame k of both devices: the subordinate's clock reads `subOffsetUs` more from then on.
   void frame(int k, std::int64_t subOffsetUs) {
     const std::int64_t hostNs = 50'000'000'000 + k * kPeriod * 1000;
@@ -173,7 +174,8 @@ TEST(CapturePairer, LiveNoResyncWithoutAConstantOffsetOrFromReplays) {
   for (int k = 0; k < 120; ++k) {
     PooledCapture m = r.make(r.masterPool, 1'000'000 + k * kPeriod);
     m.capture.hostTimestampNs = 50'000'000'000 + k * kPeriod * 1000;
-    PooledCapture s = r.make(r.subPool, 1'000'000 + k * kPeriod + kSubDelay + (k < 30 ? 0 : 250'000));
+    PooledCapture s =
+        r.make(r.subPool, 1'000'000 + k * kPeriod + kSubDelay + (k < 30 ? 0 : 250'000));
     s.capture.hostTimestampNs = m.capture.hostTimestampNs;
     r.pairer.pushMaster(std::move(m));
     r.pairer.pushSubordinate(std::move(s));
@@ -434,6 +436,11 @@ TEST(SourcePairer, SaysWhatItFormedAndSkipped) {
   c.unmatchedMaster = 3;
   EXPECT_EQ(describePairing(c),
             "pairs formed 118, master alone 7, subordinate alone 2 (masters dropped 3)");
+  c.unsynced = 36;
+  c.resyncs = 1;
+  EXPECT_EQ(describePairing(c),
+            "pairs formed 118, master alone 7, subordinate alone 2 (masters dropped 3), not one "
+            "moment (wired sync) 36, clock re-synchronised 1x");
 }
 
 }  // namespace

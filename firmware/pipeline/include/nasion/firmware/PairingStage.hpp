@@ -19,6 +19,7 @@ struct PairingStageConfig {
   bool fast = false;                 // every capture in order, none skipped
   std::size_t holdPerDevice = 2;     // captures held per device while waiting for a partner
   std::int64_t syncToleranceUs = 0;  // hal::PairingConfig::syncToleranceUs
+  bool resyncFromHostTimes = false;  // hal::PairingConfig::resyncFromHostTimes (live devices)
 };
 
 enum class PairingOutcome : std::uint8_t { Work, Idle, Ended };

@@ -72,7 +72,7 @@ struct PairingCounters {
   std::uint64_t masterAlone = 0;   // masters handed out without a partner (masterAlone)
   std::uint64_t skippedPairs = 0;  // older masters passed over for a newer pair (Newest)
   std::uint64_t unsynced = 0;      // wired sync: in-tolerance pairs not trusted after a sync loss
-  std::uint64_t resyncs = 0;       // the clock offset re-estimated from arrival (resyncFromHostTimes)
+  std::uint64_t resyncs = 0;  // the clock offset re-estimated from arrival (resyncFromHostTimes)
 };
 
 class CapturePairer {
@@ -181,7 +181,8 @@ class SourcePairer {
   ReadStatus m_failure = ReadStatus::Ok;
 };
 
-// "pairs formed N, master alone M, subordinate alone K (dropped masters D)": what a pairing
+// "pairs formed N, master alone M, subordinate alone K (masters dropped D), not one moment
+// (wired sync) U, clock re-synchronised Rx" (the last three only when not 0): what a pairing
 // formed and skipped, for the commands' summaries.
 std::string describePairing(const PairingCounters& c);
 
