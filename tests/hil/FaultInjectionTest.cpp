@@ -336,8 +336,8 @@ TEST(HilFaults, TheMastersClockJumpsForward) {
   EXPECT_EQ(fig.exitCode, 0);
   // One device's clock is off by 250 ms from then on: no capture of the pair is within the
   // wired-sync tolerance of the other's any more, so the master goes on alone (DEGRADED, valid
-  // from its own camera) and never fuses images of two moments. Re-estimating the offset is not
-  // done (see the note).
+  // from its own camera) and never fuses images of two moments. A replay lays arrival from device
+  // time, so it cannot re-synchronise; live devices do (hil.live, the clock-jump test).
   EXPECT_EQ(fig.finalState, PipelineState::Degraded);
 }
 
@@ -351,8 +351,8 @@ TEST(HilFaults, TheMastersClockJumpsBack) {
   EXPECT_EQ(fig.exitCode, 0);
   // One device's clock is off by 250 ms from then on: no capture of the pair is within the
   // wired-sync tolerance of the other's any more, so the master goes on alone (DEGRADED, valid
-  // from its own camera) and never fuses images of two moments. Re-estimating the offset is not
-  // done (see the note).
+  // from its own camera) and never fuses images of two moments. A replay lays arrival from device
+  // time, so it cannot re-synchronise; live devices do (hil.live, the clock-jump test).
   EXPECT_EQ(fig.finalState, PipelineState::Degraded);
 }
 
