@@ -42,6 +42,11 @@ nasion_add_unit_test(calibrate SOURCES CalibrateTest.cpp LABEL hil TIMEOUT 300
   LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session)
 nasion_add_unit_test(rig_check SOURCES RigCheckTest.cpp LABEL hil TIMEOUT 300
   LIBS nasion::firmware_pipeline nasion::firmware_session nasion::sim_session)
+# Not a test: the rig check's false alarms and detection delay over subjects and seeds.
+add_executable(rig_check_figures RigCheckFigures.cpp)
+target_link_libraries(rig_check_figures PRIVATE nasion::firmware_pipeline nasion::firmware_session
+                                                nasion::sim_session)
+target_compile_options(rig_check_figures PRIVATE ${NASION_WARNINGS})
 # Not a test: the calibration's error over rigs and seeds (tests/README.md).
 add_executable(calibration_figures CalibrationFigures.cpp)
 target_link_libraries(calibration_figures PRIVATE nasion::firmware_session nasion::sim_session)

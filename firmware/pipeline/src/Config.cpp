@@ -136,8 +136,9 @@ Key choice(const char* name, std::span<const char* const> names, const char* doc
 constexpr const char* kBackends[] = {"sim", "libgpiod", "none"};
 constexpr const char* kEdges[] = {"rising", "falling", "both"};
 constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
-constexpr const char* kDetectors[] = {"hog", "blazeface"};     // ApplianceConfig::blazeFace
-constexpr const char* kOnSuspect[] = {"degraded", "invalid"};  // RigCheckConfig::invalidate
+constexpr const char* kDetectors[] = {"hog", "blazeface"};      // ApplianceConfig::blazeFace
+constexpr const char* kOnSuspect[] = {"degraded", "invalid"};   // RigCheckConfig::invalidate
+constexpr const char* kRigReference[] = {"absolute", "start"};  // RigCheckConfig::sinceStart
 // core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
 constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};
 constexpr const char* kDepthModes[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned",
@@ -240,6 +241,10 @@ const Key kKeys[] = {
         "tracker.rig_check.on_suspect", kOnSuspect,
         "a rig that moved since calibration (CALIBRATION_SUSPECT): `invalid` poses (the "
         "interlock goes low) or `degraded` (valid, flagged)"),
+    choice<&A::tracker, &T::rigCheck, &track::RigCheckConfig::sinceStart>(
+        "tracker.rig_check.reference", kRigReference,
+        "judge the disagreement's change since the check's first full window (`start`: a PHM's "
+        "shape error does not move it) or the disagreement itself (`absolute`: an exact PHM only)"),
     number<&A::tracker, &T::rigCheck, &track::RigCheckConfig::maxDisplacementMm>(
         "tracker.rig_check.max_displacement_mm", 0.1, 50,
         "suspect beyond this displacement of the head by the cameras' disagreement, mm"),

@@ -38,7 +38,16 @@ const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) n
   }
   m_state.samples = static_cast<int>(m_count);
   if (m_state.samples < m_config.minSamples) return m_state;  // the last decision stands
-  const Se3 delta = medianDisagreement();
+  Se3 delta = medianDisagreement();
+  if (m_config.sinceStart) {
+    if (!m_state.referenced) {
+      // The reference: the first window that spans (nearly) windowS of samples.
+      if (m_samples[m_first].tUs > tUs - windowUs * 9 / 10) return m_state;
+      m_reference = delta;
+      m_state.referenced = true;
+    }
+    delta = delta * m_reference.inverse();
+  }
   m_state.displacementMm = (delta * headMm - headMm).norm();
   m_state.rotationDeg = core::logSo3(delta.rotation()).norm() / kDeg;
   const bool over = m_state.displacementMm > m_config.maxDisplacementMm ||
@@ -53,6 +62,7 @@ const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) n
 void RigMonitor::reset() noexcept {
   m_first = m_count = 0;
   m_state = {};
+  m_reference = Se3();
 }
 
 }  // namespace nasion::track

@@ -305,6 +305,7 @@ Se3 rigDelta(double rotDeg, double shiftMm) {
 TEST(RigMonitor, TheMedianIgnoresOutliersAndTheDecisionNeedsAFullWindow) {
   RigCheckConfig c;
   c.minSamples = 8;
+  c.sinceStart = false;  // the disagreement itself
   RigMonitor m(c);
   const Vec3 head(170, -10, 650);
   core::SplitMix64 rng{7};
@@ -342,9 +343,11 @@ TEST(RigMonitor, ARotationOrAShiftOverItsLimitIsSuspectAndOnlyAgreementClearsIt)
                         {"2 mm", rigDelta(0, 2.0), true},
                         {"0.2 deg", about(0.2), false},
                         {"1 mm", rigDelta(0, 1.0), false}};
+  RigCheckConfig absolute;
+  absolute.sinceStart = false;
   for (const Case& k : cases) {
     SCOPED_TRACE(k.name);
-    RigMonitor m;
+    RigMonitor m(absolute);
     std::int64_t t = kT0;
     for (int i = 0; i < 30; ++i, t += 100'000) {
       m.add(t, k.delta);
@@ -359,7 +362,7 @@ TEST(RigMonitor, ARotationOrAShiftOverItsLimitIsSuspectAndOnlyAgreementClearsIt)
       m.update(t, head);
     }
     EXPECT_FALSE(m.state().suspect);
-    RigMonitor latched;
+    RigMonitor latched(absolute);
     for (int i = 0; i < 30; ++i, t += 100'000) {
       latched.add(t, k.delta);
       latched.update(t, head);
@@ -369,9 +372,65 @@ TEST(RigMonitor, ARotationOrAShiftOverItsLimitIsSuspectAndOnlyAgreementClearsIt)
   }
 }
 
+// The reference: single-camera fits biased by a PHM's shape error disagree by 2 deg and 4 mm on a
+// sound rig, steadily; judged since the first full window, that is no bump, and a 0.5 deg bump
+// on top of it is.
+TEST(RigMonitor, SinceTheStartABiasIsNoBumpAndABumpOnTopOfItIs) {
+  const Vec3 head(170, -10, 650);
+  const Se3 bias(core::expSo3(Vec3(0.6, -1.5, 1.2) * kRad), Vec3(2.5, -3.0, 1.0));
+  const auto about = [&](double deg) {
+    const core::Quat q = core::expSo3(Vec3(0, deg * kRad, 0));
+    return Se3(q, head - q * head);
+  };
+  core::SplitMix64 rng{11};
+  const auto noisy = [&](const Se3& d) {
+    return Se3(core::expSo3(Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 0.05 * kRad),
+               Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 0.3) *
+           d;
+  };
+  for (const bool bump : {false, true}) {
+    SCOPED_TRACE(bump ? "bumped at 4 s" : "sound rig");
+    RigMonitor m;  // sinceStart, the default
+    int flaggedBefore = 0, firstAfter = -1;
+    for (int i = 0; i < 100; ++i) {  // 10 s at 10 samples a second
+      const std::int64_t t = kT0 + i * 100'000;
+      const bool after = bump && i >= 40;
+      m.add(t, noisy(after ? about(0.5) * bias : bias));
+      const RigConsistency& r = m.update(t, head);
+      if (i < 18) {  // 1.8 s: nine tenths of the 2 s window
+        EXPECT_FALSE(r.referenced) << i << ": the reference needs a full window";
+      }
+      if (!after && r.suspect) ++flaggedBefore;
+      if (after && r.suspect && firstAfter < 0) firstAfter = i - 40;
+    }
+    EXPECT_TRUE(m.state().referenced);
+    EXPECT_NEAR(core::logSo3(m.reference().rotation()).norm() / kRad,
+                core::logSo3(bias.rotation()).norm() / kRad, 0.1);
+    EXPECT_EQ(flaggedBefore, 0) << "a steady bias is no bump";
+    if (bump) {
+      EXPECT_GE(firstAfter, 5) << "the median moves once half the window holds the bump";
+      EXPECT_LE(firstAfter, 15);
+      EXPECT_NEAR(m.state().rotationDeg, 0.5, 0.1);
+    } else {
+      EXPECT_EQ(firstAfter, -1);
+      EXPECT_LT(m.state().rotationDeg, 0.1);
+    }
+  }
+  // Judged absolutely, the same bias is a suspect rig: why sinceStart is the default.
+  RigCheckConfig absolute;
+  absolute.sinceStart = false;
+  RigMonitor a(absolute);
+  for (int i = 0; i < 30; ++i) {
+    a.add(kT0 + i * 100'000, bias);
+    a.update(kT0 + i * 100'000, head);
+  }
+  EXPECT_TRUE(a.state().suspect);
+}
+
 TEST(RigMonitor, KeepsItsNewestSamplesBeyondItsCapacity) {
   RigCheckConfig c;
   c.windowS = 1e3;
+  c.sinceStart = false;
   RigMonitor m(c);
   for (std::size_t i = 0; i < RigMonitor::kCapacity; ++i)
     m.add(kT0 + static_cast<std::int64_t>(i), rigDelta(0, 0));
@@ -390,6 +449,7 @@ TEST(Tracker, TheRigCheckFlagsABumpedSubordinateAndNotANominalRig) {
   TrackerConfig c;
   c.rigCheck.enabled = true;
   c.rigCheck.everyFrames = 1;
+  c.rigCheck.sinceStart = false;  // rigs bumped from the first frame; the exact PHM
   const World& nominal = world();
   const World bumped(rigDelta(0.5, 0.0));
   const World shifted(Se3(core::Quat::Identity(), Vec3(0, 0, 2.0)));  // along the optical axis

@@ -10,6 +10,14 @@
 // maxRotationDeg; it clears only once the disagreement is below clearFraction of both (a rig
 // that was bumped does not come back by itself: the evidence must). Pure; fixed capacity;
 // nothing allocates.
+//
+// The reference (sinceStart): a PHM's shape error biases each single-camera fit, so the two
+// disagree on a sound rig too (by 2-2.5 deg with a PHM 1.5 mm RMS off the head), and by an amount
+// that moves little from frame to frame. With sinceStart the decision is on the change of the
+// median disagreement since the first full window (the rig as it was when the check began):
+//   change = median(window) * median(first window)^-1,
+// which a bump moves by the bump and the PHM's error does not. A rig already wrong at the start
+// is the calibration's to catch (`nasion calibrate`, `nasion rig-check`), not this monitor's.
 #pragma once
 
 #include <array>
@@ -29,12 +37,17 @@ struct RigCheckConfig {
   // PHM: 337 of 360 poses flagged), far over any limit that catches a 0.5 deg bump. With the
   // exact PHM the nominal disagreement stays under 0.9 mm / 0.22 deg.
   bool enabled = false;
+  // Judge the change since the first full window (true), or the disagreement itself (false: only
+  // meaningful with a PHM that is exact to sensor precision).
+  bool sinceStart = true;
   // Suspect: the poses are published as not valid (a pose that might be wrong is not valid);
   // false: they stay valid and are flagged (kCalibrationSuspect).
   bool invalidate = true;
-  int everyFrames = 3;             // one pair of single-camera fits every N tracked frames
-  double windowS = 2.0;            // the sliding window of samples
-  int minSamples = 8;              // fewer in the window: no new decision
+  int everyFrames = 2;   // one pair of single-camera fits every N tracked frames
+  double windowS = 2.0;  // the sliding window of samples
+  // Fewer in the window: no new decision. A head turned past the landmarks' range gives no
+  // samples for a while, and a median of a few samples from the edge of that range is noise.
+  int minSamples = 12;
   double maxDisplacementMm = 1.5;  // of the head (its origin, the nasion) by the disagreement
   double maxRotationDeg = 0.3;
   double clearFraction = 0.5;
@@ -52,6 +65,7 @@ struct RigConsistency {
   double rotationDeg = -1;
   int samples = 0;  // in the window
   bool suspect = false;
+  bool referenced = false;  // sinceStart: the reference window was taken (decisions from then on)
 };
 
 class RigMonitor {
@@ -68,6 +82,8 @@ class RigMonitor {
   const RigConsistency& state() const noexcept { return m_state; }
   // The median disagreement of the window (identity when it is empty).
   Se3 medianDisagreement() const noexcept;
+  // sinceStart: the first full window's median disagreement (identity before it).
+  const Se3& reference() const noexcept { return m_reference; }
   void reset() noexcept;
 
  private:
@@ -79,6 +95,7 @@ class RigMonitor {
   std::array<Sample, kCapacity> m_samples{};
   std::size_t m_first = 0, m_count = 0;  // a ring: m_samples[(m_first + i) % kCapacity]
   RigConsistency m_state;
+  Se3 m_reference;
 };
 
 }  // namespace nasion::track
