@@ -3,7 +3,8 @@
 // its duration, tracked with the exact PHM and with one 1.5 mm RMS off the head, the check on its
 // defaults (the change since its first full window). Not a ctest: each session takes tens of
 // seconds.
-//   build/ci/tests/hil/rig_check_figures [SUBJECTS [SEEDS [DURATION_S [BUMP_DEG]]]]
+//   build/ci/tests/hil/rig_check_figures [SUBJECTS [SEEDS [DURATION_S [BUMP_DEG [STATISTIC
+//   [REF]]]]]]
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
@@ -21,6 +22,13 @@ int main(int argc, char** argv) {
   const int seeds = argc > 2 ? std::atoi(argv[2]) : 2;
   const double duration = argc > 3 ? std::atof(argv[3]) : 16.0;
   const double bumpDeg = argc > 4 ? std::atof(argv[4]) : 0.5;
+  // STATISTIC: depth (the depth cameras' agreement) or fits (single-camera fits); REFERENCE:
+  // start or absolute.
+  track::RigCheckConfig check;
+  if (argc > 5)
+    check.statistic = std::string(argv[5]) == "fits" ? track::RigStatistic::CameraFits
+                                                     : track::RigStatistic::DepthAgreement;
+  if (argc > 6) check.sinceStart = std::string(argv[6]) == "start";
   auto det = landmarks::Detector::create();
   if (!det.ok()) {
     std::fprintf(stderr, "rig_check_figures: %s\n", det.error().message.c_str());
@@ -42,6 +50,7 @@ int main(int argc, char** argv) {
     for (int seed = 1; seed <= seeds; ++seed) {
       sim::SessionOptions so;
       so.outDir = "/tmp/rig-check-figures-" + std::to_string(id) + "-" + std::to_string(seed);
+      const bool rendered = std::getenv("RIG_FIGURES_REUSE") != nullptr;
       so.color = core::ColorResolution::R720p;
       so.preset = sim::Preset::Random;
       so.durationS = duration;
@@ -49,13 +58,13 @@ int main(int argc, char** argv) {
       const double bumpS = duration / 2;
       so.rigBump = sim::SessionOptions::RigBump{
           bumpS, core::Se3(core::expSo3(core::Vec3(0, bumpDeg * kDeg, 0)), core::Vec3::Zero())};
-      if (auto w = sim::writeSession(so, *subject); !w.ok()) {
+      if (auto w = rendered ? core::Status{core::Ok{}} : sim::writeSession(so, *subject); !w.ok()) {
         std::fprintf(stderr, "rig_check_figures: %s\n", w.error().message.c_str());
         return 1;
       }
       for (const bool exact : {true, false}) {
         const test::RigCheckFigures f =
-            test::trackRigCheck(so.outDir, exact ? nullptr : &perturbed, {}, bumpS, **det);
+            test::trackRigCheck(so.outDir, exact ? nullptr : &perturbed, check, bumpS, **det);
         if (!f.ok) {
           std::fprintf(stderr, "rig_check_figures: %s\n", f.error.c_str());
           return 1;

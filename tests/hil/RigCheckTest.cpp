@@ -2,8 +2,9 @@
 // --rig-bump`): through the real playback, pairing, ROI decode and fused tracker, the poses stay
 // valid and unflagged before the bump and are flagged CALIBRATION_SUSPECT (and not valid) within
 // 5 s after it, with the exact PHM and with one whose shape is 1.5 mm RMS off the head (the
-// stand-in for an enrolled one), on the check's default reference (the change since its first
-// full window). A sound rig with that PHM, judged absolutely, is flagged: why the reference.
+// stand-in for an enrolled one), on the check's defaults (the depth cameras' agreement, its
+// change since the first full window). The single-camera fits against that PHM, judged
+// absolutely, flag a sound rig: why the defaults.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -49,9 +50,7 @@ const std::string& bumpedSession() {
 }
 
 // The session tracked with `model` (the session's own PHM when null) and the rig check on.
-Figures track(const phm::HeadModel* model, bool sinceStart) {
-  track::RigCheckConfig check;
-  check.sinceStart = sinceStart;
+Figures track(const phm::HeadModel* model, const track::RigCheckConfig& check = {}) {
   const Figures f = test::trackRigCheck(bumpedSession(), model, check, kBumpS, detector());
   EXPECT_TRUE(f.ok) << f.error;
   return f;
@@ -80,22 +79,26 @@ void expectFlaggedAfterAndNotBefore(const Figures& f) {
 }
 
 TEST(HilRigCheck, ABumpedSubordinateIsFlaggedWithinFiveSecondsAndNotBefore) {
-  const Figures f = track(nullptr, true);
-  print("exact PHM", f);
+  const Figures f = track(nullptr);
+  print("exact PHM, depth agreement since the start (the default)", f);
   expectFlaggedAfterAndNotBefore(f);
 }
 
-TEST(HilRigCheck, WithAPhmOffTheHeadTheChangeSinceTheStartStillFindsTheBump) {
+TEST(HilRigCheck, APhmOffTheHeadMovesTheDepthAgreementNotTheSingleCameraFits) {
   firmware::SessionOptions o;
   auto session = firmware::Session::open(bumpedSession(), o);
   ASSERT_TRUE(session.ok()) << session.error().message;
   const phm::HeadModel perturbed = phm::perturbShape(*session->phm, 1.5, 10);
-  const Figures f = track(&perturbed, true);
-  print("PHM 1.5 mm RMS off, change since the start", f);
+  const Figures f = track(&perturbed);
+  print("PHM 1.5 mm RMS off, depth agreement since the start (the default)", f);
   expectFlaggedAfterAndNotBefore(f);
-  const Figures absolute = track(&perturbed, false);
-  print("PHM 1.5 mm RMS off, absolute", absolute);
-  EXPECT_GT(absolute.flaggedBefore, 0) << "judged absolutely, the PHM's error reads as a bump";
+  // The single-camera fits, judged absolutely, read the PHM's error as a bump.
+  track::RigCheckConfig fits;
+  fits.statistic = track::RigStatistic::CameraFits;
+  fits.sinceStart = false;
+  const Figures absolute = track(&perturbed, fits);
+  print("PHM 1.5 mm RMS off, single-camera fits, absolute", absolute);
+  EXPECT_GT(absolute.flaggedBefore, 0) << "the PHM's error reads as a bump";
 }
 
 }  // namespace

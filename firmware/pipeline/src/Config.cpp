@@ -139,6 +139,7 @@ constexpr const char* kTargetChecks[] = {"operator", "on-tracking"};
 constexpr const char* kDetectors[] = {"hog", "blazeface"};      // ApplianceConfig::blazeFace
 constexpr const char* kOnSuspect[] = {"degraded", "invalid"};   // RigCheckConfig::invalidate
 constexpr const char* kRigReference[] = {"absolute", "start"};  // RigCheckConfig::sinceStart
+constexpr const char* kRigStatistic[] = {"fits", "depth"};      // track::RigStatistic
 // core::ColorResolution and core::DepthMode, in their order (the SDK's, without OFF).
 constexpr const char* kResolutions[] = {"720p", "1080p", "1440p", "1536p", "2160p", "3072p"};
 constexpr const char* kDepthModes[] = {"nfov-2x2binned", "nfov-unbinned", "wfov-2x2binned",
@@ -245,6 +246,10 @@ const Key kKeys[] = {
         "tracker.rig_check.reference", kRigReference,
         "judge the disagreement's change since the check's first full window (`start`: a PHM's "
         "shape error does not move it) or the disagreement itself (`absolute`: an exact PHM only)"),
+    choice<&A::tracker, &T::rigCheck, &track::RigCheckConfig::statistic>(
+        "tracker.rig_check.statistic", kRigStatistic,
+        "a sample: the two depth cameras' readings of the face aligned to each other (`depth`: "
+        "the PHM's shape does not enter) or the head fitted to each camera alone (`fits`)"),
     number<&A::tracker, &T::rigCheck, &track::RigCheckConfig::maxDisplacementMm>(
         "tracker.rig_check.max_displacement_mm", 0.1, 50,
         "suspect beyond this displacement of the head by the cameras' disagreement, mm"),

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <vector>
 
+#include "nasion/tracking/depth/DepthAgreement.hpp"
 #include "nasion/tracking/depth/Icp.hpp"
+#include "nasion/tracking/phm/Perturb.hpp"
 #include "nasion/tracking/testing/JacobianCheck.hpp"
 #include "nasion/tracking/testing/SyntheticFace.hpp"
 
@@ -91,6 +93,49 @@ TEST(Depth, IcpConvergesOnExactRenders) {
   core::Mat36 J;
   J << core::Mat3::Identity(), -core::hat(r.ref_T_head.translation());
   EXPECT_LT(std::sqrt((J * r.covariance * J.transpose()).diagonal().maxCoeff()), 0.35);
+}
+
+// The two depth cameras' agreement: rendered with the rig as it is, judged with the rig as
+// calibrated. Where they are the same, the correction is the identity, with the exact PHM or one
+// 1.5 mm RMS off (it only says where to look); with the subordinate turned or shifted since, the
+// correction is the move, seen from the face.
+TEST(Depth, TheDepthCamerasAgreementMeasuresTheRigNotThePhm) {
+  const Scene s(1.5);
+  const phm::HeadModel off = phm::perturbShape(s.phm, 1.5, 3);
+  const auto degrees = [](const Se3& t) { return core::logSo3(t.rotation()).norm() * 180 / M_PI; };
+  const Vec3 head = s.truth.translation();
+  for (const phm::HeadModel* model : {&s.phm, &off}) {
+    const PointToPlaneTerm term(*model, s.rig.depth, {});
+    const DepthAgreementResult r = depthAgreement(term, s.depth, s.truth, 1.5);
+    ASSERT_TRUE(r.ok()) << core::toString(r.status);
+    EXPECT_GT(r.points, 300);
+    EXPECT_LT(r.rmsMm, 0.6);
+    EXPECT_LT((r.correction * head - head).norm(), 0.2);
+    EXPECT_LT(degrees(r.correction), 0.03);
+  }
+  struct Move {
+    const char* name;
+    Se3 sub;  // the subordinate depth camera's move since calibration, in its own frame
+  };
+  for (const Move& m :
+       {Move{"0.5 deg yaw", Se3(core::expSo3(Vec3(0, 0.5 * M_PI / 180, 0)), Vec3::Zero())},
+        Move{"2 mm along x", Se3(core::Quat::Identity(), Vec3(2.0, 0, 0))}}) {
+    SCOPED_TRACE(m.name);
+    View calibrated[2] = {s.rig.depth[0], s.rig.depth[1]};
+    calibrated[1].cam_T_ref = m.sub * s.rig.depth[1].cam_T_ref;  // rig.json's, not the true one
+    const PointToPlaneTerm term(s.phm, calibrated, {});
+    const DepthAgreementResult r = depthAgreement(term, s.depth, s.truth, 1.5);
+    ASSERT_TRUE(r.ok()) << core::toString(r.status);
+    // correction = ref_T_sub(true) * ref_T_sub(calibrated)^-1
+    const Se3 expected = s.rig.depth[1].cam_T_ref.inverse() * calibrated[1].cam_T_ref;
+    const double want = (expected * head - head).norm(), got = (r.correction * head - head).norm();
+    std::printf(
+        "[ figure ] depth agreement, subordinate moved %s: the head displaced %.3f mm "
+        "(the move: %.3f mm), turned %.3f deg (%.3f)\n",
+        m.name, got, want, degrees(r.correction), degrees(expected));
+    EXPECT_NEAR(got, want, 0.1 * want);
+    EXPECT_NEAR(degrees(r.correction), degrees(expected), 0.1);
+  }
 }
 
 TEST(Depth, TheBiasGivenIsRemovedFromTheReadings) {

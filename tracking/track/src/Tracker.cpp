@@ -9,6 +9,7 @@
 
 #include "Gates.hpp"
 #include "GenericFace.hpp"
+#include "nasion/tracking/depth/DepthAgreement.hpp"
 #include "nasion/tracking/stereo/Pnp.hpp"
 #include "nasion/tracking/stereo/Triangulation.hpp"
 
@@ -434,9 +435,23 @@ void Tracker::gate(const Frame& f, TrackResult& res) noexcept {
 
 void Tracker::sampleRig(const Frame& f, const TrackResult& res) noexcept {
   const RigCheckConfig& rc = m_config.rigCheck;
-  if (!rc.enabled || m_config.method != Method::Fused || !res.valid || res.degraded != 0 ||
-      !m_have[0] || !m_have[1] || f.depth.image[0] == nullptr || f.depth.image[1] == nullptr)
+  if (!rc.enabled || m_config.method != Method::Fused || !res.valid ||
+      f.depth.image[0] == nullptr || f.depth.image[1] == nullptr)
     return;
+  if (rc.statistic == RigStatistic::DepthAgreement) {
+    // Both depth cameras are enough (the landmarks only steer the fused pose, which says where
+    // the face is).
+    if ((res.degraded & ~kLandmarksUnusable) != 0 || ++m_rigFrames < rc.everyFrames) return;
+    m_rigFrames = 0;
+    const ScopeTimer timer{m_rigCheckMs};
+    const depth::DepthAgreementResult a =
+        depth::depthAgreement(m_solver.depthTerm(), f.depth, res.ref_T_head, m_depthBiasMm);
+    if (!a.ok() || a.points < rc.minCameraDepthPoints || a.rmsMm > rc.maxCameraIcpRmsMm) return;
+    // correction = ref_T_sub(true) * ref_T_sub(rig)^-1: the disagreement is its inverse.
+    m_rigMonitor.add(f.tUs, a.correction.inverse());
+    return;
+  }
+  if (res.degraded != 0 || !m_have[0] || !m_have[1]) return;
   if (++m_rigFrames < rc.everyFrames) return;
   m_rigFrames = 0;
   const ScopeTimer timer{m_rigCheckMs};

@@ -90,6 +90,7 @@ class PointToPlaneTerm {
   std::span<const Vec3> facePoints() const noexcept { return m_points; }
   std::span<const Vec3> faceNormals() const noexcept { return m_normals; }
   std::span<const Eigen::Vector3f> rays(int camera) const noexcept { return m_rays[camera]; }
+  const View& view(int camera) const noexcept { return m_views[camera]; }
 
  private:
   PointToPlaneConfig m_config;

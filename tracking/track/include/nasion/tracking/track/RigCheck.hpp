@@ -31,15 +31,23 @@ namespace nasion::track {
 using core::Se3;
 using core::Vec3;
 
+// What a sample of the disagreement is: the head fitted to each camera alone (its landmarks and
+// depth against the PHM), or the two depth cameras' readings of the face aligned to each other
+// (depth::depthAgreement: no PHM in the measurement, so the PHM's shape error does not move it).
+enum class RigStatistic : std::uint8_t { CameraFits, DepthAgreement };
+
 struct RigCheckConfig {
-  // Off by default: with a PHM whose shape is 1.5 mm RMS off the head, the two single-camera
-  // fits disagree by 2-2.5 deg / 3-5 mm on a nominal rig (bench accuracy, subject 0, perturbed
-  // PHM: 337 of 360 poses flagged), far over any limit that catches a 0.5 deg bump. With the
-  // exact PHM the nominal disagreement stays under 0.9 mm / 0.22 deg.
-  bool enabled = false;
+  // On by default, with the depth cameras' agreement judged since the start: over 3 subjects x 2
+  // seeds x (exact PHM, PHM 1.5 mm RMS off), 16 s of random motion each, no false alarm in 8 s
+  // before a 0.5 deg bump (the change at most 0.86 mm / 0.18 deg) and every bump flagged within
+  // 1.03 s (tests/hil/rig_check_figures). The single-camera fits against a PHM that far off
+  // disagree by 2-2.5 deg on a sound rig, and by up to 0.7 deg more as the head moves: with them
+  // (statistic CameraFits) the check is for an exact PHM only.
+  bool enabled = true;
   // Judge the change since the first full window (true), or the disagreement itself (false: only
   // meaningful with a PHM that is exact to sensor precision).
   bool sinceStart = true;
+  RigStatistic statistic = RigStatistic::DepthAgreement;
   // Suspect: the poses are published as not valid (a pose that might be wrong is not valid);
   // false: they stay valid and are flagged (kCalibrationSuspect).
   bool invalidate = true;
