@@ -34,6 +34,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rig_check_figures: %s\n", det.error().message.c_str());
     return 1;
   }
+  // RIG_SESSION=DIR: that session (no bump) with its own PHM, the false alarms alone.
+  if (const char* dir = std::getenv("RIG_SESSION")) {
+    const test::RigCheckFigures f = test::trackRigCheck(dir, nullptr, check, 1e9, **det);
+    if (!f.ok) {
+      std::fprintf(stderr, "rig_check_figures: %s\n", f.error.c_str());
+      return 1;
+    }
+    std::printf("%s: %d frames, %d valid, %d flagged, the largest change %.3f mm %.4f deg\n", dir,
+                f.framesBefore, f.validBefore, f.flaggedBefore, f.maxBeforeMm, f.maxBeforeDeg);
+    return 0;
+  }
   int falseAlarmRuns = 0, missed = 0, runs = 0;
   double worstDelay = 0;
   std::printf(

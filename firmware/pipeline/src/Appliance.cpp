@@ -2,6 +2,7 @@
 // watchdog until the source ends or a stop is asked for, then the run's report.
 #include "nasion/firmware/Appliance.hpp"
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -427,14 +428,40 @@ void onFault(Topology& top, StateMachine& sm, hal::gpio::OutputLine* interlock, 
   top.requestStop();
 }
 
+// Once a minute the main thread hands the allocator's free pages back to the system. The steady
+// state allocates nothing, but a re-acquisition does (OpenCV dnn inside BlazeFace, at every
+// loss of the face) and so does Cyclone per sample; what they free fragments the threads' arena,
+// whose resident size then grew in steps over an hour's soak (+6.8 MB) although nothing leaked
+// (heaptrack). malloc_trim(0) releases every arena's free pages (glibc 2.8+). It takes each
+// arena's lock briefly: a thread allocating meanwhile (a re-acquisition, a DDS write) waits;
+// the gpio thread never allocates.
+constexpr std::int64_t kHeapTrimPeriodNs = 60'000'000'000;
+
+void trimHeap(ApplianceReport& report) {
+#if defined(__GLIBC__)
+  const std::int64_t t0 = monotonicNs();
+  (void)malloc_trim(0);
+  const double ms = static_cast<double>(monotonicNs() - t0) * 1e-6;
+  ++report.heapTrims;
+  report.heapTrimMaxMs = std::max(report.heapTrimMaxMs, ms);
+#else
+  (void)report;
+#endif
+}
+
 // The main thread while the stages run: the watchdog (and systemd's, fed only while every stage
 // beats), faults, and the orderly end.
 void supervise(Topology& top, StateMachine& sm, hal::gpio::OutputLine* interlock,
                std::atomic<bool>& stop, ApplianceReport& report) {
+  std::int64_t nextTrimNs = monotonicNs() + kHeapTrimPeriodNs;
   while (!top.gpio.done()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (stop.load()) top.requestStop();
     const std::int64_t now = monotonicNs();
+    if (now >= nextTrimNs) {
+      trimHeap(report);
+      nextTrimNs = now + kHeapTrimPeriodNs;
+    }
     const char* stalled = top.watchdog.check(now);
     if (stalled == nullptr) top.watchdog.notifyAlive(now);
     if (report.exitCode == 0) {
@@ -610,6 +637,13 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
                     u(r.commandsRefused));
   s.append(buf, static_cast<std::size_t>(std::max(0, n)));
   s += "nasion run: pairing: " + hal::describePairing(r.pairing) + "\n";
+  if (r.heapTrims > 0) {
+    n = std::snprintf(buf, sizeof buf,
+                      "nasion run: heap: free pages handed back %llu times (once a minute), the "
+                      "longest %.2f ms\n",
+                      u(r.heapTrims), r.heapTrimMaxMs);
+    s.append(buf, static_cast<std::size_t>(std::max(0, n)));
+  }
   if (r.igtlPort != 0) {
     n = std::snprintf(buf, sizeof buf,
                       "nasion run: OpenIGTLink on port %u: %llu clients (%llu refused), %llu "

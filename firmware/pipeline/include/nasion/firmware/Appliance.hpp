@@ -37,6 +37,8 @@ struct ApplianceReport {
   std::uint64_t skippedTracking = 0;       // older pairs skipped in steady state
   std::uint64_t masterAlone = 0;           // a master without its subordinate (degraded)
   hal::PairingCounters pairing;            // what the pairing formed and skipped
+  std::uint64_t heapTrims = 0;             // free heap pages handed back (each minute)
+  double heapTrimMaxMs = 0;                // the longest of them
   std::uint64_t publishDrops = 0;
   std::uint64_t corruptBlocks[2] = {0, 0};  // damaged blocks the recordings skipped
   std::uint64_t decodeErrors = 0;           // color images that would not decode

@@ -37,13 +37,15 @@ using core::Vec3;
 enum class RigStatistic : std::uint8_t { CameraFits, DepthAgreement };
 
 struct RigCheckConfig {
-  // On by default, with the depth cameras' agreement judged since the start: over 3 subjects x 2
-  // seeds x (exact PHM, PHM 1.5 mm RMS off), 16 s of random motion each, no false alarm in 8 s
-  // before a 0.5 deg bump (the change at most 0.86 mm / 0.18 deg) and every bump flagged within
-  // 1.03 s (tests/hil/rig_check_figures). The single-camera fits against a PHM that far off
-  // disagree by 2-2.5 deg on a sound rig, and by up to 0.7 deg more as the head moves: with them
-  // (statistic CameraFits) the check is for an exact PHM only.
-  bool enabled = true;
+  // Off by default. With the depth cameras' agreement judged since the start there were no false
+  // alarms over 3 subjects x 2 seeds x (exact PHM, PHM 1.5 mm RMS off), 16 s of random motion
+  // each, in the 8 s before a 0.5 deg bump (the change was at most 0.86 mm / 0.18 deg), and every
+  // bump was flagged within 1.03 s (tests/hil/rig_check_figures). But the robustness bench's harsh
+  // case (900 mm, doubled depth noise, blur, a hand, drops) reads a 3 mm change on a sound rig:
+  // 66 of its 566 frames are flagged. The single-camera fits against a PHM that far off disagree
+  // by 2-2.5 deg on a sound rig, moving by up to 0.7 deg as the head turns, so they suit an exact
+  // PHM only (statistic CameraFits).
+  bool enabled = false;
   // Judge the change since the first full window (true), or the disagreement itself (false: only
   // meaningful with a PHM that is exact to sensor precision).
   bool sinceStart = true;
