@@ -6,9 +6,10 @@ namespace nasion::depth {
 
 namespace {
 
-// The reading at (x, y) of depth camera c as a point in S_ref, the bias removed along its ray.
-bool readingAt(const PointToPlaneTerm& term, const DepthImages& depth, int c, int x, int y,
-               double biasMm, Vec3& out) noexcept {
+// The reading at (x, y) of depth camera c as a point in S_ref (through ref_T_cam, that camera's
+// pose), the bias removed along its ray.
+bool readingAt(const PointToPlaneTerm& term, const DepthImages& depth, int c, const Se3& ref_T_cam,
+               int x, int y, double biasMm, Vec3& out) noexcept {
   const View& v = term.view(c);
   if (x < 0 || y < 0 || x >= v.K.width || y >= v.K.height) return false;
   const std::size_t px = static_cast<std::size_t>(y) * v.K.width + x;
@@ -17,7 +18,7 @@ bool readingAt(const PointToPlaneTerm& term, const DepthImages& depth, int c, in
   if (z == 0 || ray.z() == 0) return false;
   const Vec3 r = ray.cast<double>();
   const Vec3 inCamera = r * static_cast<double>(z) - biasMm * r.normalized();
-  out = v.cam_T_ref.inverse() * inCamera;
+  out = ref_T_cam * inCamera;
   return true;
 }
 
@@ -34,6 +35,7 @@ DepthAgreementResult depthAgreement(const PointToPlaneTerm& term, const DepthIma
   const core::Mat3 Rs = sub.cam_T_ref.rotationMatrix();
   const Vec3 ts = sub.cam_T_ref.translation();
   const std::span<const Vec3> points = term.facePoints(), normals = term.faceNormals();
+  const Se3 ref_T_cam[2] = {master.cam_T_ref.inverse(), sub.cam_T_ref.inverse()};
   const int span = config.normalSpanPx;
   core::NormalEquations ne;
   for (int it = 0; it < config.iterations; ++it) {
@@ -49,7 +51,7 @@ DepthAgreementResult depthAgreement(const PointToPlaneTerm& term, const DepthIma
       core::Vec2 uv;
       if (!core::project(sub.K, qs, uv)) continue;
       Vec3 s;
-      if (!readingAt(term, depth, 1, static_cast<int>(std::lround(uv.x())),
+      if (!readingAt(term, depth, 1, ref_T_cam[1], static_cast<int>(std::lround(uv.x())),
                      static_cast<int>(std::lround(uv.y())), biasMm, s))
         continue;
       s = r.correction * s;
@@ -59,11 +61,11 @@ DepthAgreementResult depthAgreement(const PointToPlaneTerm& term, const DepthIma
       const int x = static_cast<int>(std::lround(uv.x())),
                 y = static_cast<int>(std::lround(uv.y()));
       Vec3 m, l, rr, u, d;
-      if (!readingAt(term, depth, 0, x, y, biasMm, m) ||
-          !readingAt(term, depth, 0, x - span, y, biasMm, l) ||
-          !readingAt(term, depth, 0, x + span, y, biasMm, rr) ||
-          !readingAt(term, depth, 0, x, y - span, biasMm, u) ||
-          !readingAt(term, depth, 0, x, y + span, biasMm, d))
+      if (!readingAt(term, depth, 0, ref_T_cam[0], x, y, biasMm, m) ||
+          !readingAt(term, depth, 0, ref_T_cam[0], x - span, y, biasMm, l) ||
+          !readingAt(term, depth, 0, ref_T_cam[0], x + span, y, biasMm, rr) ||
+          !readingAt(term, depth, 0, ref_T_cam[0], x, y - span, biasMm, u) ||
+          !readingAt(term, depth, 0, ref_T_cam[0], x, y + span, biasMm, d))
         continue;
       if ((rr - l).norm() > 2 * config.maxNormalStepMm ||
           (d - u).norm() > 2 * config.maxNormalStepMm)
@@ -89,16 +91,8 @@ DepthAgreementResult depthAgreement(const PointToPlaneTerm& term, const DepthIma
     }
     r.points = used;
     r.rmsMm = used > 0 ? std::sqrt(sum2 / used) : -1;
-    if (ne.residuals < 6) {
-      r.status = core::SolveStatus::TooFewResiduals;
-      return r;
-    }
     core::Vec7 step;
-    if (!core::gaussNewtonStep(ne, false, step)) {
-      r.status = core::SolveStatus::SingularSystem;
-      return r;
-    }
-    r.correction = Se3::exp(step.head<6>()) * r.correction;
+    if (!stepPose(ne, r.correction, step, r.status)) return r;
   }
   r.status = core::SolveStatus::Converged;
   return r;

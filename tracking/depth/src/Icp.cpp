@@ -15,16 +15,8 @@ IcpResult icp(const PointToPlaneTerm& term, const DepthImages& depth, const Se3&
     r.rmsMm = s.rmsMm();
     r.inlierFraction = s.inlierFraction();
     r.inliers = s.inliers;
-    if (ne.residuals < 6) {
-      r.status = core::SolveStatus::TooFewResiduals;
-      return r;
-    }
     core::Vec7 step;
-    if (!core::gaussNewtonStep(ne, false, step)) {
-      r.status = core::SolveStatus::SingularSystem;
-      return r;
-    }
-    r.ref_T_head = Se3::exp(step.head<6>()) * r.ref_T_head;
+    if (!stepPose(ne, r.ref_T_head, step, r.status)) return r;
     ++r.iterations;
     converged =
         core::stepConverged(step, criteria.relativeTranslationMm, criteria.relativeRotationRad);

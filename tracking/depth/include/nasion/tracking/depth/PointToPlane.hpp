@@ -59,6 +59,23 @@ inline double pointToPlaneResidual(const Correspondence& c, core::Vec7* J = null
   return c.normal.dot(c.point - c.measured);
 }
 
+// One Gauss-Newton step of a pose from the normal equations, applied on the left (the step in
+// `step`). False, with the reason in `failed`, when there are too few residuals for six
+// parameters or the system is singular.
+inline bool stepPose(const core::NormalEquations& ne, Se3& pose, core::Vec7& step,
+                     core::SolveStatus& failed) noexcept {
+  if (ne.residuals < 6) {
+    failed = core::SolveStatus::TooFewResiduals;
+    return false;
+  }
+  if (!core::gaussNewtonStep(ne, false, step)) {
+    failed = core::SolveStatus::SingularSystem;
+    return false;
+  }
+  pose = Se3::exp(step.head<6>()) * pose;
+  return true;
+}
+
 // What one pass of the term found.
 struct PointToPlaneStats {
   int associated = 0;        // PHM points facing a camera that found a depth reading
