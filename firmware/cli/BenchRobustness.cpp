@@ -52,10 +52,10 @@ std::vector<Condition> conditions(double durationS) {
     add(
         "blur " + std::to_string(static_cast<int>(b)) + " ms",
         [b](O& o) { o.sensor.motionBlurMs = b; }, b == 8.0);
-  for (const double d : {500.0, 900.0})
+  for (const double d : {500.0, 600.0, 900.0})
     add(
         "distance " + std::to_string(static_cast<int>(d)) + " mm", [d](O& o) { o.distanceMm = d; },
-        d == 900.0);
+        d != 600.0);
   add(
       "720p", [](O& o) { o.color = core::ColorResolution::R720p; }, false);
   add(
@@ -65,6 +65,13 @@ std::vector<Condition> conditions(double durationS) {
         o.distanceMm = 900;
       },
       true);
+  add(
+      "720p 500 mm",
+      [](O& o) {
+        o.color = core::ColorResolution::R720p;
+        o.distanceMm = 500;
+      },
+      false);
   add(
       "hand 1.5 s",
       [durationS](O& o) {
@@ -105,7 +112,7 @@ Condition harsh() {
 struct Figures {
   std::string name;
   hal::PairingCounters pairing;
-  std::size_t rows = 0, valid = 0, landmarkBacked = 0, over5 = 0;
+  std::size_t rows = 0, valid = 0, landmarkBacked = 0, tooNear = 0, over5 = 0;
   double firstPoseS = -1, reacquireS = -1;  // -1: never / no occlusion
   double rmsdMm = 0, rmsdDeg = 0, failurePct = 0, targetMedianMm = 0, targetP95Mm = 0;
   double trackMsP50 = 0;
@@ -178,9 +185,11 @@ bool run(const Condition& c, const std::string& dir, double durationS, int subje
     if (t0 < 0) t0 = t;
     const double s = static_cast<double>(t - t0) * 1e-6;
     ++f.rows;
+    const unsigned long degraded = std::stoul(r[17]);
+    f.tooNear += (degraded & track::kDepthOutOfRange) != 0;
     if (r[2] != "1") continue;
     ++f.valid;
-    const bool landmarks = (std::stoul(r[17]) & track::kLandmarksUnusable) == 0;
+    const bool landmarks = (degraded & track::kLandmarksUnusable) == 0;
     f.landmarkBacked += landmarks;
     if (f.firstPoseS < 0) f.firstPoseS = s;
     if (occlEnd >= 0 && f.reacquireS < 0 && s >= occlEnd && landmarks) f.reacquireS = s - occlEnd;
@@ -237,35 +246,38 @@ int benchRobustness(double durationS, const std::string& dir, bool quick, int su
       ">= 90 %% of valid (exposure >= 0.45, blur <= 8 ms), harsh: failures <= 10 %%, RMSD <= 1.0 "
       "mm, 0 valid > 5 mm\n",
       subjectId, durationS);
-  std::printf("%-16s %6s %6s %6s %6s %7s %7s %7s %7s %6s %7s %7s %7s %6s %6s\n", "condition",
-              "pairs", "alone", "rows", "valid%", "lmk%", "first", "reacq", "rmsd", "deg", "fail%",
-              "tgt50", "tgt95", ">5mm", "ms50");
+  std::printf("%-16s %6s %6s %6s %6s %7s %7s %7s %7s %7s %6s %7s %7s %7s %6s %6s\n", "condition",
+              "pairs", "alone", "rows", "valid%", "lmk%", "near%", "first", "reacq", "rmsd", "deg",
+              "fail%", "tgt50", "tgt95", ">5mm", "ms50");
   std::string out =
       "condition,pairs_formed,master_alone,subordinate_alone,rows,valid_pct,landmark_backed_pct,"
-      "first_pose_s,reacquire_s,rmsd_mm,rmsd_deg,failure_pct,target_median_mm,target_p95_mm,"
+      "too_near_pct,first_pose_s,reacquire_s,rmsd_mm,rmsd_deg,failure_pct,target_median_mm,target_"
+      "p95_mm,"
       "valid_over_5mm,track_ms_p50\n";
   char line[512];
   for (const Figures& f : rows) {
     std::printf(
-        "%-16s %6llu %6llu %6zu %6.1f %7.1f %7.3f %7.3f %7.3f %6.3f %7.2f %7.3f %7.3f %6zu "
+        "%-16s %6llu %6llu %6zu %6.1f %7.1f %7.1f %7.3f %7.3f %7.3f %6.3f %7.2f %7.3f %7.3f %6zu "
         "%6.1f\n",
         f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
         static_cast<unsigned long long>(f.pairing.masterAlone), f.rows, pct(f.valid, f.rows),
-        pct(f.landmarkBacked, f.valid), f.firstPoseS, f.reacquireS, f.rmsdMm, f.rmsdDeg,
-        f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5, f.trackMsP50);
-    std::snprintf(line, sizeof line,
-                  "%s,%llu,%llu,%llu,%zu,%.2f,%.2f,%.3f,%.3f,%.4f,%.4f,%.3f,%.4f,%.4f,%zu,%.2f\n",
-                  f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
-                  static_cast<unsigned long long>(f.pairing.masterAlone),
-                  static_cast<unsigned long long>(f.pairing.unmatchedSubordinate), f.rows,
-                  pct(f.valid, f.rows), pct(f.landmarkBacked, f.valid), f.firstPoseS, f.reacquireS,
-                  f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5,
-                  f.trackMsP50);
+        pct(f.landmarkBacked, f.valid), pct(f.tooNear, f.rows), f.firstPoseS, f.reacquireS,
+        f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5, f.trackMsP50);
+    std::snprintf(
+        line, sizeof line,
+        "%s,%llu,%llu,%llu,%zu,%.2f,%.2f,%.2f,%.3f,%.3f,%.4f,%.4f,%.3f,%.4f,%.4f,%zu,%.2f\n",
+        f.name.c_str(), static_cast<unsigned long long>(f.pairing.pairs),
+        static_cast<unsigned long long>(f.pairing.masterAlone),
+        static_cast<unsigned long long>(f.pairing.unmatchedSubordinate), f.rows,
+        pct(f.valid, f.rows), pct(f.landmarkBacked, f.valid), pct(f.tooNear, f.rows), f.firstPoseS,
+        f.reacquireS, f.rmsdMm, f.rmsdDeg, f.failurePct, f.targetMedianMm, f.targetP95Mm, f.over5,
+        f.trackMsP50);
     out += line;
   }
   std::printf(
       "(first: s from the first capture to the first valid pose; reacq: s from the "
-      "occlusion's end to the first landmark-backed pose, -1 without one; rmsd against "
+      "occlusion's end to the first landmark-backed pose, -1 without one; near: rows whose face "
+      "the depth cameras barely measured (nearer than their range), not valid; rmsd against "
       "truth.csv; tgt: TMS target error, mm; ms50: decode + track per pair, median)\n");
   if (!csvPath.empty()) {
     std::ofstream(csvPath) << out;

@@ -1,5 +1,7 @@
 #include "nasion/firmware/StateMachine.hpp"
 
+#include "nasion/tracking/track/Tracker.hpp"
+
 namespace nasion::firmware {
 
 bool StateMachine::moveTo(PipelineState s) noexcept {
@@ -45,8 +47,15 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
     m_lastGoodUs = f.tUs;
     m_lastGoodNs = f.hostNs;
     const bool wasSuspect = m_reason == kCalibrationSuspectReason;  // its end is news too
-    m_reason = f.degraded ? "a camera or a modality is missing or unusable" : "";
-    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking) || wasSuspect;
+    const char* reason = "";
+    if (f.degraded & track::kDepthOutOfRange)
+      reason = kDepthOutOfRangeReason;
+    else if (f.degraded)
+      reason = "a camera or a modality is missing or unusable";
+    const bool newReason = f.degraded && reason != m_reason;
+    m_reason = reason;
+    return moveTo(f.degraded ? PipelineState::Degraded : PipelineState::Tracking) || wasSuspect ||
+           newReason;
   }
   const bool wasTracking =
       s == PipelineState::Tracking || s == PipelineState::Degraded || s == PipelineState::Coasting;
@@ -56,8 +65,10 @@ bool StateMachine::onFrame(const FrameOutcome& f) noexcept {
     return moveTo(PipelineState::Coasting);
   }
   if (s == PipelineState::Acquire) return false;
-  m_reason = "face lost";
-  return moveTo(PipelineState::Lost);
+  const char* lost = (f.degraded & track::kDepthOutOfRange) ? kDepthOutOfRangeReason : "face lost";
+  const bool newReason = s == PipelineState::Lost && lost != m_reason;
+  m_reason = lost;
+  return moveTo(PipelineState::Lost) || newReason;
 }
 
 bool StateMachine::onIdle(std::int64_t nowNs) noexcept {

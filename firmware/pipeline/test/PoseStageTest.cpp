@@ -104,6 +104,8 @@ TEST(PoseStage, StatusNamesWhatADegradedPoseLacks) {
   EXPECT_EQ(statusFor(PipelineState::Degraded, track::kSubordinateColorMissing),
             comms::TrackingStatus::DegradedMonocular);
   EXPECT_EQ(statusFor(PipelineState::Degraded, 0), comms::TrackingStatus::DegradedStereoOnly);
+  EXPECT_EQ(statusFor(PipelineState::Degraded, track::kDepthOutOfRange),
+            comms::TrackingStatus::DegradedStereoOnly);
   EXPECT_EQ(statusFor(PipelineState::Coasting, 0), comms::TrackingStatus::Coasting);
   EXPECT_EQ(statusFor(PipelineState::Degraded, track::kCalibrationSuspect),
             comms::TrackingStatus::CalibrationSuspect);

@@ -6,6 +6,7 @@
 
 #include "nasion/firmware/SpscQueue.hpp"
 #include "nasion/firmware/Threads.hpp"
+#include "nasion/tracking/track/Tracker.hpp"
 
 namespace nasion::firmware {
 namespace {
@@ -34,6 +35,34 @@ TEST(StateMachine, TrackingCoastingLostTrackingAndDegraded) {
   EXPECT_TRUE(sm.fault("stage stalled"));
   EXPECT_FALSE(sm.onFrame({533'333, true, 0})) << "FAULT is terminal";
   EXPECT_STREQ(sm.reason(), "stage stalled");
+}
+
+// A face nearer than the depth cameras' range: DEGRADED with a reason that says what to do, and a
+// change of reason within DEGRADED is news (DeviceStatus goes out).
+TEST(StateMachine, AFaceTooNearForDepthIsDegradedWithItsOwnReason) {
+  StateMachine sm({0.3});
+  ASSERT_TRUE(sm.devicesFound());
+  ASSERT_TRUE(sm.devicesReady());
+  ASSERT_TRUE(sm.onFrame({0, true, 0}));
+  EXPECT_TRUE(sm.onFrame({33'333, true, track::kDepthOutOfRange}));
+  EXPECT_EQ(sm.state(), PipelineState::Degraded);
+  EXPECT_STREQ(sm.reason(), kDepthOutOfRangeReason);
+  EXPECT_FALSE(sm.onFrame({66'667, true, track::kDepthOutOfRange})) << "no news";
+  EXPECT_TRUE(sm.onFrame({100'000, true, track::kSubordinateColorMissing})) << "another reason";
+  EXPECT_EQ(sm.state(), PipelineState::Degraded);
+  EXPECT_STREQ(sm.reason(), "a camera or a modality is missing or unusable");
+  EXPECT_TRUE(sm.onFrame({133'333, true, 0}));
+  EXPECT_EQ(sm.state(), PipelineState::Tracking);
+  EXPECT_STREQ(sm.reason(), "");
+  // Not valid (the default): COASTING, then LOST with the reason, not "face lost".
+  EXPECT_TRUE(sm.onFrame({166'667, false, track::kDepthOutOfRange}));
+  EXPECT_EQ(sm.state(), PipelineState::Coasting);
+  EXPECT_TRUE(sm.onFrame({500'000, false, track::kDepthOutOfRange}));
+  EXPECT_EQ(sm.state(), PipelineState::Lost);
+  EXPECT_STREQ(sm.reason(), kDepthOutOfRangeReason);
+  EXPECT_FALSE(sm.onFrame({533'333, false, track::kDepthOutOfRange})) << "no news";
+  EXPECT_TRUE(sm.onFrame({566'667, false, 0})) << "the face lost otherwise";
+  EXPECT_STREQ(sm.reason(), "face lost");
 }
 
 // The rig check's flag: DEGRADED with its reason whether the pose is valid or not (the policy),

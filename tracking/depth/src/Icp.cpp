@@ -14,6 +14,7 @@ IcpResult icp(const PointToPlaneTerm& term, const DepthImages& depth, const Se3&
     term.accumulate(depth, r.ref_T_head, biasMm, term.config().gateAt(it), ne, s);
     r.rmsMm = s.rmsMm();
     r.inlierFraction = s.inlierFraction();
+    r.coverage = s.coverage();
     r.inliers = s.inliers;
     core::Vec7 step;
     if (!stepPose(ne, r.ref_T_head, step, r.status)) return r;

@@ -58,7 +58,9 @@ void PointToPlaneTerm::accumulate(const DepthImages& depth, const Se3& ref_T_hea
       const std::size_t px = static_cast<std::size_t>(y) * w + x;
       const std::uint16_t z = depth.image[c][px];
       const Eigen::Vector3f& ray = m_rays[c][px];
-      if (z == 0 || ray.z() == 0) continue;
+      if (ray.z() == 0) continue;
+      ++stats.facing;
+      if (z == 0) continue;
       ++stats.associated;
       const Vec3 sd = ray.cast<double>() * static_cast<double>(z);
       k.ray = Rd.transpose() * ray.cast<double>().normalized();

@@ -8,6 +8,7 @@ Quality qualityOf(const LandmarkStats& l, const depth::PointToPlaneStats& d) noe
   q.reprojRmsPx = l.rmsPx();
   q.icpRmsMm = d.rmsMm();
   q.inlierRatio = d.inlierFraction();
+  q.depthCoverage = d.coverage();
   q.landmarks = l.used;
   q.depthPoints = d.inliers;
   return q;
@@ -48,6 +49,7 @@ SolveResult FusedSolver::solveDepthOnly(const Se3& init, const depth::DepthImage
   r.covariance = icp.covariance;
   r.quality.icpRmsMm = icp.rmsMm;
   r.quality.inlierRatio = icp.inlierFraction;
+  r.quality.depthCoverage = icp.coverage;
   r.quality.depthPoints = icp.inliers;
   r.depthBiasMm = biasMm;
   r.iterations = icp.iterations;

@@ -346,12 +346,21 @@ bool Tracker::solveFused(const Frame& f, TrackResult& res) noexcept {
   } else if (!initialPose(f.prediction(), start)) {
     return false;
   }
-  fusion::SolveResult fused = m_solver.solveFused(start, m_obs, f.depth, m_depthBiasMm);
+  depth::DepthImages depth = f.depth;
+  fusion::SolveResult fused = m_solver.solveFused(start, m_obs, depth, m_depthBiasMm);
+  // A face the depth cameras barely measure (nearer than their range): the landmarks alone.
+  if (depth.any() && !m_obs.empty() && fused.quality.depthCoverage < m_config.minDepthCoverage) {
+    const double coverage = fused.quality.depthCoverage;
+    depth = {};
+    fused = m_solver.solveFused(start, m_obs, depth, m_depthBiasMm);
+    fused.quality.depthCoverage = coverage;  // what the depth cameras measured, for the record
+    res.degraded |= kDepthOutOfRange;
+  }
   // Per-landmark quality: landmarks far from where the pose puts them are dropped and the pose
   // solved again (only when some are; the gate then judges the landmarks kept).
   if (fused.ok() && m_config.landmarkOutlierPx > 0) {
     fusion::SolveResult trimmed;
-    if (resolveWithoutOutliers(fused.ref_T_head, f.depth, trimmed)) fused = trimmed;
+    if (resolveWithoutOutliers(fused.ref_T_head, depth, trimmed)) fused = trimmed;
   }
   res.quality = fused.quality;
   res.covariance = fused.covariance;
@@ -359,7 +368,7 @@ bool Tracker::solveFused(const Frame& f, TrackResult& res) noexcept {
   // the face: while tracking, fall back to the depth term alone (the running depth bias
   // applied), flagged. Without a prediction the start pose came from those landmarks: no.
   const bool landmarksBad = !fused.ok() || failsLandmarkGate(m_config, fused.quality);
-  if (landmarksBad && f.hasPrediction && f.depth.any()) {
+  if (landmarksBad && f.hasPrediction && depth.any()) {
     const fusion::SolveResult d =
         m_solver.solveDepthOnly(start, f.depth, m_depthBiasMm, m_config.iterations);
     if (passesFallbackGates(m_config, d)) {
@@ -426,6 +435,8 @@ void Tracker::gate(const Frame& f, TrackResult& res) noexcept {
   // they find the face, as in the study); the box's methods get every gate.
   const bool ours = m_config.method == Method::Fused || m_config.method == Method::DepthPhm;
   res.reason = failedGate(m_config, res.quality, sigma, ours, res.ref_T_head, f.prediction());
+  if (res.reason[0] == '\0' && (res.degraded & kDepthOutOfRange) && !m_config.landmarksOnlyValid)
+    res.reason = "face nearer than the depth range";
   res.valid = res.reason[0] == '\0';
   res.depthBiasMm = m_depthBiasMm;
   if (!res.valid && m_config.method == Method::Fused && !f.hasPrediction &&

@@ -5,6 +5,7 @@
 // the detector is not what these tests are about (unit.landmarks, hil.tracking).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -194,6 +195,57 @@ TEST(Tracker, FallsBackToDepthAloneWhenTheLandmarksFail) {
   ASSERT_TRUE(back.valid) << back.reason;
   EXPECT_EQ(back.degraded, 0);
   EXPECT_GT(back.quality.landmarks, 0);
+}
+
+// A face nearer than the depth cameras' range (NFOV unbinned reads nothing under 500 mm): they
+// read only a sliver at its far edge, long (grazing skin, flying pixels). Those residuals would
+// bend the pose; the pose is the landmarks' alone, flagged kDepthOutOfRange, not valid (with the
+// reason) unless landmarksOnlyValid, and the fused pose returns with the depth.
+TEST(Tracker, AFaceTheDepthCamerasBarelyMeasureIsTrackedFromTheLandmarksAndFlagged) {
+  const World& w = world();
+  TrackerConfig valid;
+  valid.landmarksOnlyValid = true;
+  Tracker t(valid, w.rig, w.phm, detector());
+  ASSERT_TRUE(track(t, 0, w.frame(0)).valid);
+  Frame near = w.frame(1);
+  for (std::vector<std::uint16_t>& d : near.depth) {
+    std::uint16_t lo = 65535, hi = 0;
+    for (const std::uint16_t v : d)
+      if (v != 0) lo = std::min(lo, v), hi = std::max(hi, v);
+    ASSERT_LT(lo, hi);
+    const int keep = hi - (hi - lo) / 10;
+    for (std::uint16_t& v : d) v = v > keep ? static_cast<std::uint16_t>(v + 12) : 0;
+  }
+  const TrackResult r = track(t, 1, near);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_EQ(r.degraded, kDepthOutOfRange);
+  EXPECT_LT(r.quality.icpRmsMm, 0) << "no depth term";
+  EXPECT_GT(r.quality.depthCoverage, 0) << "the sliver is measured";
+  EXPECT_LT(r.quality.depthCoverage, TrackerConfig{}.minDepthCoverage);
+  EXPECT_TRUE(ct::posesNear(r.ref_T_head, near.truth, 0.3, 0.1 * M_PI / 180));
+  {
+    Tracker d({}, w.rig, w.phm, detector());
+    ASSERT_TRUE(track(d, 0, w.frame(0)).valid);
+    const TrackResult byDefault = track(d, 1, near);
+    EXPECT_FALSE(byDefault.valid);
+    EXPECT_STREQ(byDefault.reason, "face nearer than the depth range");
+    EXPECT_EQ(byDefault.degraded, kDepthOutOfRange);
+    EXPECT_TRUE(ct::posesNear(byDefault.ref_T_head, near.truth, 0.3, 0.1 * M_PI / 180));
+  }
+  {
+    TrackerConfig off;
+    off.minDepthCoverage = 0;  // the sliver's residuals kept, as before this gate existed
+    Tracker o(off, w.rig, w.phm, detector());
+    ASSERT_TRUE(track(o, 0, w.frame(0)).valid);
+    const TrackResult bent = track(o, 1, near);
+    EXPECT_EQ(bent.degraded & kDepthOutOfRange, 0);
+    EXPECT_TRUE(!bent.valid || !ct::posesNear(bent.ref_T_head, near.truth, 0.3, 0.1 * M_PI / 180))
+        << "the sliver alone must be what this test is about";
+  }
+  const TrackResult back = track(t, 2, w.frame(2));
+  ASSERT_TRUE(back.valid) << back.reason;
+  EXPECT_EQ(back.degraded, 0);
+  EXPECT_GT(back.quality.depthCoverage, 0.5);
 }
 
 TEST(Tracker, NoFallbackWhenAcquiringOrWhenDepthAloneFailsItsTighterGates) {

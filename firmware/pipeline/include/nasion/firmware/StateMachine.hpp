@@ -35,6 +35,11 @@ struct FrameOutcome {
 
 inline constexpr const char* kCalibrationSuspectReason =
     "calibration suspect: the cameras disagree, the rig moved";
+// track::kDepthOutOfRange: the depth cameras barely measure the face; its pose is the landmarks'
+// alone (not valid: COASTING, then LOST with this reason; valid under
+// TrackerConfig::landmarksOnlyValid: DEGRADED_STEREO_ONLY).
+inline constexpr const char* kDepthOutOfRangeReason =
+    "the face is nearer than the depth cameras' range (500 mm), or they are blinded";
 
 class StateMachine {
  public:

@@ -20,6 +20,7 @@ struct IcpResult {
   // Of the residuals at the last linearisation point (the estimate before the final step).
   double rmsMm = -1;          // inliers' point-to-plane RMS (-1: none)
   double inlierFraction = 0;  // inliers / associated points
+  double coverage = 0;        // associated / facing points (PointToPlaneStats::coverage)
   int inliers = 0;
   int iterations = 0;  // steps taken
   bool ok() const noexcept { return core::succeeded(status); }

@@ -78,12 +78,19 @@ inline bool stepPose(const core::NormalEquations& ne, Se3& pose, core::Vec7& ste
 
 // What one pass of the term found.
 struct PointToPlaneStats {
-  int associated = 0;        // PHM points facing a camera that found a depth reading
+  int facing = 0;            // PHM points facing a camera that project into its image
+  int associated = 0;        // of those, the points that found a depth reading
   int inliers = 0;           // of those, within the association gate: the residuals used
   double sumSquaresMm2 = 0;  // their squared residuals, unweighted
   double rmsMm() const noexcept { return inliers > 0 ? std::sqrt(sumSquaresMm2 / inliers) : -1; }
   double inlierFraction() const noexcept {
     return associated > 0 ? static_cast<double>(inliers) / associated : 0;
+  }
+  // The share of the face the depth cameras can see that they measured: low when the face is
+  // nearer than their operating range (NFOV unbinned reads nothing under 500 mm) or they are
+  // blinded, whatever the pose.
+  double coverage() const noexcept {
+    return facing > 0 ? static_cast<double>(associated) / facing : 0;
   }
 };
 

@@ -24,11 +24,12 @@ struct FusionConfig {
 
 // What a pose was computed from and how well it fits.
 struct Quality {
-  double reprojRmsPx = -1;  // landmarks, both cameras (-1: not used)
-  double icpRmsMm = -1;     // depth inliers (-1: not used)
-  double inlierRatio = 0;   // depth inliers / associated points
-  int landmarks = 0;        // landmark observations used
-  int depthPoints = 0;      // depth inliers used
+  double reprojRmsPx = -1;   // landmarks, both cameras (-1: not used)
+  double icpRmsMm = -1;      // depth inliers (-1: not used)
+  double inlierRatio = 0;    // depth inliers / associated points
+  double depthCoverage = 0;  // associated / facing points: how much of the face depth measured
+  int landmarks = 0;         // landmark observations used
+  int depthPoints = 0;       // depth inliers used
 };
 
 struct SolveResult {

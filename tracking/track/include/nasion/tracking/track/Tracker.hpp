@@ -62,6 +62,11 @@ inline constexpr std::uint8_t kLandmarksUnusable = 16;
 // The two cameras disagree about the head by more than the rig check allows: the rig has moved
 // since it was calibrated (RigCheck.hpp). With RigCheckConfig::invalidate the pose is not valid.
 inline constexpr std::uint8_t kCalibrationSuspect = 32;
+// The depth cameras measured too little of the face they face (TrackerConfig::minDepthCoverage):
+// it is nearer than their range (NFOV unbinned reads nothing under 500 mm), or they are blinded.
+// The fused method's pose is the landmarks' alone: not valid unless
+// TrackerConfig::landmarksOnlyValid (then DEGRADED_STEREO_ONLY on DDS).
+inline constexpr std::uint8_t kDepthOutOfRange = 64;
 
 struct TrackerConfig {
   Method method = Method::Fused;
@@ -89,6 +94,16 @@ struct TrackerConfig {
   double fallbackMaxIcpRmsMm = 1.4;
   double fallbackMinInlierRatio = 0.45;
   double fallbackMaxSigmaMm = 0.5;
+  // Below this share of the facing face points with a depth reading, the fused method drops the
+  // depth term and solves from the landmarks alone (kDepthOutOfRange): what is left of the depth is
+  // the silhouette's flying pixels and a sliver of cheek, which bend the pose and fail the inlier
+  // gate. A face at 700 mm measures 0.7-0.8; with the nose 30 mm inside the 500 mm limit, under
+  // 0.05.
+  double minDepthCoverage = 0.2;
+  // Whether such a landmarks-only pose may be valid. Not by default: at 450-480 mm (the robustness
+  // sweep's 500 mm case, the head moving 50 mm nearer) it is 1.6-2.4 mm and 0.3-1.4 deg off, and 12
+  // of 180 frames put a target more than 5 mm away. It is published, not valid, with the reason.
+  bool landmarksOnlyValid = false;
   double maxCoastS = 0.5;  // prediction older than this: acquire again
   // Per-landmark quality: after the fused solve, a landmark whose reprojection error exceeds this
   // (full-resolution px) is dropped and the pose solved again without it, as long as at least
