@@ -11,7 +11,7 @@ target_link_libraries(nasion PRIVATE nasion::tracking_core nasion::hal_camera_re
 target_compile_options(nasion PRIVATE ${NASION_WARNINGS})
 install(TARGETS nasion RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nlohmann_json::nlohmann_json
+nasion_add_unit_test(firmware.cli SOURCES CliTest.cpp LIBS nlohmann_json::nlohmann_json OpenCV::imgcodecs OpenCV::imgproc OpenCV::core
   ARGS $<TARGET_FILE:nasion>)
 if(TARGET test_firmware.cli)
   target_compile_definitions(test_firmware.cli PRIVATE NASION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

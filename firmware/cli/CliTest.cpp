@@ -8,6 +8,9 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -307,6 +310,56 @@ TEST(Cli, LandmarksJson) {
   EXPECT_EQ(missing.exitCode, 1);
   EXPECT_NE(missing.out.find("/nonexistent.png"), std::string::npos);
   EXPECT_EQ(run("landmarks").exitCode, 2);
+}
+
+// Photographs in poor light, and small: the box's detector (BlazeFace, its contrast-equalised
+// retry, then dlib HOG) finds the face where dlib's HOG alone finds nothing, and the points agree
+// with the well-lit photograph's. A file name with a quote stays valid JSON.
+TEST(Cli, LandmarksInPoorLightAndSmall) {
+  const cv::Mat lit = cv::imread(std::string(NASION_TEST_DATA_DIR) + "/faces/astronaut.png");
+  ASSERT_FALSE(lit.empty());
+  const auto nose = [](const std::string& path) {
+    const CmdResult r = run("landmarks '" + path + "' --json");
+    EXPECT_EQ(r.exitCode, 0) << r.out;
+    const auto doc = nlohmann::json::parse(r.out);
+    const auto& faces = doc["images"][0]["faces"];
+    EXPECT_EQ(faces.size(), 1u) << path;
+    return faces.empty() ? std::array<double, 2>{-1e9, -1e9}
+                         : std::array<double, 2>{faces[0]["points"][30][0].get<double>(),
+                                                 faces[0]["points"][30][1].get<double>()};
+  };
+  const std::string dir = ::testing::TempDir() + "/nasion-cli-dark";
+  std::filesystem::create_directories(dir);
+  const std::string litPath = dir + "/lit.png";
+  ASSERT_TRUE(cv::imwrite(litPath, lit));
+  const auto ref = nose(litPath);
+  struct Case {
+    const char* name;
+    double gain, noise, scale;
+  };
+  for (const Case& c : {Case{"dark\"quoted\".png", 0.05, 0, 1}, Case{"dark-noisy.png", 0.15, 12, 1},
+                        Case{"small.png", 1, 0, 0.25}, Case{"small-dark.png", 0.25, 0, 0.25}}) {
+    SCOPED_TRACE(c.name);
+    cv::Mat img;
+    lit.convertTo(img, CV_32FC3, c.gain);
+    if (c.noise > 0) {
+      cv::Mat n(img.size(), img.type());
+      cv::setRNGSeed(7);
+      cv::randn(n, 0, c.noise);
+      img += n;
+    }
+    if (c.scale != 1) cv::resize(img, img, {}, c.scale, c.scale, cv::INTER_AREA);
+    img.convertTo(img, CV_8UC3);
+    const std::string path = dir + "/" + c.name;
+    ASSERT_TRUE(cv::imwrite(path, img));
+    const auto p = nose(path);
+    EXPECT_NEAR(p[0] / c.scale, ref[0], 6.0);
+    EXPECT_NEAR(p[1] / c.scale, ref[1], 6.0);
+  }
+  // dlib's HOG alone: the very dark photograph has no face for it (why the box's detector leads).
+  const CmdResult hog = run("landmarks '" + dir + "/dark\"quoted\".png' --detector hog");
+  EXPECT_EQ(hog.exitCode, 0) << hog.out;
+  EXPECT_NE(hog.out.find("0 face(s)"), std::string::npos) << hog.out;
 }
 
 TEST(Cli, BenchPrintsFigures) {

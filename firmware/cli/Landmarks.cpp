@@ -1,4 +1,4 @@
-// nasion landmarks IMAGE... [--json]: every detected face's box and its 68 points, per image.
+// nasion landmarks IMAGE... [--json] [--detector D]: the faces' boxes and their 68 points, per image.
 // JSON keys are stable: firmware/cli/README.md.
 #include <chrono>
 #include <cstdio>
@@ -13,18 +13,39 @@ namespace nasion::cli {
 
 namespace {
 
+// A file name as a JSON string's content.
+std::string jsonEscaped(const std::string& s) {
+  std::string out;
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", u);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 struct LandmarksArgs {
   std::vector<std::string> images;
   bool json = false;
   std::string model = landmarks::kDefaultModel;
   int upsample = 0;
+  std::string detector = "blazeface";
 };
 
 int runLandmarks(const LandmarksArgs& a) {
   const std::vector<std::string>& images = a.images;
   const bool json = a.json;
   const int upsample = a.upsample;
-  auto det = landmarks::Detector::create(a.model);
+  auto det = landmarks::Detector::create(
+      a.model, a.detector == "blazeface" ? landmarks::defaultBlazeFaceModel() : std::string());
   if (!det.ok()) {
     std::fprintf(stderr, "nasion landmarks: %s\n", det.error().message.c_str());
     return 1;
@@ -44,7 +65,7 @@ int runLandmarks(const LandmarksArgs& a) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (json) {
       std::printf("%s{\"file\":\"%s\",\"width\":%d,\"height\":%d,\"detect_ms\":%.2f,\"faces\":[",
-                  k ? "," : "", images[k].c_str(), img->width, img->height, ms);
+                  k ? "," : "", jsonEscaped(images[k]).c_str(), img->width, img->height, ms);
       for (std::size_t f = 0; f < faces.size(); ++f) {
         const auto& b = faces[f].box;
         std::printf(
@@ -75,8 +96,10 @@ int runLandmarks(const LandmarksArgs& a) {
 Run addLandmarks(CLI::App& cmd) {
   auto a = std::make_shared<LandmarksArgs>();
   cmd.footer(
-      "Detects faces (dlib HOG) and their 68 Multi-PIE landmarks (dlib shape predictor) in\n"
-      "PNG or JPEG images. Points are pixels, 0-based, (0,0) = centre of the top-left pixel.\n"
+      "Detects faces and their 68 Multi-PIE landmarks (dlib shape predictor) in PNG or JPEG\n"
+      "images. The default detector is the box's: BlazeFace (again on a contrast-equalised image\n"
+      "when it finds nothing: dark photographs), the strongest face; dlib HOG when BlazeFace finds\n"
+      "none. --detector hog: dlib's HOG alone, every face. Points are pixels, 0-based, (0,0) = centre of the top-left pixel.\n"
       "Exit 1 when an image cannot be read (the others are still processed).");
   cmd.add_option("IMAGE", a->images, "PNG or JPEG images")->required();
   cmd.add_flag("--json", a->json, "one JSON document (keys: firmware/cli/README.md)");
@@ -85,6 +108,10 @@ Run addLandmarks(CLI::App& cmd) {
       ->type_name("N")
       ->check(within(0, 8));
   cmd.add_option("--model", a->model, "the shape predictor")->type_name("FILE");
+  cmd.add_option("--detector", a->detector,
+                 "blazeface (the box's: BlazeFace, then dlib HOG when it finds nothing) or hog")
+      ->type_name("D")
+      ->check(CLI::IsMember({"blazeface", "hog"}));
   return [a] { return runLandmarks(*a); };
 }
 
