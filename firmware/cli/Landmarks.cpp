@@ -1,5 +1,5 @@
-// nasion landmarks IMAGE... [--json] [--detector D]: the faces' boxes and their 68 points, per image.
-// JSON keys are stable: firmware/cli/README.md.
+// nasion landmarks IMAGE... [--json] [--detector D]: the faces' boxes and their 68 points, per
+// image. JSON keys are stable: firmware/cli/README.md.
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -60,7 +60,7 @@ int runLandmarks(const LandmarksArgs& a) {
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const auto faces = (*det)->detect(img->view(), upsample);
+    const auto faces = (*det)->detectEvery(img->view(), upsample);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (json) {
@@ -97,9 +97,10 @@ Run addLandmarks(CLI::App& cmd) {
   auto a = std::make_shared<LandmarksArgs>();
   cmd.footer(
       "Detects faces and their 68 Multi-PIE landmarks (dlib shape predictor) in PNG or JPEG\n"
-      "images. The default detector is the box's: BlazeFace (again on a contrast-equalised image\n"
-      "when it finds nothing: dark photographs), the strongest face; dlib HOG when BlazeFace finds\n"
-      "none. --detector hog: dlib's HOG alone, every face. Points are pixels, 0-based, (0,0) = centre of the top-left pixel.\n"
+      "images. The default detector is the box's: BlazeFace's face first (again on a\n"
+      "contrast-equalised image when it finds nothing: dark photographs), then dlib HOG's other\n"
+      "faces; --detector hog: dlib's HOG alone. Points are pixels, 0-based, (0,0) = centre of\n"
+      "the top-left pixel.\n"
       "Exit 1 when an image cannot be read (the others are still processed).");
   cmd.add_option("IMAGE", a->images, "PNG or JPEG images")->required();
   cmd.add_flag("--json", a->json, "one JSON document (keys: firmware/cli/README.md)");
@@ -109,7 +110,7 @@ Run addLandmarks(CLI::App& cmd) {
       ->check(within(0, 8));
   cmd.add_option("--model", a->model, "the shape predictor")->type_name("FILE");
   cmd.add_option("--detector", a->detector,
-                 "blazeface (the box's: BlazeFace, then dlib HOG when it finds nothing) or hog")
+                 "blazeface (the box's BlazeFace first, then dlib HOG's other faces) or hog")
       ->type_name("D")
       ->check(CLI::IsMember({"blazeface", "hog"}));
   return [a] { return runLandmarks(*a); };

@@ -177,8 +177,7 @@ core::Expected<std::unique_ptr<Detector>> Detector::create(const std::string& mo
   return std::unique_ptr<Detector>(new Detector(std::move(impl)));
 }
 
-std::vector<Face> Detector::detect(const GrayView& v, int upsample, double minScore,
-                                   float maxRollDeg) {
+bool Detector::detectBlazeFace(const GrayView& v, float maxRollDeg, Face& out) {
   Impl& m = *m_impl;
   detail::BlazeHit hit;
   if (m.blaze && m.blaze->detect(v, kBlazeMinScore, hit)) {
@@ -195,12 +194,43 @@ std::vector<Face> Detector::detect(const GrayView& v, int upsample, double minSc
         3.14159265358979323846);
     if (std::abs(roll) < 15.0f) roll = 0.0f;
     if (std::abs(roll) <= std::max(maxRollDeg, 15.0f)) {
-      Face f = fit(v, box, roll);
-      f.score = hit.score;
-      f.fromBlazeFace = true;
-      return {f};
+      out = fit(v, box, roll);
+      out.score = hit.score;
+      out.fromBlazeFace = true;
+      return true;
     }
   }
+  return false;
+}
+
+std::vector<Face> Detector::detect(const GrayView& v, int upsample, double minScore,
+                                   float maxRollDeg) {
+  Face f;
+  if (detectBlazeFace(v, maxRollDeg, f)) return {f};
+  return detectHog(v, upsample, minScore, maxRollDeg);
+}
+
+std::vector<Face> Detector::detectEvery(const GrayView& v, int upsample, double minScore,
+                                        float maxRollDeg) {
+  std::vector<Face> hog = detectHog(v, upsample, minScore, maxRollDeg);
+  Face f;
+  if (!detectBlazeFace(v, maxRollDeg, f)) return hog;
+  // BlazeFace's face first; HOG's faces elsewhere after it (one whose box centre lies in
+  // BlazeFace's box is the same face).
+  std::vector<Face> all{f};
+  for (const Face& h : hog) {
+    const float cx = h.box.x + 0.5f * h.box.width, cy = h.box.y + 0.5f * h.box.height;
+    if (cx >= f.box.x && cx <= f.box.x + f.box.width && cy >= f.box.y &&
+        cy <= f.box.y + f.box.height)
+      continue;
+    all.push_back(h);
+  }
+  return all;
+}
+
+std::vector<Face> Detector::detectHog(const GrayView& v, int upsample, double minScore,
+                                      float maxRollDeg) {
+  Impl& m = *m_impl;
   m.load(v);
   const auto run = [&](const dlib::array2d<unsigned char>& img, float rollDeg,
                        const dlib::point_transform_affine* toOriginal) {

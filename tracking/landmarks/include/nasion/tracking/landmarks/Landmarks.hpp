@@ -99,6 +99,11 @@ class Detector {
   // of upright); the points are in the original image either way.
   std::vector<Face> detect(const GrayView& image, int upsample = 0, double minScore = 0.3,
                            float maxRollDeg = 0.0f);
+  // Every face: BlazeFace's (the strongest, found in poor light too) first, then the HOG
+  // detector's other faces (BlazeFace's short-range model reports one). Without BlazeFace,
+  // detect(). For tools (nasion landmarks): it always runs both detectors.
+  std::vector<Face> detectEvery(const GrayView& image, int upsample = 0, double minScore = 0.3,
+                                float maxRollDeg = 0.0f);
   // The 68 points inside a known box (no detection). With rollDeg != 0 (the face's in-plane
   // rotation, image y down, positive = clockwise), the predictor runs on an upright chip.
   // Allocation-free (nasion's evaluator of dlib's model, src/Ert.hpp): usable per frame.
@@ -119,6 +124,9 @@ class Detector {
 
  private:
   explicit Detector(std::unique_ptr<Impl> impl);
+  bool detectBlazeFace(const GrayView& image, float maxRollDeg, Face& out);
+  std::vector<Face> detectHog(const GrayView& image, int upsample, double minScore,
+                              float maxRollDeg);
   std::unique_ptr<Impl> m_impl;
 };
 
