@@ -456,6 +456,32 @@ TEST(Cli, UsageErrorsExitTwoNamingTheFlag) {
   EXPECT_NE(keys.out.find("| `state.max_coast_s` |"), std::string::npos) << keys.out;
 }
 
+// A real stereo pair (OpenCV's stereo_calib images, tests/data/stereo-opencv): 13 pairs of a
+// 9x6 chessboard. OpenCV's sample finds the right camera 3.33 squares to the left; the detector
+// returns some views' grids from the other end, and taking corner 0 by the image's top-left once
+// paired mismatched corners (RMS 39 px, baseline 342 mm): the end square's colour decides now.
+TEST(Cli, StereoCalibrationOfRealImages) {
+  const std::string dir = std::string(NASION_TEST_DATA_DIR) + "/stereo-opencv";
+  const std::string out = ::testing::TempDir() + "/nasion-cli-stereo-real.json";
+  const CmdResult r = run("calibrate --left '" + dir + "/left*.jpg' --right '" + dir +
+                          "/right*.jpg' --board chessboard:9x6:25 --out " + out);
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  std::ifstream in(out);
+  const auto doc = nlohmann::json::parse(in);
+  EXPECT_EQ(doc["views_used"], 13);
+  EXPECT_LT(doc["rms_px"].get<double>(), 0.5);
+  const auto& T = doc["T_mm"];
+  EXPECT_NEAR(T[0].get<double>() / 25.0, -3.33, 0.05) << "squares";
+  EXPECT_LT(std::abs(T[1].get<double>()) + std::abs(T[2].get<double>()), 0.1 * 25.0);
+  const auto& R = doc["R"];
+  EXPECT_GT(R[0].get<double>() + R[4].get<double>() + R[8].get<double>(), 2.99)
+      << "nearly parallel";
+  for (const char* cam : {"left", "right"}) {
+    EXPECT_NEAR(doc[cam]["fx"].get<double>(), 535.0, 15.0) << cam;
+    EXPECT_NEAR(doc[cam]["cx"].get<double>(), 330.0, 25.0) << cam;
+  }
+}
+
 TEST(Cli, CalibrateRefusesBadUsageAndMissingRecordings) {
   EXPECT_EQ(run("calibrate --help").exitCode, 0);
   const CmdResult spec = run("calibrate /tmp --board charuco:8x6 --out /tmp/x.json");

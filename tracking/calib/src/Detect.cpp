@@ -32,10 +32,26 @@ cv::Mat wrap(const GrayView& g) {
           static_cast<std::size_t>(g.strideBytes)};
 }
 
-// calib3d's detector, then cornerSubPix. Its grid may come in either of two orders (a rotation by
-// 180 degrees is ambiguous on boards whose inner-corner counts are both even or both odd, and the
-// detector may also start from the other end); the corners are ordered so that corner 0 is the
-// one nearest the image's top-left, as on a board held printed side up, so both cameras agree.
+// The mean grey level of the outer square beyond a grid corner: the square diagonally outwards
+// from corner `at`, away from the inner corner `inner` (its centre is half the diagonal out).
+double squareLevel(const cv::Mat& img, const cv::Point2f& at, const cv::Point2f& inner) {
+  const cv::Point2f c = at + 0.5f * (at - inner);
+  const float half = std::max(1.0f, 0.15f * static_cast<float>(cv::norm(at - inner)));
+  const cv::Rect r(
+      cv::Point(static_cast<int>(std::floor(c.x - half)), static_cast<int>(std::floor(c.y - half))),
+      cv::Point(static_cast<int>(std::ceil(c.x + half)) + 1,
+                static_cast<int>(std::ceil(c.y + half)) + 1));
+  const cv::Rect inside = r & cv::Rect(0, 0, img.cols, img.rows);
+  return inside.area() > 0 ? cv::mean(img(inside))[0] : -1.0;
+}
+
+// calib3d's detector, then cornerSubPix. The detector may return the grid from either end (a
+// 180-degree rotation of the order). On a board whose inner-corner counts differ in parity (9x6)
+// the two end squares differ in colour: corner 0 is put at the dark one, the same physical
+// corner in every view and in both cameras, whatever the board's tilt. On a board whose counts
+// are both even or both odd the pattern itself is symmetric: corner 0 is the one nearest the
+// image's top-left, as on a board held printed side up (both cameras agree unless the board is
+// turned about 45 degrees).
 DetectResult detectChessboard(const BoardSpec& b, const cv::Mat& img) {
   DetectResult r;
   std::vector<cv::Point2f> pts;
@@ -52,7 +68,15 @@ DetectResult detectChessboard(const BoardSpec& b, const cv::Mat& img) {
   // Row-major with `cols` per row: corner 0 must be nearer the top-left than the last one, and
   // the first row must run to the right.
   const cv::Point2f first = pts.front(), last = pts.back();
-  if (first.x + first.y > last.x + last.y) std::reverse(pts.begin(), pts.end());
+  const std::size_t n = pts.size(), cols = static_cast<std::size_t>(b.cols);
+  const double level0 = b.rows >= 2 && b.cols >= 2 ? squareLevel(img, first, pts[cols + 1]) : -1,
+               levelN = b.rows >= 2 && b.cols >= 2 ? squareLevel(img, last, pts[n - cols - 2]) : -1;
+  if ((b.cols + b.rows) % 2 == 1 && level0 >= 0 && levelN >= 0 &&
+      std::abs(level0 - levelN) > 20.0) {
+    if (level0 > levelN) std::reverse(pts.begin(), pts.end());
+  } else if (first.x + first.y > last.x + last.y) {
+    std::reverse(pts.begin(), pts.end());
+  }
   r.status = DetectStatus::Found;
   r.corners.ids.resize(pts.size());
   r.corners.px.resize(pts.size());

@@ -91,6 +91,33 @@ TEST(Detect, FindsCharucoAndChessboardCornersWhereTheyArePrinted) {
   }
 }
 
+// On a board whose inner-corner counts differ in parity (9x6) corner 0 is the same physical
+// corner at any in-plane rotation of the board (the end squares differ in colour): once it was
+// the one nearest the image's top-left, and a pair of views either side of 45 degrees disagreed.
+TEST(Detect, AnAsymmetricChessboardsCornerZeroIsTheSameCornerAtAnyRotation) {
+  const BoardSpec b = parseBoardSpec("chessboard:9x6:25").value();
+  const cv::Mat upright = printed(b, 3.0, 200);
+  const Vec3 X0 = b.corner(0);
+  const cv::Point2f p0(static_cast<float>(X0.x() * 3.0 - 0.5 + 200),
+                       static_cast<float>(X0.y() * 3.0 - 0.5 + 200));
+  for (int deg = 0; deg < 360; deg += 30) {
+    SCOPED_TRACE(deg);
+    const cv::Point2f centre(0.5f * static_cast<float>(upright.cols - 1),
+                             0.5f * static_cast<float>(upright.rows - 1));
+    const cv::Mat M = cv::getRotationMatrix2D(centre, deg, 1.0);
+    cv::Mat img;
+    cv::warpAffine(upright, img, M, upright.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 255);
+    const auto d = detectBoard(b, {img.data, img.cols, img.rows, static_cast<int>(img.step)});
+    ASSERT_EQ(d.status, DetectStatus::Found) << d.detail;
+    ASSERT_EQ(d.corners.ids[0], 0);
+    const cv::Point2d want(
+        M.at<double>(0, 0) * p0.x + M.at<double>(0, 1) * p0.y + M.at<double>(0, 2),
+        M.at<double>(1, 0) * p0.x + M.at<double>(1, 1) * p0.y + M.at<double>(1, 2));
+    EXPECT_LT(std::hypot(d.corners.px[0].x() - want.x, d.corners.px[0].y() - want.y), 1.0)
+        << "corner 0 at " << d.corners.px[0].transpose() << ", printed corner 0 at " << want;
+  }
+}
+
 TEST(Detect, CharucoToleratesAPartialBoardAndRefusesAnotherBoard) {
   const BoardSpec b = parseBoardSpec("charuco:8x6:40:30").value();
   const cv::Mat img = printed(b, 3.0, 40);
