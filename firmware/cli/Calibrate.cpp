@@ -110,6 +110,7 @@ int runPairs(const CalibrateArgs& a, const calib::BoardSpec& board) {
           calib::detectBoard(board, {img.data, img.cols, img.rows, static_cast<int>(img.step)});
       if (d.status == calib::DetectStatus::Found) pr[static_cast<std::size_t>(c)] = d.corners;
     }
+    calib::agreeChessboardOrder(board, pr[0], pr[1]);
     pairs.push_back(pr);
   }
   const calib::StereoPairResult r = calib::calibrateStereoPair(board, pairs, width, height);

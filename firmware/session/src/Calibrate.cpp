@@ -128,6 +128,7 @@ Collected collectViews(const calib::BoardSpec& board, Device dev[2], int every) 
         }
       }
     }
+    calib::agreeChessboardOrder(board, v.cam[0], v.cam[1]);
     out.views.push_back(std::move(v));
   }
   return out;

@@ -157,4 +157,13 @@ DetectResult detectBoard(const BoardSpec& board, const GrayView& image, int minC
                                              : detectCharuco(board, img, minCorners);
 }
 
+void agreeChessboardOrder(const BoardSpec& b, const BoardCorners& first, BoardCorners& second) {
+  const auto n = static_cast<std::size_t>(b.cornerCount());
+  if (b.kind != BoardKind::Chessboard || (b.cols + b.rows) % 2 == 1 || n < 2 || first.size() != n ||
+      second.size() != n)
+    return;
+  if ((first.px.back() - first.px.front()).dot(second.px.back() - second.px.front()) >= 0) return;
+  for (int& id : second.ids) id = static_cast<int>(n) - 1 - id;
+}
+
 }  // namespace nasion::calib

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -116,6 +117,51 @@ TEST(Detect, AnAsymmetricChessboardsCornerZeroIsTheSameCornerAtAnyRotation) {
     EXPECT_LT(std::hypot(d.corners.px[0].x() - want.x, d.corners.px[0].y() - want.y), 1.0)
         << "corner 0 at " << d.corners.px[0].transpose() << ", printed corner 0 at " << want;
   }
+}
+
+// A symmetric chessboard (8x6) either side of the roll where the image's top-left rule flips:
+// each view alone puts corner 0 at a different physical corner; agreeChessboardOrder makes the
+// pair agree.
+TEST(Detect, TwoViewsOfASymmetricChessboardAgreeOnTheirOrder) {
+  const BoardSpec b = parseBoardSpec("chessboard:8x6:25").value();
+  const cv::Mat upright = printed(b, 3.0, 200);
+  const cv::Point2f centre(0.5f * static_cast<float>(upright.cols - 1),
+                           0.5f * static_cast<float>(upright.rows - 1));
+  struct View {
+    BoardCorners corners;
+    cv::Mat M;
+    // Where corner `id` of this view is on the printed board (back through the rotation).
+    Vec2 printedAt(int id) const {
+      const auto it = std::find(corners.ids.begin(), corners.ids.end(), id);
+      const Vec2& px = corners.px[static_cast<std::size_t>(it - corners.ids.begin())];
+      cv::Mat inv;
+      cv::invertAffineTransform(M, inv);
+      return {inv.at<double>(0, 0) * px.x() + inv.at<double>(0, 1) * px.y() + inv.at<double>(0, 2),
+              inv.at<double>(1, 0) * px.x() + inv.at<double>(1, 1) * px.y() + inv.at<double>(1, 2)};
+    }
+  };
+  const auto viewAt = [&](double deg) {
+    View v;
+    v.M = cv::getRotationMatrix2D(centre, deg, 1.0);
+    cv::Mat img;
+    cv::warpAffine(upright, img, v.M, upright.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 255);
+    const auto d = detectBoard(b, {img.data, img.cols, img.rows, static_cast<int>(img.step)});
+    EXPECT_EQ(d.status, DetectStatus::Found) << deg << ": " << d.detail;
+    v.corners = d.corners;
+    return v;
+  };
+  // Two views 6 degrees apart across the flip.
+  View a = viewAt(0), c;
+  double deg = 0;
+  for (deg = 6; deg < 180; deg += 6) {
+    c = viewAt(deg);
+    if ((a.printedAt(0) - c.printedAt(0)).norm() > 50.0) break;
+    a = c;
+  }
+  ASSERT_LT(deg, 180) << "the top-left rule never flipped";
+  agreeChessboardOrder(b, a.corners, c.corners);  // without it: the first view's corner 0 is c's 47
+  EXPECT_LT((a.printedAt(0) - c.printedAt(0)).norm(), 1.0) << "at " << deg << " deg";
+  EXPECT_LT((a.printedAt(47) - c.printedAt(47)).norm(), 1.0);
 }
 
 TEST(Detect, CharucoToleratesAPartialBoardAndRefusesAnotherBoard) {

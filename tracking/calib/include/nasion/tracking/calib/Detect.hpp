@@ -41,4 +41,11 @@ struct GrayView {
 // minCorners: fewer ChArUco corners than this is NotFound (a chessboard is all or nothing).
 DetectResult detectBoard(const BoardSpec& board, const GrayView& image, int minCorners = 6);
 
+// Two cameras' views of one chessboard whose pattern is the same after a half turn (inner-corner
+// counts both even or both odd), each ordered by the image's top-left: near a 45-degree roll the
+// two can disagree. When their grids run opposite ways (corner 0 to the last corner) the second
+// view's ids are turned to agree with the first's (cameras side by side see the board at about
+// the same roll). Any other board, or an incomplete view: unchanged.
+void agreeChessboardOrder(const BoardSpec& board, const BoardCorners& first, BoardCorners& second);
+
 }  // namespace nasion::calib
