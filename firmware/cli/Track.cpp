@@ -88,6 +88,9 @@ Run addTrack(CLI::App& cmd) {
                  "the landmarks' noise in the fused solve, px")
       ->type_name("S")
       ->check(within(0.1, 50));
+  cmd.add_flag("--rig-check", a->o.config.rigCheck.enabled,
+               "the online rig check (tracking/track/RigCheck.hpp, its defaults): rig_mm, rig_deg, "
+               "rig_suspect; a suspect pose is not valid");
   cmd.add_flag("--filter", a->o.config.filter.enabled,
                "smooth the poses (constant-velocity Kalman filter, no added delay)");
   cmd.add_option("--detector", a->detector,

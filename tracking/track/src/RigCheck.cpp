@@ -17,17 +17,25 @@ void RigMonitor::add(std::int64_t tUs, const Se3& delta) noexcept {
   ++m_count;
 }
 
-Se3 RigMonitor::medianDisagreement() const noexcept {
+Se3 RigMonitor::medianDisagreement(const Vec3& centreMm) const noexcept {
   if (m_count == 0) return Se3();
+  // Each sample as [displacement of the centre (mm); rotation vector (rad)].
+  std::array<core::Vec6, kCapacity> about{};
+  for (std::size_t i = 0; i < m_count; ++i) {
+    const Se3 d = Se3::exp(m_samples[(m_first + i) % kCapacity].xi);
+    about[i] << d * centreMm - centreMm, core::logSo3(d.rotation());
+  }
   core::Vec6 med;
   std::array<double, kCapacity> v{};
   for (int k = 0; k < 6; ++k) {
-    for (std::size_t i = 0; i < m_count; ++i) v[i] = m_samples[(m_first + i) % kCapacity].xi(k);
+    for (std::size_t i = 0; i < m_count; ++i) v[i] = about[i](k);
     const auto mid = v.begin() + static_cast<std::ptrdiff_t>(m_count / 2);
     std::nth_element(v.begin(), mid, v.begin() + static_cast<std::ptrdiff_t>(m_count));
     med(k) = *mid;
   }
-  return Se3::exp(med);
+  // The rotation about the centre, then its displacement: x -> R (x - c) + c + d.
+  const core::Quat q = core::expSo3(med.tail<3>());
+  return Se3(q, centreMm + med.head<3>() - q * centreMm);
 }
 
 const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) noexcept {
@@ -38,7 +46,7 @@ const RigConsistency& RigMonitor::update(std::int64_t tUs, const Vec3& headMm) n
   }
   m_state.samples = static_cast<int>(m_count);
   if (m_state.samples < m_config.minSamples) return m_state;  // the last decision stands
-  Se3 delta = medianDisagreement();
+  Se3 delta = medianDisagreement(headMm);
   if (m_config.sinceStart) {
     if (!m_state.referenced) {
       // The reference: the first window that spans (nearly) windowS of samples.

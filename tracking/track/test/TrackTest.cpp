@@ -379,6 +379,41 @@ TEST(RigMonitor, TheMedianIgnoresOutliersAndTheDecisionNeedsAFullWindow) {
   EXPECT_EQ(m.state().samples, 21) << "a 2 s window at 10 samples per second";
 }
 
+// The depth cameras' agreement is an alignment of face surfaces: each sample's rotation is noisy
+// (0.5 deg here) about the face, not about the master camera, so its translation in S_ref is
+// mostly that rotation's lever arm. The window's median is taken about the head: samples that
+// turn about it read no displacement there. Medians of log() components taken one by one (as before)
+// mix one sample's rotation with another's lever arm: 1.5 mm at the head for these samples, up to
+// 2.2 mm for gaussian noise of 0.5 deg, and a sound rig flagged in the robustness bench's harsh
+// case (3 mm).
+TEST(RigMonitor, RotationNoiseAboutTheHeadIsNoDisplacementThere) {
+  RigCheckConfig c;
+  c.sinceStart = false;
+  RigMonitor m(c);
+  const Vec3 head(170, -10, 650);
+  const double a = 0.5 * kRad;
+  const Vec3 turns[] = {{-a, -a, 0}, {0, 0, a}, {a, a, 0}, {a, -a, 0}};
+  std::vector<core::Vec6> xi;
+  for (int i = 0; i < 21; ++i) {
+    const core::Quat q = core::expSo3(turns[i % 4]);
+    const Se3 d(q, head - q * head);  // a turn about the head: nothing moves there
+    m.add(kT0 + i * 100'000, d);
+    m.update(kT0 + i * 100'000, head);
+    xi.push_back(d.log());
+  }
+  EXPECT_LT(m.state().displacementMm, 0.05) << "every sample turns about the head";
+  EXPECT_NEAR(m.state().rotationDeg, 0.5, 1e-6) << "and the per-axis median turn is kept";
+  core::Vec6 med;
+  std::vector<double> v;
+  for (int k = 0; k < 6; ++k) {
+    v.clear();
+    for (const core::Vec6& x : xi) v.push_back(x(k));
+    std::nth_element(v.begin(), v.begin() + 10, v.end());
+    med(k) = v[10];
+  }
+  EXPECT_GT((Se3::exp(med) * head - head).norm(), 1.0) << "the per-component median of log()";
+}
+
 TEST(RigMonitor, ARotationOrAShiftOverItsLimitIsSuspectAndOnlyAgreementClearsIt) {
   const Vec3 head(170, -10, 650);
   struct Case {

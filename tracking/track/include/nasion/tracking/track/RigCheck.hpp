@@ -90,8 +90,13 @@ class RigMonitor {
   // displacement there, the rotation, and the decision.
   const RigConsistency& update(std::int64_t tUs, const Vec3& headMm) noexcept;
   const RigConsistency& state() const noexcept { return m_state; }
-  // The median disagreement of the window (identity when it is empty).
-  Se3 medianDisagreement() const noexcept;
+  // The median disagreement of the window about the point centreMm (S_ref): per component, of
+  // each sample's displacement of that point and of its rotation vector, put back together as a
+  // rotation about it (identity when the window is empty). About the head, not S_ref's origin: a
+  // sample's translation at the master camera is mostly its rotation's lever arm (0.5 deg at 700
+  // mm is 6 mm), so medians of log() components taken separately mix one sample's rotation with
+  // another's lever arm, and read millimetres at the head where no sample did.
+  Se3 medianDisagreement(const Vec3& centreMm = Vec3::Zero()) const noexcept;
   // sinceStart: the first full window's median disagreement (identity before it).
   const Se3& reference() const noexcept { return m_reference; }
   void reset() noexcept;
