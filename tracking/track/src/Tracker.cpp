@@ -452,7 +452,9 @@ void Tracker::sampleRig(const Frame& f, const TrackResult& res) noexcept {
   if (rc.statistic == RigStatistic::DepthAgreement) {
     // Both depth cameras are enough (the landmarks only steer the fused pose, which says where
     // the face is).
-    if ((res.degraded & ~kLandmarksUnusable) != 0 || ++m_rigFrames < rc.everyFrames) return;
+    if ((res.degraded & ~kLandmarksUnusable) != 0 ||
+        res.quality.depthCoverage < rc.minDepthCoverage || ++m_rigFrames < rc.everyFrames)
+      return;
     m_rigFrames = 0;
     const ScopeTimer timer{m_rigCheckMs};
     const depth::DepthAgreementResult a =

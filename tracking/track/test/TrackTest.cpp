@@ -382,10 +382,10 @@ TEST(RigMonitor, TheMedianIgnoresOutliersAndTheDecisionNeedsAFullWindow) {
 // The depth cameras' agreement is an alignment of face surfaces: each sample's rotation is noisy
 // (0.5 deg here) about the face, not about the master camera, so its translation in S_ref is
 // mostly that rotation's lever arm. The window's median is taken about the head: samples that
-// turn about it read no displacement there. Medians of log() components taken one by one (as before)
-// mix one sample's rotation with another's lever arm: 1.5 mm at the head for these samples, up to
-// 2.2 mm for gaussian noise of 0.5 deg, and a sound rig flagged in the robustness bench's harsh
-// case (3 mm).
+// turn about it read no displacement there. Medians of log() components taken one by one (as
+// before) mix one sample's rotation with another's lever arm: 1.5 mm at the head for these samples,
+// up to 2.2 mm for gaussian noise of 0.5 deg, and a sound rig flagged in the robustness bench's
+// harsh case (3 mm).
 TEST(RigMonitor, RotationNoiseAboutTheHeadIsNoDisplacementThere) {
   RigCheckConfig c;
   c.sinceStart = false;

@@ -37,15 +37,16 @@ using core::Vec3;
 enum class RigStatistic : std::uint8_t { CameraFits, DepthAgreement };
 
 struct RigCheckConfig {
-  // Off by default. With the depth cameras' agreement judged since the start there were no false
+  // On by default. With the depth cameras' agreement judged since the start there were no false
   // alarms over 3 subjects x 2 seeds x (exact PHM, PHM 1.5 mm RMS off), 16 s of random motion
-  // each, in the 8 s before a 0.5 deg bump (the change was at most 0.86 mm / 0.18 deg), and every
-  // bump was flagged within 1.03 s (tests/hil/rig_check_figures). But the robustness bench's harsh
-  // case (900 mm, doubled depth noise, blur, a hand, drops) reads a 3 mm change on a sound rig:
-  // 66 of its 566 frames are flagged. The single-camera fits against a PHM that far off disagree
-  // by 2-2.5 deg on a sound rig, moving by up to 0.7 deg as the head turns, so they suit an exact
-  // PHM only (statistic CameraFits).
-  bool enabled = false;
+  // each, in the 8 s before a 0.5 deg bump (the change was at most 0.63 mm / 0.18 deg), and every
+  // bump was flagged within 1.03 s (tests/hil/rig_check_figures); the robustness bench's harsh
+  // case (900 mm, doubled depth noise, blur, a hand, drops) reads at most 0.55 mm on its sound
+  // rig. (It read 3 mm, and the check was off, until the window's median was taken about the
+  // head: RigMonitor::medianDisagreement.) The single-camera fits against a PHM 1.5 mm off
+  // disagree by 2-2.5 deg on a sound rig, moving by up to 0.7 deg as the head turns, so they suit
+  // an exact PHM only (statistic CameraFits).
+  bool enabled = true;
   // Judge the change since the first full window (true), or the disagreement itself (false: only
   // meaningful with a PHM that is exact to sensor precision).
   bool sinceStart = true;
@@ -66,6 +67,11 @@ struct RigCheckConfig {
   double maxCameraIcpRmsMm = 2.5;
   int minCameraLandmarks = 12;
   int minCameraDepthPoints = 150;
+  // A depth-agreement sample only when the depth cameras measured at least this share of the face
+  // points facing them (Quality::depthCoverage): a face partly nearer than their range leaves a
+  // sliver whose alignment is biased (the robustness bench's 500 mm case: 52.8 % valid with the
+  // check, 58.9 % without).
+  double minDepthCoverage = 0.5;
 };
 
 // What the monitor says now. displacementMm and rotationDeg are of the window's median
