@@ -531,8 +531,20 @@ TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
       << summary;
 }
 
+// A moving subject long enough that the test's two confirmations come before the loop's seam
+// (the random 4 s session's seam is a jump of the head: the box loses it and acquires again, and
+// a confirmation that lands there raised nothing within 2 s on a loaded machine).
+const std::string& movingSession() {
+  static const std::string dir = render([] {
+    sim::SessionOptions o = options("nasion-hil-run-moving", sim::Preset::Random);
+    o.durationS = 12.0;
+    return o;
+  }());
+  return dir;
+}
+
 TEST(HilRun, AHeadThatMovesPastTheLimitSpendsTheConfirmation) {
-  OperatorBox box(session(), true, 75);
+  OperatorBox box(movingSession(), true, 75);
   ASSERT_NE(box.interlock, nullptr) << slurp(box.out);
   ASSERT_TRUE(box.tracking) << slurp(box.out);
   ASSERT_EQ(box.command("confirm --max-motion-mm 3 --max-motion-deg 2"), 0);
