@@ -526,7 +526,8 @@ TEST(HilRun, TheOperatorsConfirmationHoldsTheInterlockHighWhileTheHeadIsStill) {
       "[ figure ] operator mode, still head: high %.3f s after `nasion command confirm` "
       "returned, then high %.1f %% of a second, low %.3f s after `release`\n",
       rise, 100.0 * held, fall);
-  EXPECT_NE(summary.find("1 confirmations; nasion/command: 2 accepted, 0 refused"),
+  EXPECT_NE(summary.find("1 confirmations (0 without a valid pose, not taken); nasion/command: 2 "
+                         "accepted, 0 refused"),
             std::string::npos)
       << summary;
 }
@@ -565,7 +566,8 @@ TEST(HilRun, AHeadThatMovesPastTheLimitSpendsTheConfirmation) {
       "limit passed %.2f s later, %llu changes in the 2 s after, high again %.3f s after a new "
       "confirm\n",
       rise, moved, static_cast<unsigned long long>(after), again);
-  EXPECT_NE(summary.find("2 confirmations; nasion/command: 2 accepted, 0 refused"),
+  EXPECT_NE(summary.find("2 confirmations (0 without a valid pose, not taken); nasion/command: 2 "
+                         "accepted, 0 refused"),
             std::string::npos)
       << summary;
 }

@@ -525,6 +525,7 @@ void fillReport(const ApplianceConfig& cfg, const Parts& p, const Topology& top,
   r.interlockRises = gc.interlockRises;
   r.interlockHighS = gc.interlockHighS;
   r.confirms = gc.confirms;
+  r.confirmsWithoutPose = gc.confirmsWithoutPose;
   r.commandsAccepted = top.pulseIo.counters().commandsAccepted;
   r.commandsRefused = top.pulseIo.counters().commandsRefused;
   r.ddsSecure = p.publisher->secure();
@@ -631,10 +632,10 @@ std::string formatReport(const ApplianceConfig& cfg, const ApplianceReport& r) {
       comms::toString(r.finalState), r.faultReason.empty() ? "" : ": ", r.faultReason.c_str());
   std::string s(buf, static_cast<std::size_t>(std::max(0, n)));
   n = std::snprintf(buf, sizeof buf,
-                    "nasion run: DDS Security %s; %llu confirmations; nasion/command: %llu "
-                    "accepted, %llu refused\n",
-                    r.ddsSecure ? "on" : "off", u(r.confirms), u(r.commandsAccepted),
-                    u(r.commandsRefused));
+                    "nasion run: DDS Security %s; %llu confirmations (%llu without a valid pose, "
+                    "not taken); nasion/command: %llu accepted, %llu refused\n",
+                    r.ddsSecure ? "on" : "off", u(r.confirms), u(r.confirmsWithoutPose),
+                    u(r.commandsAccepted), u(r.commandsRefused));
   s.append(buf, static_cast<std::size_t>(std::max(0, n)));
   s += "nasion run: pairing: " + hal::describePairing(r.pairing) + "\n";
   if (r.heapTrims > 0) {

@@ -53,8 +53,10 @@ void GpioStage::readConfirm() noexcept {
 void GpioStage::confirm(std::int64_t atNs, hal::gpio::PulseLog::Record kind) noexcept {
   m_confirms.fetch_add(1);
   m_triggers.logConfirm(atNs, kind);
-  // On target with the head where it is now; only with a valid pose (else it stays low).
-  if (m_config.targetCheck == TargetCheck::Operator) m_interlock.targetCheck();
+  // On target with the head where it is now; only with a valid pose (else it stays low, counted:
+  // the summary and the log say so, and the operator confirms again once TRACKING).
+  if (m_config.targetCheck == TargetCheck::Operator && !m_interlock.targetCheck())
+    m_confirmsWithoutPose.fetch_add(1);
 }
 
 void GpioStage::readCommands(std::int64_t nowNs) noexcept {
@@ -107,10 +109,8 @@ void GpioStage::takePoses() noexcept {
     m_state = g.state;
     if (m_state == PipelineState::Lost || m_state == PipelineState::Acquire) m_checked = false;
     if (m_config.targetCheck == TargetCheck::OnTracking && !m_checked && g.valid &&
-        m_state == PipelineState::Tracking) {
-      m_interlock.targetCheck();
-      m_checked = true;
-    }
+        m_state == PipelineState::Tracking)
+      m_checked = m_interlock.targetCheck();
   }
 }
 
@@ -169,7 +169,7 @@ void GpioStage::finish() noexcept {
 
 GpioStageCounters GpioStage::counters() const noexcept {
   return {m_rises.load(), static_cast<double>(m_highNs.load()) * 1e-9, m_confirms.load(),
-          m_releases.load()};
+          m_confirmsWithoutPose.load(), m_releases.load()};
 }
 
 }  // namespace nasion::firmware

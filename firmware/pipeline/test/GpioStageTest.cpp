@@ -114,16 +114,20 @@ TEST(GpioStage, InClinicalModeOnlyTheOperatorsConfirmationRaisesTheInterlock) {
   const auto high = [&] { return r.sim.output("INTERLOCK")->level(); };
   hal::gpio::EdgeSink* pedal = r.sim.edgeSink("CONFIRM");
   ASSERT_NE(pedal, nullptr);
+  pedal->inject({t0 - 500'000'000, true});  // before any pose: does not take
+  r.stage->step(t0 - 400'000'000);
+  EXPECT_EQ(r.stage->counters().confirms, 1u);
+  EXPECT_EQ(r.stage->counters().confirmsWithoutPose, 1u);
   r.pose(at(0), true);
   r.stage->step(at(0) + 1'000'000);
-  EXPECT_FALSE(high()) << "tracking and still, but nobody confirmed";
+  EXPECT_FALSE(high()) << "tracking and still, but nobody confirmed (the early one did not take)";
   pedal->inject({at(0) + 2'000'000, true});
   pedal->inject({at(0) + 2'000'000 + 3'000'000, false});  // contact bounce
   pedal->inject({at(0) + 2'000'000 + 4'000'000, true});
   r.pose(at(1), true, PipelineState::Tracking, 0.5);
   r.stage->step(at(1) + 1'000'000);
   EXPECT_TRUE(high()) << "confirmed, tracked, still";
-  EXPECT_EQ(r.stage->counters().confirms, 1u) << "a bouncing press is one confirmation";
+  EXPECT_EQ(r.stage->counters().confirms, 2u) << "a bouncing press is one confirmation";
   r.pose(at(2), true, PipelineState::Tracking, 4.0);  // the head moves past 3 mm
   r.stage->step(at(2) + 1'000'000);
   EXPECT_FALSE(high());
@@ -134,7 +138,8 @@ TEST(GpioStage, InClinicalModeOnlyTheOperatorsConfirmationRaisesTheInterlock) {
   r.pose(at(4), true);
   r.stage->step(at(4) + 1'000'000);
   EXPECT_TRUE(high()) << "a new confirmation";
-  EXPECT_EQ(r.stage->counters().confirms, 2u);
+  EXPECT_EQ(r.stage->counters().confirms, 3u);
+  EXPECT_EQ(r.stage->counters().confirmsWithoutPose, 1u);
 }
 
 TEST(GpioStage, TheHeartbeatLineTogglesUntilAFault) {

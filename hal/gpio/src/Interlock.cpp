@@ -45,11 +45,12 @@ void Interlock::onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool
   }
 }
 
-void Interlock::targetCheck() noexcept {
+bool Interlock::targetCheck() noexcept {
   m_atCheck = m_current;
   m_haveCheck = m_valid;
   m_movedAway = false;
   m_motionMm = m_motionDeg = 0;
+  return m_haveCheck;
 }
 
 InterlockReason Interlock::reason(std::int64_t nowNs) const noexcept {

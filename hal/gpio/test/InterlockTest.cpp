@@ -26,9 +26,11 @@ InterlockConfig config() {
 TEST(Interlock, HighOnlyWithAValidFreshPoseAndATargetCheck) {
   Interlock il(config());
   EXPECT_EQ(il.reason(0), InterlockReason::PoseInvalid);  // fails low from the start
+  EXPECT_FALSE(il.targetCheck()) << "no valid pose to confirm against";
   il.onPose(1'000'000'000, head(0), true);
-  EXPECT_EQ(il.reason(1'000'000'000), InterlockReason::NoTargetCheck);
-  il.targetCheck();
+  EXPECT_EQ(il.reason(1'000'000'000), InterlockReason::NoTargetCheck)
+      << "the early one did not take";
+  EXPECT_TRUE(il.targetCheck());
   EXPECT_TRUE(il.allowed(1'000'000'000));
   il.onPose(1'000'000'000 + kPeriod, head(0.5), true);
   EXPECT_TRUE(il.allowed(1'000'000'000 + kPeriod));

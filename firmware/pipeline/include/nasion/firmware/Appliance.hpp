@@ -48,7 +48,8 @@ struct ApplianceReport {
   std::uint64_t stormEdges = 0;  // trigger edges a storm swallowed (each logged as STORM)
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
-  std::uint64_t confirms = 0;  // the confirm input's presses and nasion/command CONFIRMs
+  std::uint64_t confirms = 0;             // the confirm input's presses and nasion/command CONFIRMs
+  std::uint64_t confirmsWithoutPose = 0;  // of those, made without a valid pose: not taken
   std::uint64_t commandsAccepted = 0, commandsRefused = 0;  // nasion/command
   bool ddsSecure = false;                                   // DDS Security was on
   bool interlockLowAtExit = true;

@@ -45,6 +45,8 @@ struct GpioStageCounters {
   std::uint64_t interlockRises = 0;
   double interlockHighS = 0;
   std::uint64_t confirms = 0;  // operator confirmations (debounced presses and commands)
+  // Of those, the ones made without a valid, fully tracked pose: they did not take (low).
+  std::uint64_t confirmsWithoutPose = 0;
   std::uint64_t releases = 0;  // nasion/command RELEASEs
 };
 
@@ -106,7 +108,7 @@ class GpioStage {
   std::atomic<const char*> m_faultReason{nullptr};
   std::int64_t m_lastToggleNs = 0;
   std::int64_t m_lastConfirmNs = std::numeric_limits<std::int64_t>::min() / 2;
-  std::atomic<std::uint64_t> m_confirms{0}, m_releases{0};
+  std::atomic<std::uint64_t> m_confirms{0}, m_confirmsWithoutPose{0}, m_releases{0};
   bool m_heartbeatLevel = false;
   Heartbeat m_heartbeat;
   std::atomic<std::uint64_t> m_rises{0};

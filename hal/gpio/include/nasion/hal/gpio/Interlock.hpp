@@ -43,8 +43,9 @@ class Interlock {
   // A new pose from the tracker; captureNs is when its images were captured (CLOCK_MONOTONIC).
   // A pose older than the newest one seen is ignored (it cannot make the state fresher).
   void onPose(std::int64_t captureNs, const core::Se3& ref_T_head, bool valid) noexcept;
-  // The operator confirmed the coil on target with the head at the current pose.
-  void targetCheck() noexcept;
+  // The operator confirmed the coil on target with the head at the current pose. False when
+  // there is no valid pose to confirm against (the check does not take: the line stays low).
+  bool targetCheck() noexcept;
   // The operator released the target (a `release` command): low until the next confirmation.
   void release() noexcept {
     m_haveCheck = false;
