@@ -93,6 +93,7 @@ int runPairs(const CalibrateArgs& a, const calib::BoardSpec& board) {
                 std::to_string(files[1].size()) + ": pairs are taken in name order, one each");
   std::vector<std::array<calib::BoardCorners, 2>> pairs;
   int width = 0, height = 0;
+  std::string firstFile;  // the image that set width x height
   for (std::size_t i = 0; i < files[0].size(); ++i) {
     std::array<calib::BoardCorners, 2> pr;
     for (int c = 0; c < 2; ++c) {
@@ -102,9 +103,11 @@ int runPairs(const CalibrateArgs& a, const calib::BoardSpec& board) {
       if (width == 0) {
         width = img.cols;
         height = img.rows;
+        firstFile = f;
       } else if (img.cols != width || img.rows != height) {
-        return fail(f + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                    ", the others are " + std::to_string(width) + "x" + std::to_string(height));
+        return fail(f + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                    " but " + firstFile + " is " + std::to_string(width) + "x" +
+                    std::to_string(height) + ": every image of a pair set must be one size");
       }
       const auto d =
           calib::detectBoard(board, {img.data, img.cols, img.rows, static_cast<int>(img.step)});

@@ -480,6 +480,21 @@ TEST(Cli, StereoCalibrationOfRealImages) {
     EXPECT_NEAR(doc[cam]["fx"].get<double>(), 535.0, 15.0) << cam;
     EXPECT_NEAR(doc[cam]["cx"].get<double>(), 330.0, 25.0) << cam;
   }
+  // Images of two sizes: refused, naming both files.
+  const std::string mixed = ::testing::TempDir() + "/nasion-cli-stereo-mixed";
+  std::filesystem::create_directories(mixed);
+  for (const char* side : {"left", "right"}) {
+    ASSERT_TRUE(
+        cv::imwrite(mixed + "/" + side + "1.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(128))));
+    ASSERT_TRUE(
+        cv::imwrite(mixed + "/" + side + "2.png", cv::Mat(24, 32, CV_8UC1, cv::Scalar(128))));
+  }
+  const CmdResult bad = run("calibrate --left '" + mixed + "/left*.png' --right '" + mixed +
+                            "/right*.png' --board chessboard:9x6:25 --out " + out + ".mixed");
+  EXPECT_EQ(bad.exitCode, 1) << bad.out;
+  EXPECT_NE(bad.out.find("left2.png is 32x24 but " + mixed + "/left1.png is 64x48"),
+            std::string::npos)
+      << bad.out;
 }
 
 TEST(Cli, CalibrateRefusesBadUsageAndMissingRecordings) {
