@@ -105,9 +105,11 @@ int runPairs(const CalibrateArgs& a, const calib::BoardSpec& board) {
         height = img.rows;
         firstFile = f;
       } else if (img.cols != width || img.rows != height) {
-        return fail(f + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                    " but " + firstFile + " is " + std::to_string(width) + "x" +
-                    std::to_string(height) + ": every image of a pair set must be one size");
+        std::string why = f;
+        why += " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows);
+        why += " but " + firstFile + " is " + std::to_string(width) + "x" + std::to_string(height);
+        why += ": every image of a pair set must be one size";
+        return fail(why);
       }
       const auto d =
           calib::detectBoard(board, {img.data, img.cols, img.rows, static_cast<int>(img.step)});
