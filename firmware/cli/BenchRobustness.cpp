@@ -58,20 +58,14 @@ std::vector<Condition> conditions(double durationS) {
         d != 600.0);
   add(
       "720p", [](O& o) { o.color = core::ColorResolution::R720p; }, false);
-  add(
-      "720p 900 mm",
-      [](O& o) {
-        o.color = core::ColorResolution::R720p;
-        o.distanceMm = 900;
-      },
-      true);
-  add(
-      "720p 500 mm",
-      [](O& o) {
-        o.color = core::ColorResolution::R720p;
-        o.distanceMm = 500;
-      },
-      false);
+  for (const double d : {900.0, 500.0})
+    add(
+        "720p " + std::to_string(static_cast<int>(d)) + " mm",
+        [d](O& o) {
+          o.color = core::ColorResolution::R720p;
+          o.distanceMm = d;
+        },
+        d == 900.0);
   add(
       "hand 1.5 s",
       [durationS](O& o) {
