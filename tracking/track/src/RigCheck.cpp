@@ -13,7 +13,7 @@ void RigMonitor::add(std::int64_t tUs, const Se3& delta) noexcept {
     m_first = (m_first + 1) % kCapacity;
     --m_count;
   }
-  m_samples[(m_first + m_count) % kCapacity] = {tUs, delta.log()};
+  m_samples[(m_first + m_count) % kCapacity] = {tUs, delta};
   ++m_count;
 }
 
@@ -22,7 +22,7 @@ Se3 RigMonitor::medianDisagreement(const Vec3& centreMm) const noexcept {
   // Each sample as [displacement of the centre (mm); rotation vector (rad)].
   std::array<core::Vec6, kCapacity> about{};
   for (std::size_t i = 0; i < m_count; ++i) {
-    const Se3 d = Se3::exp(m_samples[(m_first + i) % kCapacity].xi);
+    const Se3& d = m_samples[(m_first + i) % kCapacity].delta;
     about[i] << d * centreMm - centreMm, core::logSo3(d.rotation());
   }
   core::Vec6 med;

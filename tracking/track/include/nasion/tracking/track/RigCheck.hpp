@@ -110,7 +110,7 @@ class RigMonitor {
  private:
   struct Sample {
     std::int64_t tUs = 0;
-    core::Vec6 xi = core::Vec6::Zero();  // log(delta): [rho (mm); phi (rad)]
+    Se3 delta;  // the disagreement as given to add()
   };
   RigCheckConfig m_config;
   std::array<Sample, kCapacity> m_samples{};
